@@ -1,0 +1,49 @@
+# Obvious targets for a reproducible run on 2 CPU cores. `make help` lists them.
+PY      ?= $(shell command -v python3.11 || command -v python3)
+VENV    := .venv
+BIN     := $(VENV)/bin
+STAMP   := $(VENV)/.installed
+PROFILE ?= cpu
+
+# Thread counts are explicit everywhere (the notebooks set them again from params.yaml).
+export OMP_NUM_THREADS ?= 2
+export MKL_NUM_THREADS ?= 2
+export OPENBLAS_NUM_THREADS ?= 2
+# No network at run time: DVC analytics and update checks off.
+export DVC_NO_ANALYTICS := 1
+export DVC_NO_UPDATER := 1
+export PYTHONUNBUFFERED := 1
+export PATH := $(abspath $(BIN)):$(PATH)
+
+.PHONY: help env repro test lab profile status clean-env
+
+help:  ## list the targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
+
+$(STAMP): environment.lock pyproject.toml
+	@$(PY) -c 'import sys; assert sys.version_info[:2] == (3, 11), f"Python 3.11 is required, found {sys.version}"'
+	$(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r environment.lock
+	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	touch $(STAMP)
+
+env: $(STAMP)  ## build .venv from environment.lock (once; again when the lock changes)
+
+repro: env  ## run the whole pipeline (dvc repro) with the profile in params.yaml (cpu by default)
+	$(BIN)/dvc repro
+
+test: env  ## run the test suite (includes every notebook under papermill, smoke profile)
+	$(BIN)/python -m pytest
+
+lab: env  ## open JupyterLab on 127.0.0.1 with the project's environment
+	$(BIN)/jupyter lab --ip 127.0.0.1 --no-browser notebooks
+
+profile: env  ## switch params.yaml to PROFILE=smoke|cpu|paper; then `make repro`
+	$(BIN)/python -m laeutils.params use $(PROFILE)
+
+status: env  ## what dvc would rerun, and the metrics
+	$(BIN)/dvc status
+	$(BIN)/dvc metrics show
+
+clean-env:  ## remove .venv
+	rm -rf $(VENV)

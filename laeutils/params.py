@@ -1,0 +1,277 @@
+"""Parameters: one schema, three profiles, strict validation.
+
+`params.yaml` (what DVC tracks and `dvc exp run -S key=value` edits) holds the
+resolved parameters of the active profile. `profiles.yaml` defines the profiles as
+overrides of the paper's settings (Table I):
+
+    python -m laeutils.params use smoke      # rewrite params.yaml for the smoke profile
+    python -m laeutils.params check          # validate params.yaml
+
+Every value is validated on load: an unknown key, a wrong type or an out-of-range
+value raises `ParamError` naming the key, its value and what is allowed.
+"""
+from __future__ import annotations
+
+import argparse
+import copy
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import yaml
+
+from laeutils.io import atomic_write_text
+from laeutils.paths import project_root
+
+PROFILES = ("smoke", "cpu", "paper")
+
+
+class ParamError(ValueError):
+    """A parameter is unknown, of the wrong type, or out of range."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    kind: str  # "int", "float", "bool", "str", "range_int", "range_float", "list_int"
+    check: Callable[[Any], bool] = lambda v: True
+    allowed: str = "any value"
+
+
+def _pos(v):
+    return v > 0
+
+
+def _nonneg(v):
+    return v >= 0
+
+
+def _unit_open_closed(v):
+    return 0 < v <= 1
+
+
+def _unit_open(v):
+    return 0 <= v < 1
+
+
+def _range(check=lambda a, b: True):
+    return lambda v: v[0] <= v[1] and check(v[0], v[1])
+
+
+# section -> key -> Spec. Units in the key names: _m metres, _s seconds, _db dB, _hz Hz.
+SCHEMA: dict[str, dict[str, Spec]] = {
+    "run": {
+        "threads": Spec("int", _pos, "an integer >= 1"),
+    },
+    "grid": {
+        "area_m": Spec("float", _pos, "a positive length in m"),
+        "cell_m": Spec("float", _pos, "a positive length in m that divides area_m"),
+    },
+    "channel": {
+        "h_sensor_m": Spec("float", _pos, "a positive height in m"),
+        "frequency_hz": Spec("float", _pos, "a positive frequency in Hz"),
+        "d0_m": Spec("float", _pos, "a positive reference distance in m"),
+        "n_los": Spec("float", _pos, "a positive path-loss exponent"),
+        "n_nlos": Spec("float", _pos, "a positive path-loss exponent"),
+        "a_los": Spec("float", _pos, "a positive number"),
+        "b_los": Spec("float", _pos, "a positive number (per degree)"),
+        "ue_tx_power_dbm": Spec("float", allowed="a power in dBm"),
+        "sigma_nlos_db": Spec("float", _nonneg, "a standard deviation in dB, >= 0"),
+        "d_corr_m": Spec("float", _pos, "a positive decorrelation distance in m"),
+    },
+    "mobility": {
+        "n_ues": Spec("range_int", _range(lambda a, b: a >= 1), "[N_min, N_max] with 1 <= N_min <= N_max"),
+        "speed_mps": Spec("range_float", _range(lambda a, b: a > 0), "[v_min, v_max] in m/s with 0 < v_min <= v_max"),
+        "road_width_m": Spec("float", _pos, "a positive width in m, smaller than area_m"),
+        "turn_prob": Spec("float", lambda v: 0 <= v <= 1, "a probability in [0, 1]"),
+        "frame_interval_s": Spec("float", _pos, "a positive duration in s"),
+    },
+    "dataset": {
+        "seed": Spec("int", _nonneg, "an integer >= 0"),
+        "train_episodes": Spec("int", _pos, "an integer >= 1"),
+        "test_episodes": Spec("int", _pos, "an integer >= 1"),
+        "slots_per_episode": Spec("int", _pos, "an integer >= 1 (n_T)"),
+        "frames_per_slot": Spec("int", _pos, "an integer >= 1 (T_i)"),
+    },
+    "recmae": {
+        "patch_size": Spec("list_int", lambda v: len(v) == 3 and all(p >= 1 for p in v),
+                           "[P_t, P_h, P_w], three integers >= 1"),
+        "embed_dim": Spec("int", _pos, "an integer >= 1, divisible by heads and even"),
+        "encoder_layers": Spec("int", _pos, "an integer >= 1 (L_e)"),
+        "decoder_layers": Spec("int", _pos, "an integer >= 1 (L_d)"),
+        "heads": Spec("int", _pos, "an integer >= 1"),
+        "mlp_ratio": Spec("float", _pos, "a positive number"),
+        "r_patch": Spec("float", _unit_open, "a ratio in [0, 1)"),
+        "r_patch_inference": Spec("float", _unit_open, "a ratio in [0, 1)"),
+        "train_sensing_ratio": Spec("float", _unit_open_closed, "a ratio in (0, 1]"),
+        "epochs": Spec("int", _pos, "an integer >= 1"),
+        "batch_size": Spec("int", _pos, "an integer >= 1"),
+        "lr": Spec("float", _pos, "a positive learning rate"),
+        "weight_decay": Spec("float", _nonneg, "a number >= 0"),
+        "warmup_epochs": Spec("int", _nonneg, "an integer >= 0, < epochs"),
+        "checkpoint_every": Spec("int", _pos, "an integer >= 1 (epochs)"),
+        "seed": Spec("int", _nonneg, "an integer >= 0"),
+    },
+    "evaluation": {
+        "sensing_ratios": Spec("list_float", lambda v: len(v) >= 1 and all(0 < r <= 1 for r in v),
+                               "a non-empty list of ratios in (0, 1]"),
+        "mask_seeds": Spec("list_int", lambda v: len(v) >= 1 and all(s >= 0 for s in v),
+                           "a non-empty list of integers >= 0"),
+        "batch_size": Spec("int", _pos, "an integer >= 1"),
+    },
+}
+
+
+def _type_ok(kind: str, v: Any) -> bool:
+    is_int = isinstance(v, int) and not isinstance(v, bool)
+    is_num = (is_int or isinstance(v, float)) and not isinstance(v, bool)
+    if kind == "int":
+        return is_int
+    if kind == "float":
+        return is_num and math.isfinite(v)
+    if kind == "bool":
+        return isinstance(v, bool)
+    if kind == "str":
+        return isinstance(v, str)
+    if kind in ("range_int", "list_int"):
+        ok = isinstance(v, list) and all(isinstance(x, int) and not isinstance(x, bool) for x in v)
+        return ok and (len(v) == 2 if kind == "range_int" else True)
+    if kind in ("range_float", "list_float"):
+        ok = isinstance(v, list) and all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+        return ok and (len(v) == 2 if kind == "range_float" else True)
+    raise AssertionError(kind)
+
+
+_KIND_WORDS = {"int": "an integer", "float": "a number", "bool": "true or false", "str": "a string",
+               "range_int": "a list of two integers", "range_float": "a list of two numbers",
+               "list_int": "a list of integers", "list_float": "a list of numbers"}
+
+
+def _fail(key: str, value: Any, allowed: str) -> None:
+    raise ParamError(f"parameter '{key}' = {value!r} is not allowed: expected {allowed}")
+
+
+def validate(params: dict) -> dict:
+    """Check every key against SCHEMA and the cross-key rules; return `params` unchanged."""
+    if not isinstance(params, dict):
+        raise ParamError(f"parameters must be a mapping, got {type(params).__name__}")
+    for section, value in params.items():
+        if section == "profile":
+            if value not in PROFILES:
+                _fail("profile", value, f"one of {list(PROFILES)}")
+            continue
+        if section not in SCHEMA:
+            _fail(section, value, f"a known section: {sorted(SCHEMA) + ['profile']}")
+        if not isinstance(value, dict):
+            _fail(section, value, "a mapping of parameters")
+        for key, v in value.items():
+            full = f"{section}.{key}"
+            if key not in SCHEMA[section]:
+                _fail(full, v, f"a known key of '{section}': {sorted(SCHEMA[section])}")
+            spec = SCHEMA[section][key]
+            if not _type_ok(spec.kind, v):
+                _fail(full, v, f"{_KIND_WORDS[spec.kind]}, {spec.allowed}")
+            if not spec.check(v):
+                _fail(full, v, spec.allowed)
+    for section, keys in SCHEMA.items():
+        for key in keys:
+            if key not in params.get(section, {}):
+                raise ParamError(f"parameter '{section}.{key}' is missing")
+    _check_cross(params)
+    return params
+
+
+def _check_cross(p: dict) -> None:
+    g, rm = p["grid"], p["recmae"]
+    n_cells = p["grid"]["area_m"] / p["grid"]["cell_m"]
+    if abs(n_cells - round(n_cells)) > 1e-9:
+        _fail("grid.cell_m", g["cell_m"], f"a cell size that divides grid.area_m = {g['area_m']}")
+    if p["mobility"]["road_width_m"] >= g["area_m"]:
+        _fail("mobility.road_width_m", p["mobility"]["road_width_m"], f"a width < grid.area_m = {g['area_m']}")
+    h = w = int(round(n_cells))
+    t = p["dataset"]["frames_per_slot"]
+    pt, ph, pw = rm["patch_size"]
+    for name, size, patch in (("frames_per_slot T", t, pt), ("grid height H", h, ph), ("grid width W", w, pw)):
+        if size % patch:
+            _fail("recmae.patch_size", rm["patch_size"], f"patch sizes dividing the {name} = {size}")
+    if rm["embed_dim"] % rm["heads"] or rm["embed_dim"] % 2:
+        _fail("recmae.embed_dim", rm["embed_dim"], f"an even width divisible by recmae.heads = {rm['heads']}")
+    if rm["warmup_epochs"] >= rm["epochs"]:
+        _fail("recmae.warmup_epochs", rm["warmup_epochs"], f"fewer than recmae.epochs = {rm['epochs']}")
+
+
+def deep_merge(base: dict, override: dict, where: str = "") -> dict:
+    """Return `base` updated recursively by `override`; an override key absent from base is an error."""
+    out = copy.deepcopy(base)
+    for k, v in override.items():
+        key = f"{where}{k}"
+        if k not in out:
+            _fail(key, v, "a key that exists in the paper base profile")
+        if isinstance(v, dict) and isinstance(out[k], dict):
+            out[k] = deep_merge(out[k], v, key + ".")
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def resolve_profile(profile: str, profiles_path: str | Path | None = None) -> dict:
+    """The full, validated parameters of `profile` (smoke, cpu or paper) from profiles.yaml."""
+    if profile not in PROFILES:
+        _fail("profile", profile, f"one of {list(PROFILES)}")
+    path = Path(profiles_path) if profiles_path else project_root() / "profiles.yaml"
+    spec = yaml.safe_load(path.read_text())
+    params = deep_merge(spec["paper"], spec.get(profile) or {}) if profile != "paper" else copy.deepcopy(spec["paper"])
+    params = {"profile": profile, **params}
+    return validate(params)
+
+
+def load(path: str | Path | None = None, profile: str | None = None) -> dict:
+    """Validated parameters: those of `profile` if given, else the contents of params.yaml."""
+    if profile:
+        profiles = Path(path).parent / "profiles.yaml" if path else None
+        return resolve_profile(profile, profiles)
+    path = Path(path) if path else project_root() / "params.yaml"
+    return validate(yaml.safe_load(path.read_text()))
+
+
+def grid_shape(params: dict) -> tuple[int, int]:
+    """(H, W) in cells."""
+    n = int(round(params["grid"]["area_m"] / params["grid"]["cell_m"]))
+    return n, n
+
+
+def dump(params: dict) -> str:
+    header = ("# Resolved parameters of the active profile; generated by `python -m laeutils.params use "
+              f"{params['profile']}` from profiles.yaml.\n# Edit profiles.yaml for lasting changes; "
+              "`dvc exp run -S section.key=value` for experiments.\n")
+    return header + yaml.dump(params, Dumper=_Dumper, sort_keys=False, width=100)
+
+
+class _Dumper(yaml.SafeDumper):
+    """Block style for sections, flow style for lists ([P_t, P_h, P_w])."""
+
+
+_Dumper.add_representer(list, lambda d, v: d.represent_sequence("tag:yaml.org,2002:seq", v, flow_style=True))
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(prog="python -m laeutils.params", description=__doc__.split("\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    use = sub.add_parser("use", help="write params.yaml for a profile")
+    use.add_argument("profile", choices=PROFILES)
+    use.add_argument("--out", default=None, help="target file (default: params.yaml at the project root)")
+    chk = sub.add_parser("check", help="validate params.yaml")
+    chk.add_argument("path", nargs="?", default=None)
+    args = ap.parse_args(argv)
+    if args.cmd == "use":
+        params = resolve_profile(args.profile)
+        out = Path(args.out) if args.out else project_root() / "params.yaml"
+        atomic_write_text(out, dump(params))
+        print(f"wrote {out} for profile '{args.profile}'")
+    else:
+        p = load(args.path)
+        print(f"ok: profile '{p['profile']}' parameters are valid")
+
+
+if __name__ == "__main__":
+    main()

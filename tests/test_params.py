@@ -1,0 +1,108 @@
+import copy
+
+import pytest
+import yaml
+
+from laeutils import params as P
+
+
+@pytest.mark.parametrize("profile", P.PROFILES)
+def test_profiles_resolve_and_validate(profile):
+    p = P.resolve_profile(profile)
+    assert p["profile"] == profile
+    assert P.grid_shape(p) == (64, 64)
+
+
+def test_paper_profile_is_table_I():
+    p = P.resolve_profile("paper")
+    assert p["channel"]["h_sensor_m"] == 50 and p["channel"]["frequency_hz"] == 1.8e9
+    assert (p["channel"]["n_los"], p["channel"]["n_nlos"]) == (2.2, 3.8)
+    assert (p["channel"]["a_los"], p["channel"]["b_los"]) == (9.61, 0.16)
+    assert p["channel"]["sigma_nlos_db"] == 6 and p["channel"]["d_corr_m"] == 50
+    assert p["mobility"]["n_ues"] == [3, 5] and p["mobility"]["speed_mps"] == [1.0, 1.5]
+    assert p["dataset"]["train_episodes"] * p["dataset"]["slots_per_episode"] == 1000
+    assert p["dataset"]["test_episodes"] * p["dataset"]["slots_per_episode"] == 200
+    rm = p["recmae"]
+    assert (rm["encoder_layers"], rm["decoder_layers"], rm["heads"]) == (12, 12, 12)
+    assert rm["patch_size"] == [2, 8, 8] and (rm["r_patch"], 1 - rm["train_sensing_ratio"]) == (0.75, 0.9)
+    assert rm["epochs"] == 2000
+
+
+def test_committed_params_yaml_is_valid():
+    p = P.load()
+    assert p["profile"] in P.PROFILES
+
+
+def test_use_writes_a_loadable_file(tmp_path):
+    out = tmp_path / "params.yaml"
+    P.main(["use", "smoke", "--out", str(out)])
+    assert P.load(out) == P.resolve_profile("smoke")
+
+
+def _bad(params, section, key, value):
+    p = copy.deepcopy(params)
+    p[section][key] = value
+    return p
+
+
+@pytest.mark.parametrize("section,key,value,words", [
+    ("dataset", "train_episodes", -3, "integer >= 1"),           # negative size
+    ("dataset", "train_episodes", 2.5, "an integer"),             # wrong type
+    ("dataset", "frames_per_slot", "16", "an integer"),           # wrong type
+    ("grid", "cell_m", 0.0, "positive"),                          # zero size
+    ("grid", "cell_m", 5.0, "divides grid.area_m"),               # H not an integer
+    ("recmae", "patch_size", [2, 8, 7], "dividing the grid"),     # W not divisible by the patch
+    ("recmae", "patch_size", [3, 8, 8], "frames_per_slot"),       # T not divisible by P_t
+    ("recmae", "train_sensing_ratio", 0.0, "(0, 1]"),             # ratio outside (0, 1]
+    ("recmae", "train_sensing_ratio", 1.5, "(0, 1]"),
+    ("recmae", "r_patch", 1.0, "[0, 1)"),
+    ("recmae", "embed_dim", 33, "divisible by recmae.heads"),
+    ("recmae", "warmup_epochs", 5, "fewer than recmae.epochs"),
+    ("mobility", "n_ues", [5, 3], "N_min <= N_max"),              # N_min > N_max
+    ("mobility", "n_ues", [0, 3], "1 <= N_min"),
+    ("mobility", "speed_mps", [1.5], "two numbers"),
+    ("mobility", "turn_prob", 1.2, "[0, 1]"),
+    ("evaluation", "sensing_ratios", [0.1, 0.0], "(0, 1]"),
+    ("channel", "sigma_nlos_db", float("nan"), "a number"),
+    ("run", "threads", True, "an integer"),
+])
+def test_bad_values_name_the_key(smoke_params, section, key, value, words):
+    with pytest.raises(P.ParamError) as e:
+        P.validate(_bad(smoke_params, section, key, value))
+    msg = str(e.value)
+    assert section in msg and words in msg
+    assert repr(value) in msg or key in msg
+
+
+def test_unknown_and_missing_keys(smoke_params):
+    p = copy.deepcopy(smoke_params)
+    p["dataset"]["train_episode"] = 3
+    with pytest.raises(P.ParamError, match="'dataset.train_episode' = 3.*known key"):
+        P.validate(p)
+    p = copy.deepcopy(smoke_params)
+    p["datset"] = {}
+    with pytest.raises(P.ParamError, match="'datset'.*known section"):
+        P.validate(p)
+    p = copy.deepcopy(smoke_params)
+    del p["channel"]["d_corr_m"]
+    with pytest.raises(P.ParamError, match="channel.d_corr_m' is missing"):
+        P.validate(p)
+    with pytest.raises(P.ParamError, match="profile"):
+        P.resolve_profile("gpu")
+
+
+def test_profile_override_of_unknown_key(tmp_path):
+    spec = yaml.safe_load(open(P.project_root() / "profiles.yaml"))
+    spec["smoke"]["dataset"]["n_episodes"] = 3
+    path = tmp_path / "profiles.yaml"
+    path.write_text(yaml.safe_dump(spec))
+    with pytest.raises(P.ParamError, match="dataset.n_episodes"):
+        P.resolve_profile("smoke", path)
+
+
+def test_every_key_is_documented():
+    doc = (P.project_root() / "docs" / "parameters.md").read_text()
+    for section, keys in P.SCHEMA.items():
+        assert f"## `{section}`" in doc
+        for key in keys:
+            assert f"`{key}`" in doc, f"{section}.{key} is missing from docs/parameters.md"
