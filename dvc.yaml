@@ -3,7 +3,7 @@
 # data to data/ (DVC-cached, git-ignored). `dvc repro` reruns exactly the stages whose
 # notebook, code, parameters or inputs changed; `dvc dag` draws the flow.
 vars:
-  - nb: papermill --no-progress-bar --log-level WARNING
+  - nb: mkdir -p results/notebooks && papermill --no-progress-bar --log-level WARNING
 
 stages:
   channel_model:

@@ -1,0 +1,47 @@
+"""Table II protocol: every reconstructor on the same test slots and the same random sensor masks.
+
+For each sensing ratio ρ and mask seed, slot i gets mask `evaluation_masks(n, shape, ρ, seed)[i]`
+(constant over its frames); metrics are computed over the whole test set, then summarised as
+mean ± std over the mask seeds. Times are wall-clock seconds for the whole test set.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from laeutils.masks import evaluation_masks
+from laeutils.reconstruct import Reconstructor, metrics
+
+METRICS = ("mse_db2", "mse_unobserved_db2", "rmse_db", "nmse")
+
+
+def evaluate(rec: Reconstructor, slots_dbm: np.ndarray, ratios, seeds, name: str | None = None) -> list[dict]:
+    """One row per (ρ, seed): the metrics, the total inference time (s) and time per frame (ms)."""
+    truth = np.asarray(slots_dbm, np.float32)
+    n, t, h, w = truth.shape
+    rows = []
+    for rho in ratios:
+        for seed in seeds:
+            mask = evaluation_masks(n, (h, w), rho, seed)
+            observed = np.where(mask[:, None], truth, np.nan).astype(np.float32)
+            t0 = time.perf_counter()
+            recon = rec.reconstruct(observed, mask)
+            elapsed = time.perf_counter() - t0
+            rows.append({"method": name or rec.name, "rho": rho, "seed": seed, **metrics(truth, recon, mask),
+                         "time_s": elapsed, "time_per_frame_ms": 1e3 * elapsed / (n * t)})
+    return rows
+
+
+def summarise(rows: list[dict]) -> list[dict]:
+    """Mean and std over seeds per (method, ρ)."""
+    out = []
+    keys = sorted({(r["method"], r["rho"]) for r in rows}, key=lambda k: (k[0], -k[1]))
+    for method, rho in keys:
+        sel = [r for r in rows if r["method"] == method and r["rho"] == rho]
+        row = {"method": method, "rho": rho, "n_seeds": len(sel)}
+        for k in (*METRICS, "time_s", "time_per_frame_ms"):
+            v = np.array([r[k] for r in sel])
+            row[k], row[f"{k}_std"] = float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else 0.0
+        out.append(row)
+    return out

@@ -1,0 +1,127 @@
+"""Training and inference glue for RecMAE: normalisation, the dual-mask loss, the reconstructor.
+
+Training (Algorithm 1, Procedure 1): a random pixel mask at the training sensing ratio, drawn
+afresh for every sample of every batch and constant over the slot's frames; a random patch mask
+of ratio r_patch; loss = MSE between reconstructed and true patches over all N tokens
+(Eq. loss_spatial), in normalised units. Reported alongside: the error on unsensed pixels (dB²).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from laeutils.reconstruct import Reconstructor
+from laeutils.recmae import RecMAE, patchify, unpatchify
+from laeutils.training import TrainConfig, fit, load_checkpoint
+
+
+@dataclass(frozen=True)
+class Normaliser:
+    """x_norm = (x_dBm − mean_dbm) / std_db, constants from the training set, stored with the checkpoint."""
+
+    mean_dbm: float
+    std_db: float
+
+    @classmethod
+    def fit(cls, maps_dbm: np.ndarray) -> "Normaliser":
+        m = np.asarray(maps_dbm, np.float64)
+        return cls(float(m.mean()), float(m.std()))
+
+
+def model_input(values_norm: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """[B, T, H, W] normalised values and bool mask ([B, H, W] or [B, T, H, W]) -> x [B, 2, T, H, W].
+
+    Unsensed pixels get the neutral value 0 (the training mean) and the mask is the second channel,
+    so an unsensed pixel is never mistaken for a reading of the mean power.
+    """
+    m = mask if mask.dim() == 4 else mask[:, None].expand_as(values_norm)
+    m = m.to(values_norm.dtype)
+    return torch.stack([values_norm * m, m], dim=1)
+
+
+def random_pixel_masks(batch: int, shape: tuple[int, int], ratio: float, generator: torch.Generator) -> torch.Tensor:
+    """[B, H, W] bool, exactly round(ratio·H·W) sensed cells per sample."""
+    cells = shape[0] * shape[1]
+    k = max(1, int(round(ratio * cells)))
+    idx = torch.rand(batch, cells, generator=generator).argsort(dim=1)[:, :k]
+    out = torch.zeros(batch, cells, dtype=torch.bool)
+    out.scatter_(1, idx, True)
+    return out.reshape(batch, *shape)
+
+
+def recmae_loss(model: RecMAE, slots_norm: torch.Tensor, idx: torch.Tensor, generator: torch.Generator,
+                sensing_ratio: float, r_patch: float, std_db: float):
+    """Eq. (loss_spatial) on the slots `idx`, with fresh pixel and patch masks."""
+    target = slots_norm[idx]
+    mask = random_pixel_masks(len(idx), target.shape[-2:], sensing_ratio, generator)
+    pred, _ = model(model_input(target, mask), r_patch, generator)
+    loss = ((pred - patchify(target, model.patch)) ** 2).mean()
+    with torch.no_grad():
+        err = (unpatchify(pred, model.patch, target.shape[1:]) - target) ** 2
+        unobs = err.masked_select(~mask[:, None].expand_as(err)).mean().item() * std_db**2
+    return loss, {"mse_unobserved_db2": unobs}
+
+
+def train_recmae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, progress: bool = True,
+                 stop_after_epochs: int | None = None):
+    """Train RecMAE on slots [S, T, H, W] dBm; resumes from `checkpoint`. -> (model, normaliser, history)."""
+    rm = params["recmae"]
+    cfg = TrainConfig.from_section(rm)
+    torch.manual_seed(cfg.seed)
+    model = RecMAE.from_params(params)
+    norm = Normaliser.fit(train_maps_dbm)
+    slots = torch.from_numpy((np.asarray(train_maps_dbm, np.float32) - norm.mean_dbm) / norm.std_db)
+    meta = {"model": model_config(params), "normaliser": {"mean_dbm": norm.mean_dbm, "std_db": norm.std_db},
+            "sensing_ratio": rm["train_sensing_ratio"], "r_patch": rm["r_patch"], "n_train": len(slots)}
+
+    def loss_fn(m, idx, gen):
+        return recmae_loss(m, slots, idx, gen, rm["train_sensing_ratio"], rm["r_patch"], norm.std_db)
+
+    history = fit(model, loss_fn, len(slots), cfg, checkpoint, meta, progress, stop_after_epochs)
+    return model.eval(), norm, history
+
+
+def model_config(params: dict) -> dict:
+    rm, n = params["recmae"], int(round(params["grid"]["area_m"] / params["grid"]["cell_m"]))
+    return {"frames": params["dataset"]["frames_per_slot"], "size": [n, n], "patch": list(rm["patch_size"]),
+            "dim": rm["embed_dim"], "encoder_layers": rm["encoder_layers"], "decoder_layers": rm["decoder_layers"],
+            "heads": rm["heads"], "mlp_ratio": rm["mlp_ratio"]}
+
+
+class RecMAEReconstructor(Reconstructor):
+    """RecMAE behind the shared API. r_patch: patch-mask ratio at inference (Algorithm 1 uses r_patch > 0);
+    the patch mask is drawn from a generator seeded by `seed` at every call, so results are reproducible.
+    keep_observed: put the sensed values back into the output (the reconstruction honours the readings)."""
+
+    name = "RecMAE"
+
+    def __init__(self, model: RecMAE, norm: Normaliser, r_patch: float = 0.0, batch_size: int = 16, seed: int = 0,
+                 keep_observed: bool = True):
+        self.model, self.norm, self.r_patch = model.eval(), norm, float(r_patch)
+        self.batch_size, self.seed, self.keep_observed = batch_size, seed, keep_observed
+
+    @classmethod
+    def from_checkpoint(cls, path: str | Path, **kw) -> "RecMAEReconstructor":
+        state = load_checkpoint(Path(path))
+        c = state["meta"]["model"]
+        model = RecMAE(c["frames"], tuple(c["size"]), tuple(c["patch"]), c["dim"], c["encoder_layers"],
+                       c["decoder_layers"], c["heads"], c["mlp_ratio"])
+        model.load_state_dict(state["model"])
+        return cls(model, Normaliser(**state["meta"]["normaliser"]), **kw)
+
+    def _reconstruct(self, observed: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        gen = torch.Generator().manual_seed(self.seed)
+        out = np.empty_like(observed)
+        with torch.inference_mode():
+            for s in range(0, len(observed), self.batch_size):
+                obs = torch.from_numpy((observed[s:s + self.batch_size] - self.norm.mean_dbm) / self.norm.std_db)
+                m = torch.from_numpy(np.ascontiguousarray(mask[s:s + self.batch_size]))
+                pred, _ = self.model(model_input(obs, m), self.r_patch, gen)
+                rec = unpatchify(pred, self.model.patch, obs.shape[1:]).numpy() * self.norm.std_db + self.norm.mean_dbm
+                out[s:s + self.batch_size] = rec
+        if self.keep_observed:
+            out = np.where(mask, observed, out)
+        return out

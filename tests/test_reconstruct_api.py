@@ -1,0 +1,93 @@
+"""The shared reconstruction API: validation of inputs, for every reconstructor in the project."""
+import numpy as np
+import pytest
+
+from laeutils.masks import evaluation_masks, expand_time, n_sensed, random_sensor_masks
+from laeutils.reconstruct import Reconstructor, metrics, validate_inputs
+
+
+class MeanOfSensed(Reconstructor):
+    """Reference reconstructor for the tests: every cell gets the mean sensed value of its frame."""
+
+    name = "mean"
+
+    def _reconstruct(self, observed, mask):
+        mean = (observed * mask).sum((2, 3)) / mask.sum((2, 3))
+        return np.broadcast_to(mean[..., None, None], observed.shape)
+
+
+def reconstructors():
+    from laeutils.recmae import RecMAE
+    from laeutils.recmae_fit import Normaliser, RecMAEReconstructor
+
+    model = RecMAE(4, (16, 16), (2, 4, 4), dim=16, encoder_layers=1, decoder_layers=1, heads=2)
+    return [MeanOfSensed(), RecMAEReconstructor(model, Normaliser(-70.0, 10.0))]
+
+
+GOOD_OBS = np.full((2, 4, 16, 16), -70.0, np.float32)
+GOOD_MASK = np.zeros((2, 16, 16), bool)
+GOOD_MASK[:, 3, 5] = GOOD_MASK[:, 10, 2] = True
+
+
+@pytest.mark.parametrize("rec", reconstructors(), ids=lambda r: r.name)
+def test_good_input_gives_finite_maps_of_the_same_shape(rec):
+    out = rec.reconstruct(GOOD_OBS, GOOD_MASK)
+    assert out.shape == GOOD_OBS.shape and out.dtype == np.float32 and np.isfinite(out).all()
+    out4 = rec.reconstruct(GOOD_OBS, expand_time(GOOD_MASK, 4).copy())
+    np.testing.assert_allclose(out, out4)
+
+
+@pytest.mark.parametrize("rec", reconstructors(), ids=lambda r: r.name)
+@pytest.mark.parametrize("obs,mask,words", [
+    (GOOD_OBS[0], GOOD_MASK, r"\[B, T, H, W\]"),                            # wrong rank
+    (GOOD_OBS, GOOD_MASK[:, :8], "mask must be"),                            # wrong mask shape
+    (GOOD_OBS, GOOD_MASK.astype(np.uint8), "bool"),                          # wrong mask dtype
+    (GOOD_OBS, np.zeros_like(GOOD_MASK), "empty"),                           # empty mask
+    (GOOD_OBS.astype(np.int32), GOOD_MASK, "float"),                         # not dBm floats
+])
+def test_bad_input_raises_value_error(rec, obs, mask, words):
+    with pytest.raises(ValueError, match=words):
+        rec.reconstruct(obs, mask)
+
+
+@pytest.mark.parametrize("rec", reconstructors(), ids=lambda r: r.name)
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_nan_or_inf_at_sensed_cells_is_rejected_but_allowed_elsewhere(rec, bad):
+    obs = GOOD_OBS.copy()
+    obs[0, 1, 3, 5] = bad
+    with pytest.raises(ValueError, match="NaN or inf"):
+        rec.reconstruct(obs, GOOD_MASK)
+    obs = GOOD_OBS.copy()
+    obs[0, 1, 0, 0] = bad  # an unsensed cell: never read
+    assert np.isfinite(rec.reconstruct(obs, GOOD_MASK)).all()
+
+
+def test_masks_have_exact_counts_and_are_shared():
+    m = random_sensor_masks(np.random.default_rng(0), 5, (64, 64), 0.03)
+    assert (m.sum((1, 2)) == 123).all()  # round(0.03 * 4096) = 122.88 -> 123
+    assert n_sensed(0.10, (64, 64)) == 410 and n_sensed(0.05, (64, 64)) == 205
+    np.testing.assert_array_equal(evaluation_masks(4, (64, 64), 0.05, 1), evaluation_masks(4, (64, 64), 0.05, 1))
+    assert not np.array_equal(evaluation_masks(4, (64, 64), 0.05, 1), evaluation_masks(4, (64, 64), 0.05, 2))
+    # the first masks do not depend on how many slots are evaluated
+    np.testing.assert_array_equal(evaluation_masks(4, (64, 64), 0.05, 1)[:2], evaluation_masks(2, (64, 64), 0.05, 1))
+    with pytest.raises(ValueError, match="sensing ratio"):
+        n_sensed(0.0, (64, 64))
+
+
+def test_metrics_by_hand():
+    truth = np.zeros((1, 1, 2, 2))
+    recon = np.array([[[[1.0, 0.0], [0.0, 3.0]]]])
+    mask = np.array([[[True, False], [False, False]]])
+    m = metrics(truth, recon, mask)
+    assert m["mse_db2"] == pytest.approx((1 + 9) / 4)
+    assert m["mse_unobserved_db2"] == pytest.approx(9 / 3)
+    assert m["rmse_db"] == pytest.approx(np.sqrt(2.5))
+    # truth 0 dBm = 1 mW; recon 1 dBm = 1.2589 mW, 3 dBm = 1.9953 mW
+    assert m["nmse"] == pytest.approx(((10**0.1 - 1) ** 2 + (10**0.3 - 1) ** 2) / 4, rel=1e-9)
+
+
+def test_validate_zeroes_unsensed_values():
+    obs = GOOD_OBS.copy()
+    obs[:, :, 0, 0] = np.nan
+    clean, m = validate_inputs(obs, GOOD_MASK)
+    assert m.shape == obs.shape and np.isfinite(clean).all() and (clean[~m] == 0).all()
