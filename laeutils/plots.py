@@ -53,3 +53,37 @@ def grid_of_maps(maps, titles, area_m: float, ncols: int, vmin=None, vmax=None, 
         ax.axis("off")
     fig.colorbar(im, ax=axes, shrink=0.8, label=label)
     return fig, axes
+
+
+def reconstruction_panel(truth, mask, recon, area_m: float, frames=(0, 5, 10, 15), title: str = ""):
+    """Rows: ground truth, sensed cells, reconstruction, |error|; columns: frames of one slot.
+
+    truth, recon: [T, H, W] dBm; mask: [H, W] bool.
+    """
+    frames = [f for f in frames if f < len(truth)]
+    fig, axes = plt.subplots(4, len(frames), figsize=(2.5 * len(frames) + 1.2, 9.6), squeeze=False,
+                             constrained_layout=True)
+    vmin, vmax = float(truth.min()), float(truth.max())
+    err = np.abs(recon - truth)
+    for j, t in enumerate(frames):
+        observed = np.where(mask, truth[t], np.nan)
+        im0 = power_map(axes[0, j], truth[t], area_m, vmin, vmax, f"truth, frame {t}", colorbar=False)
+        power_map(axes[1, j], observed, area_m, vmin, vmax, f"sensed ({mask.mean():.0%})", colorbar=False)
+        power_map(axes[2, j], recon[t], area_m, vmin, vmax, "reconstruction", colorbar=False)
+        im3 = power_map(axes[3, j], err[t], area_m, 0, float(err.max()), f"|error|, MSE {np.mean(err[t]**2):.2f} dB²",
+                        colorbar=False, cmap=ERR_CMAP)
+    fig.colorbar(im0, ax=axes[:3, :], shrink=0.6, label="dBm")
+    fig.colorbar(im3, ax=axes[3, :], shrink=0.9, label="dB")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def training_curve(history: list[dict], keys=("loss",), title: str = ""):
+    """Per-epoch curves from `training.fit`'s history (log scale)."""
+    fig, axes = plt.subplots(1, len(keys), figsize=(4.2 * len(keys), 3.2), squeeze=False, constrained_layout=True)
+    epochs = [h["epoch"] for h in history]
+    for ax, k in zip(axes.flat, keys):
+        ax.plot(epochs, [h[k] for h in history])
+        ax.set(xlabel="epoch", ylabel=k, yscale="log", title=title)
+    return fig

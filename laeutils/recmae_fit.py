@@ -66,7 +66,7 @@ def recmae_loss(model: RecMAE, slots_norm: torch.Tensor, idx: torch.Tensor, gene
 
 
 def train_recmae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, progress: bool = True,
-                 stop_after_epochs: int | None = None):
+                 stop_after_epochs: int | None = None, on_mismatch: str = "raise"):
     """Train RecMAE on slots [S, T, H, W] dBm; resumes from `checkpoint`. -> (model, normaliser, history)."""
     rm = params["recmae"]
     cfg = TrainConfig.from_section(rm)
@@ -80,7 +80,7 @@ def train_recmae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, pro
     def loss_fn(m, idx, gen):
         return recmae_loss(m, slots, idx, gen, rm["train_sensing_ratio"], rm["r_patch"], norm.std_db)
 
-    history = fit(model, loss_fn, len(slots), cfg, checkpoint, meta, progress, stop_after_epochs)
+    history = fit(model, loss_fn, len(slots), cfg, checkpoint, meta, progress, stop_after_epochs, on_mismatch)
     return model.eval(), norm, history
 
 
@@ -125,3 +125,39 @@ class RecMAEReconstructor(Reconstructor):
         if self.keep_observed:
             out = np.where(mask, observed, out)
         return out
+
+
+def time_train_steps(params: dict, variants: list[dict], steps: int = 2, n_train: int | None = None) -> list[dict]:
+    """Seconds per training step (batch_size slots, forward + backward + AdamW) for model-size variants.
+
+    Each variant overrides recmae keys (embed_dim, encoder_layers, ...); the estimate of one epoch
+    is steps-per-epoch × the measured step time. Random data: only the cost is measured.
+    """
+    import copy
+    import time
+
+    rows = []
+    n_train = n_train or params["dataset"]["train_episodes"] * params["dataset"]["slots_per_episode"]
+    for v in variants:
+        p = copy.deepcopy(params)
+        p["recmae"].update(v)
+        model = RecMAE.from_params(p)
+        opt = torch.optim.AdamW(model.parameters(), lr=1e-4)
+        bs, t = p["recmae"]["batch_size"], p["dataset"]["frames_per_slot"]
+        h = w = model.size[0]
+        slots = torch.randn(bs, t, h, w)
+        gen = torch.Generator().manual_seed(0)
+        times = []
+        for i in range(steps + 1):  # the first step warms up
+            t0 = time.perf_counter()
+            loss, _ = recmae_loss(model, slots, torch.arange(bs), gen, p["recmae"]["train_sensing_ratio"],
+                                  p["recmae"]["r_patch"], 1.0)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            times.append(time.perf_counter() - t0)
+        step_s = float(np.mean(times[1:]))
+        epoch_s = step_s * -(-n_train // bs)
+        rows.append({**v, "params_M": sum(q.numel() for q in model.parameters()) / 1e6, "step_s": step_s,
+                     "epoch_s": epoch_s, "epochs_in_20_min": int(1200 // epoch_s)})
+    return rows

@@ -59,12 +59,14 @@ LossFn = Callable[[torch.nn.Module, torch.Tensor, torch.Generator], tuple[torch.
 
 
 def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig, checkpoint: Path,
-        meta: dict | None = None, progress: bool = True, stop_after_epochs: int | None = None) -> list[dict]:
+        meta: dict | None = None, progress: bool = True, stop_after_epochs: int | None = None,
+        on_mismatch: str = "raise") -> list[dict]:
     """Train `model` in place; resume from `checkpoint` if it exists. Returns the per-epoch history.
 
     loss_fn(model, idx, generator) -> (loss, extra metrics) for the training samples `idx` [B].
     `meta` (plain values: model config, normalisation...) is stored in the checkpoint; a checkpoint
-    with another TrainConfig or meta is refused rather than silently continued.
+    with another TrainConfig or meta is never continued: on_mismatch="raise" stops with an error,
+    "restart" starts afresh (the pipeline's choice: a changed parameter means a new run).
     `stop_after_epochs` ends the call early (as an interruption would), after checkpointing.
     """
     checkpoint = Path(checkpoint)
@@ -73,11 +75,16 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
     steps_per_epoch = math.ceil(n_train / cfg.batch_size)
     total, warmup = cfg.epochs * steps_per_epoch, cfg.warmup_epochs * steps_per_epoch
     start, history = 0, []
-    if checkpoint.exists():
-        state = load_checkpoint(checkpoint)
-        if state["config"] != asdict(cfg) or state["meta"] != meta:
+    if on_mismatch not in ("raise", "restart"):
+        raise ValueError(f"on_mismatch={on_mismatch!r} must be 'raise' or 'restart'")
+    state = load_checkpoint(checkpoint) if checkpoint.exists() else None
+    if state is not None and (state["config"] != asdict(cfg) or state["meta"] != meta):
+        if on_mismatch == "raise":
             raise ValueError(f"{checkpoint} was written with another configuration: "
                              f"{state['config']} / {state['meta']}; delete it to start afresh")
+        print(f"{checkpoint} holds another configuration: training from scratch")
+        state = None
+    if state is not None:
         model.load_state_dict(state["model"])
         opt.load_state_dict(state["optimizer"])
         start, history = state["epoch"], state["history"]

@@ -149,3 +149,10 @@ def test_checkpoint_round_trip_gives_identical_outputs(tiny_params, tmp_path):
 def test_normaliser():
     n = Normaliser.fit(np.array([-80.0, -60.0]))
     assert (n.mean_dbm, n.std_db) == (-70.0, 10.0)
+
+
+def test_checkpoint_with_other_config_can_restart(tiny_params, tmp_path):
+    train_recmae(tiny_params, _maps(), tmp_path / "d.pt", progress=False, stop_after_epochs=1)
+    tiny_params["recmae"]["lr"] = 0.5
+    _, _, hist = train_recmae(tiny_params, _maps(), tmp_path / "d.pt", progress=False, on_mismatch="restart")
+    assert [h["epoch"] for h in hist] == [1, 2, 3, 4]

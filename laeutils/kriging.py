@@ -1,0 +1,146 @@
+"""Ordinary kriging with an exponential variogram fitted per slot, two ways that must agree.
+
+* `PyKrigeReconstructor`: the reference, pykrige `OrdinaryKriging` frame by frame (what the paper ran,
+  ~10⁴ s for its test set).
+* `KrigingReconstructor`: the same estimator, batched. Sensors do not move within a slot, so the
+  kriging system is factored once per slot and solved for every prediction cell and all T frames
+  at once: [n+1, n+1] \\ [n+1, H·W] → weights, then Z [T, n] @ weights.
+
+Variogram (pykrige's exponential form): γ(h) = psill·(1 − exp(−3h / range)) + nugget, fitted by
+weighted least squares to the empirical semivariogram of the slot's sensed values pooled over its
+frames. As in pykrige, the system uses −γ with a zero diagonal, and γ = 0 at a prediction cell that
+is a sensor, so kriging is exact at sensed cells.
+"""
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+from scipy.optimize import least_squares
+from scipy.spatial.distance import cdist
+
+from laeutils.reconstruct import Reconstructor
+
+
+def exponential_variogram(vparams, h):
+    """γ(h) with vparams = [psill, range, nugget] (pykrige's exponential model)."""
+    psill, rng, nugget = vparams
+    return psill * (1.0 - np.exp(-3.0 * np.asarray(h) / rng)) + nugget
+
+
+def empirical_semivariogram(xy: np.ndarray, z: np.ndarray, n_lags: int = 15, max_lag: float | None = None):
+    """Semivariance of values z [T, n] at points xy [n, 2], pooled over T: (lag centres, γ, pair counts)."""
+    i, j = np.triu_indices(len(xy), k=1)
+    d = np.hypot(*(xy[i] - xy[j]).T)
+    g = 0.5 * ((z[:, i] - z[:, j]) ** 2).mean(axis=0)
+    max_lag = max_lag or d.max() / 2
+    edges = np.linspace(0, max_lag, n_lags + 1)
+    which = np.digitize(d, edges) - 1
+    keep = (which >= 0) & (which < n_lags)
+    counts = np.bincount(which[keep], minlength=n_lags)
+    sums = np.bincount(which[keep], weights=g[keep], minlength=n_lags)
+    dsum = np.bincount(which[keep], weights=d[keep], minlength=n_lags)
+    ok = counts > 0
+    return dsum[ok] / counts[ok], sums[ok] / counts[ok], counts[ok]
+
+
+def fit_exponential_variogram(xy: np.ndarray, z: np.ndarray, max_range: float) -> np.ndarray:
+    """[psill, range, nugget] by least squares weighted by √(pair count), bounded to ≥ 0 and range ≤ max_range."""
+    lags, gamma, counts = empirical_semivariogram(xy, z)
+    var = float(z.var()) or 1e-6
+    w = np.sqrt(counts / counts.sum())
+
+    def resid(p):
+        return w * (exponential_variogram(p, lags) - gamma)
+
+    x0 = [var, min(max_range, lags.max()), 0.0]
+    lo, hi = [1e-9, 1e-3 * max_range, 0.0], [10 * var + 1e-6, max_range, 10 * var + 1e-6]
+    return least_squares(resid, np.clip(x0, lo, hi), bounds=(lo, hi)).x
+
+
+def cell_xy(shape: tuple[int, int], cell_m: float) -> np.ndarray:
+    """Centres of all H·W cells as [H·W, 2] (x = column, y = row) in m, row-major."""
+    h, w = shape
+    yy, xx = np.mgrid[0:h, 0:w]
+    return np.column_stack([(xx.ravel() + 0.5) * cell_m, (yy.ravel() + 0.5) * cell_m])
+
+
+def krige_slot(xy: np.ndarray, z: np.ndarray, xy_pred: np.ndarray, vparams, eps: float = 1e-10) -> np.ndarray:
+    """Ordinary kriging of z [T, n] at xy [n, 2] onto xy_pred [P, 2] for all T frames at once. -> [T, P]"""
+    n = len(xy)
+    a = np.zeros((n + 1, n + 1))
+    a[:n, :n] = -exponential_variogram(vparams, cdist(xy, xy))
+    np.fill_diagonal(a, 0.0)
+    a[n, :], a[:, n], a[n, n] = 1.0, 1.0, 0.0
+    bd = cdist(xy, xy_pred)
+    b = np.ones((n + 1, len(xy_pred)))
+    b[:n] = -exponential_variogram(vparams, bd)
+    b[:n][bd <= eps] = 0.0
+    weights = scipy.linalg.lu_solve(scipy.linalg.lu_factor(a), b)
+    return z @ weights[:n]
+
+
+class _PerSlot(Reconstructor):
+    """Shared loop: per slot (and per distinct mask within it), sensed coordinates and values."""
+
+    def __init__(self, cell_m: float = 4.0):
+        self.cell_m = cell_m
+
+    def _reconstruct(self, observed, mask):
+        b, t, h, w = observed.shape
+        grid = cell_xy((h, w), self.cell_m)
+        out = np.empty((b, t, h * w), np.float64)
+        for s in range(b):
+            m = mask[s].reshape(t, -1)
+            for frames in _frames_by_mask(m):
+                idx = np.flatnonzero(m[frames[0]])
+                z = observed[s].reshape(t, -1)[frames][:, idx].astype(np.float64)
+                out[s, frames] = self._solve(grid[idx], z, grid)
+        return out.reshape(b, t, h, w)
+
+    def _solve(self, xy, z, grid):
+        raise NotImplementedError
+
+
+def _frames_by_mask(m: np.ndarray) -> list[np.ndarray]:
+    """Group frame indices that share the same mask (all of them, for the paper's static-in-a-slot masks)."""
+    if (m == m[:1]).all():
+        return [np.arange(len(m))]
+    _, inverse = np.unique(m, axis=0, return_inverse=True)
+    return [np.flatnonzero(inverse.ravel() == k) for k in range(inverse.max() + 1)]
+
+
+class KrigingReconstructor(_PerSlot):
+    """Batched ordinary kriging; the variogram is fitted per slot, pooled over its frames."""
+
+    name = "Kriging"
+
+    def __init__(self, cell_m: float = 4.0, max_range_m: float = 512.0):
+        super().__init__(cell_m)
+        self.max_range_m = max_range_m
+
+    def _solve(self, xy, z, grid):
+        if len(xy) < 3:  # too few sensors to fit a variogram: the mean of the readings
+            return np.broadcast_to(z.mean(axis=1, keepdims=True), (len(z), len(grid)))
+        vp = fit_exponential_variogram(xy, z, self.max_range_m)
+        return krige_slot(xy, z, grid, vp)
+
+
+class PyKrigeReconstructor(KrigingReconstructor):
+    """Reference: pykrige OrdinaryKriging per frame, with the same fitted variogram parameters."""
+
+    name = "Kriging (pykrige)"
+
+    def _solve(self, xy, z, grid):
+        from pykrige.ok import OrdinaryKriging
+
+        if len(xy) < 3:
+            return super()._solve(xy, z, grid)
+        vp = fit_exponential_variogram(xy, z, self.max_range_m)
+        gx, gy = np.unique(grid[:, 0]), np.unique(grid[:, 1])
+        out = np.empty((len(z), len(grid)))
+        for t, zt in enumerate(z):
+            ok = OrdinaryKriging(xy[:, 0], xy[:, 1], zt, variogram_model="exponential",
+                                 variogram_parameters=[float(v) for v in vp], exact_values=True)
+            zg, _ = ok.execute("grid", gx, gy, backend="vectorized")
+            out[t] = np.asarray(zg).ravel()  # pykrige's grid is [y, x], row-major like ours
+        return out
