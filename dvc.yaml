@@ -59,3 +59,42 @@ stages:
       - results/figures/02_dbm_histogram.pdf: {cache: false}
     metrics:
       - results/metrics/dataset.json: {cache: false}
+
+  recmae:
+    cmd: ${nb} notebooks/03_recmae_training.ipynb results/notebooks/03_recmae_training.ipynb
+    deps:
+      - notebooks/03_recmae_training.ipynb
+      - data/dataset
+      - laeutils/recmae.py
+      - laeutils/recmae_fit.py
+      - laeutils/training.py
+      - laeutils/masks.py
+      - laeutils/reconstruct.py
+      - laeutils/evaluation.py
+      - laeutils/plots.py
+    params:
+      - run
+      - grid
+      - dataset.frames_per_slot
+      - recmae
+      - evaluation
+    outs:
+      - data/recmae:
+          persist: true        # keep the checkpoint between runs, so an interrupted training resumes
+      - results/notebooks/03_recmae_training.ipynb: {cache: false}
+      - results/tables/03_recmae_size_timing.csv: {cache: false}
+      - results/tables/03_recmae_size_timing.md: {cache: false}
+      - results/tables/03_recmae_training_curve.csv: {cache: false}
+      - results/tables/03_recmae_training_curve.md: {cache: false}
+      - results/tables/03_recmae_inference_patch_mask.csv: {cache: false}
+      - results/tables/03_recmae_inference_patch_mask.md: {cache: false}
+      - results/tables/03_recmae_eval.csv: {cache: false}
+      - results/tables/03_recmae_eval.md: {cache: false}
+      - results/tables/03_recmae_eval_per_seed.csv: {cache: false}
+      - results/tables/03_recmae_eval_per_seed.md: {cache: false}
+      - results/figures/03_recmae_training_curve.png: {cache: false}
+      - results/figures/03_recmae_training_curve.pdf: {cache: false}
+      - results/figures/03_recmae_example.png: {cache: false}
+      - results/figures/03_recmae_example.pdf: {cache: false}
+    metrics:
+      - results/metrics/recmae.json: {cache: false}

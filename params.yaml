@@ -31,7 +31,7 @@ dataset:
   frames_per_slot: 16
 recmae:
   patch_size: [2, 8, 8]
-  embed_dim: 128
+  embed_dim: 64
   encoder_layers: 4
   decoder_layers: 2
   heads: 4
@@ -39,12 +39,22 @@ recmae:
   r_patch: 0.75
   r_patch_inference: 0.75
   train_sensing_ratio: 0.1
-  epochs: 60
-  batch_size: 16
+  epochs: 25
+  batch_size: 4
   lr: 0.001
   weight_decay: 0.05
-  warmup_epochs: 5
-  checkpoint_every: 10
+  warmup_epochs: 2
+  checkpoint_every: 5
+  seed: 0
+ae:
+  width: 32
+  latent: 128
+  epochs: 2000
+  batch_size: 32
+  lr: 0.001
+  weight_decay: 0.0001
+  warmup_epochs: 10
+  checkpoint_every: 50
   seed: 0
 evaluation:
   sensing_ratios: [0.1, 0.05, 0.03]

@@ -49,22 +49,32 @@ paper:
     warmup_epochs: 40
     checkpoint_every: 50
     seed: 0
+  ae:                          # deep completion autoencoder baseline (Teganya & Romero 2021)
+    width: 32                  # channels of the first level (x2, x4 deeper); not stated in the paper
+    latent: 128                # bottleneck channels at 8 x 8 cells
+    epochs: 2000               # as RecMAE
+    batch_size: 32
+    lr: 1.0e-3
+    weight_decay: 1.0e-4
+    warmup_epochs: 10
+    checkpoint_every: 50
+    seed: 0
   evaluation:
     sensing_ratios: [0.10, 0.05, 0.03]   # ρ of Table II
     mask_seeds: [0, 1, 2]      # every method sees the same random sensor positions per seed
     batch_size: 16
 
 cpu:
-  recmae:
-    embed_dim: 128
+  recmae:                      # sized by measurement (notebook 03, results/tables/03_recmae_size_timing.md)
+    embed_dim: 64
     encoder_layers: 4
     decoder_layers: 2
     heads: 4
-    epochs: 60
-    batch_size: 16
+    epochs: 25                 # ~25 epochs fit the 20-minute training budget on 2 cores
+    batch_size: 4              # small batches: more optimiser steps for the same compute
     lr: 1.0e-3
-    warmup_epochs: 5
-    checkpoint_every: 10
+    warmup_epochs: 2
+    checkpoint_every: 5
 
 smoke:
   dataset:

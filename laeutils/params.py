@@ -112,6 +112,17 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "checkpoint_every": Spec("int", _pos, "an integer >= 1 (epochs)"),
         "seed": Spec("int", _nonneg, "an integer >= 0"),
     },
+    "ae": {
+        "width": Spec("int", _pos, "an integer >= 1 (channels of the first level)"),
+        "latent": Spec("int", _pos, "an integer >= 1 (bottleneck channels)"),
+        "epochs": Spec("int", _pos, "an integer >= 1"),
+        "batch_size": Spec("int", _pos, "an integer >= 1"),
+        "lr": Spec("float", _pos, "a positive learning rate"),
+        "weight_decay": Spec("float", _nonneg, "a number >= 0"),
+        "warmup_epochs": Spec("int", _nonneg, "an integer >= 0, < epochs"),
+        "checkpoint_every": Spec("int", _pos, "an integer >= 1 (epochs)"),
+        "seed": Spec("int", _nonneg, "an integer >= 0"),
+    },
     "evaluation": {
         "sensing_ratios": Spec("list_float", lambda v: len(v) >= 1 and all(0 < r <= 1 for r in v),
                                "a non-empty list of ratios in (0, 1]"),
@@ -196,8 +207,11 @@ def _check_cross(p: dict) -> None:
             _fail("recmae.patch_size", rm["patch_size"], f"patch sizes dividing the {name} = {size}")
     if rm["embed_dim"] % rm["heads"] or rm["embed_dim"] % 2:
         _fail("recmae.embed_dim", rm["embed_dim"], f"an even width divisible by recmae.heads = {rm['heads']}")
-    if rm["warmup_epochs"] >= rm["epochs"]:
-        _fail("recmae.warmup_epochs", rm["warmup_epochs"], f"fewer than recmae.epochs = {rm['epochs']}")
+    for sec in ("recmae", "ae"):
+        if p[sec]["warmup_epochs"] >= p[sec]["epochs"]:
+            _fail(f"{sec}.warmup_epochs", p[sec]["warmup_epochs"], f"fewer than {sec}.epochs = {p[sec]['epochs']}")
+    if h % 8 or w % 8:
+        _fail("grid.cell_m", g["cell_m"], f"a grid of H = W divisible by 8 (the AE pools three times), got {h}")
 
 
 def deep_merge(base: dict, override: dict, where: str = "") -> dict:
