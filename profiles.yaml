@@ -59,10 +59,33 @@ paper:
     warmup_epochs: 10
     checkpoint_every: 50
     seed: 0
+  planning_rec:                # RecMAE fine-tuned on planning-like masks for the reward (not in the paper)
+    epochs: 200
+    batch_size: 32
+    lr: 1.0e-4
+    weight_decay: 0.05
+    warmup_epochs: 5
+    checkpoint_every: 20
+    seed: 1
+    spacings: [4, 8, 16, null] # static spacings drawn per training mask (null = no static sensors)
+    n_uavs: [1, 4]             # UAVs drawn per training mask, at random cells
+  planning:                    # Section V-B
+    n_uavs: 4                  # M_d
+    static_spacing: 16         # cells between static sensors (null = none)
+    init_positions: null       # null: the 2 x 2 formation around the centre, 4 cells apart
+    max_move: 2                # cells per axis per slot
+    uav_footprint: 3           # a UAV senses 3 x 3 cells
+    static_footprint: 1        # a static sensor senses its own cell
+    history: 4                 # K past slots in the observations (not stated in the paper)
+    reward_offset: 30.0        # reward = 30 - E_t
+    reconstructor: recmae      # the reward's reconstructor: recmae (fine-tuned), tps or kriging
+    repeats: 5                 # repeats for the cumulative MSE
+    seed: 0
   evaluation:
     sensing_ratios: [0.10, 0.05, 0.03]   # ρ of Table II
     mask_seeds: [0, 1, 2]      # every method sees the same random sensor positions per seed
     batch_size: 16
+    pykrige_slots: 8           # slots on which pykrige (frame by frame) checks and times batched kriging
 
 cpu:
   recmae:                      # sized by measurement (notebook 03, results/tables/03_recmae_size_timing.md)
@@ -75,11 +98,36 @@ cpu:
     lr: 1.0e-3
     warmup_epochs: 2
     checkpoint_every: 5
+  ae:
+    epochs: 15                 # ~12 minutes on 2 cores
+    batch_size: 8
+    warmup_epochs: 1
+    checkpoint_every: 3
+  planning_rec:
+    epochs: 5                  # fine-tuning from the Table II checkpoint, ~3 minutes
+    batch_size: 4
+    lr: 5.0e-4
+    warmup_epochs: 1
+    checkpoint_every: 1
 
 smoke:
   dataset:
     train_episodes: 4
     test_episodes: 2
+  ae:
+    width: 8
+    latent: 16
+    epochs: 2
+    batch_size: 8
+    warmup_epochs: 1
+    checkpoint_every: 1
+  planning_rec:
+    epochs: 1
+    batch_size: 8
+    warmup_epochs: 0
+    checkpoint_every: 1
+  planning:
+    repeats: 2
   recmae:
     embed_dim: 32
     encoder_layers: 1
@@ -94,3 +142,4 @@ smoke:
   evaluation:
     mask_seeds: [0]
     batch_size: 8
+    pykrige_slots: 1

@@ -112,6 +112,12 @@ class Split:
         """All samples (slots) as [E·n_T, T_i, H, W] dBm."""
         return self.maps.reshape(-1, *self.maps.shape[2:])
 
+    @property
+    def slot_ue_xy(self) -> np.ndarray:
+        """UE positions per slot, [E·n_T, T_i, N_max, 2] m (NaN = no such UE), aligned with `slots`."""
+        e, s, t = self.maps.shape[:3]
+        return self.ue_xy.reshape(e * s, t, *self.ue_xy.shape[2:])
+
 
 def load_split(data_dir: str | Path, split: str, verify: bool = False, mmap: bool = True) -> Split:
     """Load a split written by `write_split`; check shapes (and sha256 if verify) against the sidecar."""

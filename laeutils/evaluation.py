@@ -19,18 +19,24 @@ METRICS = ("mse_db2", "mse_unobserved_db2", "rmse_db", "nmse")
 def evaluate(rec: Reconstructor, slots_dbm: np.ndarray, ratios, seeds, name: str | None = None) -> list[dict]:
     """One row per (ρ, seed): the metrics, the total inference time (s) and time per frame (ms)."""
     truth = np.asarray(slots_dbm, np.float32)
-    n, t, h, w = truth.shape
+    n, _, h, w = truth.shape
     rows = []
     for rho in ratios:
         for seed in seeds:
-            mask = evaluation_masks(n, (h, w), rho, seed)
-            observed = np.where(mask[:, None], truth, np.nan).astype(np.float32)
-            t0 = time.perf_counter()
-            recon = rec.reconstruct(observed, mask)
-            elapsed = time.perf_counter() - t0
-            rows.append({"method": name or rec.name, "rho": rho, "seed": seed, **metrics(truth, recon, mask),
-                         "time_s": elapsed, "time_per_frame_ms": 1e3 * elapsed / (n * t)})
+            row = evaluate_on_masks(rec, truth, evaluation_masks(n, (h, w), rho, seed), name)
+            rows.append({"method": row.pop("method"), "rho": rho, "seed": seed, **row})
     return rows
+
+
+def evaluate_on_masks(rec: Reconstructor, slots_dbm: np.ndarray, masks: np.ndarray, name: str | None = None) -> dict:
+    """Metrics and timing of `rec` on slots [n, T, H, W] with the given masks [n, H, W]."""
+    truth = np.asarray(slots_dbm, np.float32)
+    observed = np.where(masks[:, None], truth, np.nan).astype(np.float32)
+    t0 = time.perf_counter()
+    recon = rec.reconstruct(observed, masks)
+    elapsed = time.perf_counter() - t0
+    return {"method": name or rec.name, **metrics(truth, recon, masks), "sensed_fraction": float(masks.mean()),
+            "time_s": elapsed, "time_per_frame_ms": 1e3 * elapsed / truth.shape[0] / truth.shape[1]}
 
 
 def summarise(rows: list[dict]) -> list[dict]:

@@ -3,8 +3,9 @@
 * `PyKrigeReconstructor`: the reference, pykrige `OrdinaryKriging` frame by frame (what the paper ran,
   ~10⁴ s for its test set).
 * `KrigingReconstructor`: the same estimator, batched. Sensors do not move within a slot, so the
-  kriging system is factored once per slot and solved for every prediction cell and all T frames
-  at once: [n+1, n+1] \\ [n+1, H·W] → weights, then Z [T, n] @ weights.
+  kriging system is factored once per slot and solved for all T frames at once. The prediction
+  Z W with weights W = A⁻¹ B is computed in its dual form ((A⁻¹ [Z, 0]ᵀ)ᵀ B, A symmetric): T
+  right-hand sides instead of H·W, then one [T, n+1] @ [n+1, H·W] product.
 
 Variogram (pykrige's exponential form): γ(h) = psill·(1 − exp(−3h / range)) + nugget, fitted by
 weighted least squares to the empirical semivariogram of the slot's sensed values pooled over its
@@ -75,8 +76,9 @@ def krige_slot(xy: np.ndarray, z: np.ndarray, xy_pred: np.ndarray, vparams, eps:
     b = np.ones((n + 1, len(xy_pred)))
     b[:n] = -exponential_variogram(vparams, bd)
     b[:n][bd <= eps] = 0.0
-    weights = scipy.linalg.lu_solve(scipy.linalg.lu_factor(a), b)
-    return z @ weights[:n]
+    rhs = np.vstack([z.T, np.zeros((1, len(z)))])  # [n+1, T]: the data, 0 for the Lagrange row
+    dual = scipy.linalg.solve(a, rhs, assume_a="sym")  # A is symmetric (indefinite)
+    return dual.T @ b
 
 
 class _PerSlot(Reconstructor):
@@ -144,3 +146,22 @@ class PyKrigeReconstructor(KrigingReconstructor):
             zg, _ = ok.execute("grid", gx, gy, backend="vectorized")
             out[t] = np.asarray(zg).ravel()  # pykrige's grid is [y, x], row-major like ours
         return out
+
+
+class GenieKriging(KrigingReconstructor):
+    """Accuracy floor, not a competitor: knows the true UE positions of each slot and the path-loss
+    model, so it computes the mean map exactly and kriges only the residual (the shadowing seen
+    through the LOS/NLOS mixture). Bound to the slots whose UE positions it is given, in order."""
+
+    name = "Genie (UE positions + model)"
+
+    def __init__(self, channel, slot_ue_xy: np.ndarray, cell_m: float = 4.0, max_range_m: float = 512.0):
+        super().__init__(cell_m, max_range_m)
+        self.channel, self.slot_ue_xy = channel, np.asarray(slot_ue_xy)
+
+    def _reconstruct(self, observed, mask):
+        if len(observed) != len(self.slot_ue_xy):
+            raise ValueError(f"GenieKriging is bound to {len(self.slot_ue_xy)} slots, got {len(observed)}")
+        mean = self.channel.power_map_dbm(self.slot_ue_xy).astype(np.float64)  # [B, T, H, W]
+        resid = super()._reconstruct(np.where(mask, observed - mean, 0.0), mask)
+        return mean + resid

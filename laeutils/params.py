@@ -123,12 +123,38 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "checkpoint_every": Spec("int", _pos, "an integer >= 1 (epochs)"),
         "seed": Spec("int", _nonneg, "an integer >= 0"),
     },
+    "planning_rec": {
+        "epochs": Spec("int", _pos, "an integer >= 1"),
+        "batch_size": Spec("int", _pos, "an integer >= 1"),
+        "lr": Spec("float", _pos, "a positive learning rate"),
+        "weight_decay": Spec("float", _nonneg, "a number >= 0"),
+        "warmup_epochs": Spec("int", _nonneg, "an integer >= 0, < epochs"),
+        "checkpoint_every": Spec("int", _pos, "an integer >= 1 (epochs)"),
+        "seed": Spec("int", _nonneg, "an integer >= 0"),
+        "spacings": Spec("list_opt_int", lambda v: len(v) >= 1 and all(x is None or x >= 1 for x in v),
+                         "a non-empty list of static spacings in cells (integers >= 1, or null for none)"),
+        "n_uavs": Spec("range_int", _range(lambda a, b: a >= 0), "[min, max] UAVs with 0 <= min <= max"),
+    },
+    "planning": {
+        "n_uavs": Spec("int", _pos, "an integer >= 1 (M_d)"),
+        "static_spacing": Spec("opt_int", lambda v: v is None or v >= 1, "an integer >= 1 (cells), or null for none"),
+        "init_positions": Spec("opt_pairs", allowed="null (a formation at the centre) or a list of n_uavs [row, col] cells"),
+        "max_move": Spec("int", _pos, "an integer >= 1 (cells per axis per slot)"),
+        "uav_footprint": Spec("int", lambda v: v >= 1 and v % 2 == 1, "an odd integer >= 1 (cells)"),
+        "static_footprint": Spec("int", lambda v: v >= 1 and v % 2 == 1, "an odd integer >= 1 (cells)"),
+        "history": Spec("int", _pos, "an integer >= 1 (slots K in the observations)"),
+        "reward_offset": Spec("float", allowed="a number (reward = offset - MSE)"),
+        "reconstructor": Spec("str", lambda v: v in ("recmae", "tps", "kriging"), "one of 'recmae', 'tps', 'kriging'"),
+        "repeats": Spec("int", _pos, "an integer >= 1"),
+        "seed": Spec("int", _nonneg, "an integer >= 0"),
+    },
     "evaluation": {
         "sensing_ratios": Spec("list_float", lambda v: len(v) >= 1 and all(0 < r <= 1 for r in v),
                                "a non-empty list of ratios in (0, 1]"),
         "mask_seeds": Spec("list_int", lambda v: len(v) >= 1 and all(s >= 0 for s in v),
                            "a non-empty list of integers >= 0"),
         "batch_size": Spec("int", _pos, "an integer >= 1"),
+        "pykrige_slots": Spec("int", _pos, "an integer >= 1 (test slots for the pykrige check)"),
     },
 }
 
@@ -144,6 +170,13 @@ def _type_ok(kind: str, v: Any) -> bool:
         return isinstance(v, bool)
     if kind == "str":
         return isinstance(v, str)
+    if kind == "opt_int":
+        return v is None or (isinstance(v, int) and not isinstance(v, bool))
+    if kind == "list_opt_int":
+        return isinstance(v, list) and all(x is None or (isinstance(x, int) and not isinstance(x, bool)) for x in v)
+    if kind == "opt_pairs":
+        return v is None or (isinstance(v, list) and all(
+            isinstance(q, list) and len(q) == 2 and all(isinstance(x, int) and not isinstance(x, bool) for x in q) for q in v))
     if kind in ("range_int", "list_int"):
         ok = isinstance(v, list) and all(isinstance(x, int) and not isinstance(x, bool) for x in v)
         return ok and (len(v) == 2 if kind == "range_int" else True)
@@ -155,7 +188,8 @@ def _type_ok(kind: str, v: Any) -> bool:
 
 _KIND_WORDS = {"int": "an integer", "float": "a number", "bool": "true or false", "str": "a string",
                "range_int": "a list of two integers", "range_float": "a list of two numbers",
-               "list_int": "a list of integers", "list_float": "a list of numbers"}
+               "list_int": "a list of integers", "list_float": "a list of numbers", "opt_int": "an integer or null",
+               "list_opt_int": "a list of integers or nulls", "opt_pairs": "null or a list of [row, col] pairs"}
 
 
 def _fail(key: str, value: Any, allowed: str) -> None:
@@ -207,7 +241,14 @@ def _check_cross(p: dict) -> None:
             _fail("recmae.patch_size", rm["patch_size"], f"patch sizes dividing the {name} = {size}")
     if rm["embed_dim"] % rm["heads"] or rm["embed_dim"] % 2:
         _fail("recmae.embed_dim", rm["embed_dim"], f"an even width divisible by recmae.heads = {rm['heads']}")
-    for sec in ("recmae", "ae"):
+    pl = p["planning"]
+    if pl["init_positions"] is not None:
+        pos = pl["init_positions"]
+        if len(pos) != pl["n_uavs"] or any(not (0 <= r < h and 0 <= c < w) for r, c in pos):
+            _fail("planning.init_positions", pos, f"{pl['n_uavs']} [row, col] cells inside the {h} x {w} grid")
+    elif pl["n_uavs"] > 16:
+        _fail("planning.n_uavs", pl["n_uavs"], "at most 16 with the default formation (set planning.init_positions)")
+    for sec in ("recmae", "ae", "planning_rec"):
         if p[sec]["warmup_epochs"] >= p[sec]["epochs"]:
             _fail(f"{sec}.warmup_epochs", p[sec]["warmup_epochs"], f"fewer than {sec}.epochs = {p[sec]['epochs']}")
     if h % 8 or w % 8:

@@ -87,3 +87,38 @@ def training_curve(history: list[dict], keys=("loss",), title: str = ""):
         ax.plot(epochs, [h[k] for h in history])
         ax.set(xlabel="epoch", ylabel=k, yscale="log", title=title)
     return fig
+
+
+def slots_comparison(truth, recons: dict, mask, area_m: float, title: str = ""):
+    """Fig. ex1: columns = slots; rows = truth, then per method its map and |error|.
+
+    truth: [S, H, W] dBm (one frame per slot); recons: name -> [S, H, W]; mask: [S, H, W] bool.
+    """
+    s = len(truth)
+    nrows = 1 + 2 * len(recons)
+    fig, axes = plt.subplots(nrows, s, figsize=(1.7 * s + 1.2, 1.75 * nrows), squeeze=False, constrained_layout=True)
+    vmin, vmax = float(truth.min()), float(truth.max())
+    emax = max(float(np.abs(r - truth).max()) for r in recons.values())
+    for j in range(s):
+        im = axes[0, j].imshow(truth[j], origin="lower", vmin=vmin, vmax=vmax, cmap=DBM_CMAP)
+        yy, xx = np.nonzero(mask[j])
+        axes[0, j].scatter(xx, yy, s=1, c="w", marker=".")
+        axes[0, j].set_title(f"slot {j + 1}", fontsize=8)
+        for i, (name, rec) in enumerate(recons.items()):
+            axes[1 + 2 * i, j].imshow(rec[j], origin="lower", vmin=vmin, vmax=vmax, cmap=DBM_CMAP)
+            err = np.abs(rec[j] - truth[j])
+            ime = axes[2 + 2 * i, j].imshow(err, origin="lower", vmin=0, vmax=emax, cmap=ERR_CMAP)
+            axes[2 + 2 * i, j].set_title(f"{np.mean(err**2):.2f} dB²", fontsize=7)
+    labels = ["truth + sensors"] + [x for n in recons for x in (n, f"|error| {n}")]
+    for i, lab in enumerate(labels):
+        axes[i, 0].set_ylabel(lab, fontsize=8)
+    for ax in axes.flat:
+        ax.set_xticks([])
+        ax.set_yticks([])
+    value_rows = [0] + [1 + 2 * i for i in range(len(recons))]
+    fig.colorbar(im, ax=axes[value_rows, :].ravel().tolist(), shrink=0.5, label="dBm")
+    if recons:
+        fig.colorbar(ime, ax=axes[2::2, :].ravel().tolist(), shrink=0.5, label="|error| (dB)")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig

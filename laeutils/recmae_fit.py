@@ -53,10 +53,14 @@ def random_pixel_masks(batch: int, shape: tuple[int, int], ratio: float, generat
 
 
 def recmae_loss(model: RecMAE, slots_norm: torch.Tensor, idx: torch.Tensor, generator: torch.Generator,
-                sensing_ratio: float, r_patch: float, std_db: float):
-    """Eq. (loss_spatial) on the slots `idx`, with fresh pixel and patch masks."""
+                sensing_ratio: float, r_patch: float, std_db: float, mask_fn=None):
+    """Eq. (loss_spatial) on the slots `idx`, with fresh pixel and patch masks.
+
+    mask_fn(batch, generator) -> [B, H, W] bool overrides the uniform random pixel masks (the planning
+    stage trains on UAV-footprint masks)."""
     target = slots_norm[idx]
-    mask = random_pixel_masks(len(idx), target.shape[-2:], sensing_ratio, generator)
+    mask = (mask_fn(len(idx), generator) if mask_fn is not None
+            else random_pixel_masks(len(idx), target.shape[-2:], sensing_ratio, generator))
     pred, _ = model(model_input(target, mask), r_patch, generator)
     loss = ((pred - patchify(target, model.patch)) ** 2).mean()
     with torch.no_grad():
@@ -66,19 +70,32 @@ def recmae_loss(model: RecMAE, slots_norm: torch.Tensor, idx: torch.Tensor, gene
 
 
 def train_recmae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, progress: bool = True,
-                 stop_after_epochs: int | None = None, on_mismatch: str = "raise"):
-    """Train RecMAE on slots [S, T, H, W] dBm; resumes from `checkpoint`. -> (model, normaliser, history)."""
+                 stop_after_epochs: int | None = None, on_mismatch: str = "raise", train_section: str = "recmae",
+                 mask_fn=None, mask_name: str = "uniform", init_from: Path | None = None):
+    """Train RecMAE on slots [S, T, H, W] dBm; resumes from `checkpoint`. -> (model, normaliser, history).
+
+    train_section: the params section with the optimiser settings ("recmae", or "planning_rec" to
+    fine-tune); mask_fn/mask_name: the pixel masks to train on; init_from: a checkpoint whose
+    weights and normalisation start the run (fine-tuning)."""
     rm = params["recmae"]
-    cfg = TrainConfig.from_section(rm)
+    cfg = TrainConfig.from_section(params[train_section])
     torch.manual_seed(cfg.seed)
     model = RecMAE.from_params(params)
     norm = Normaliser.fit(train_maps_dbm)
+    if init_from is not None:
+        state = load_checkpoint(Path(init_from))
+        if state["meta"]["model"] != model_config(params):
+            raise ValueError(f"{init_from} holds another model {state['meta']['model']}, expected {model_config(params)}")
+        model.load_state_dict(state["model"])
+        norm = Normaliser(**state["meta"]["normaliser"])
     slots = torch.from_numpy((np.asarray(train_maps_dbm, np.float32) - norm.mean_dbm) / norm.std_db)
     meta = {"model": model_config(params), "normaliser": {"mean_dbm": norm.mean_dbm, "std_db": norm.std_db},
             "sensing_ratio": rm["train_sensing_ratio"], "r_patch": rm["r_patch"], "n_train": len(slots)}
+    if mask_fn is not None or init_from is not None:  # fine-tuning runs record what they started from
+        meta.update(masks=mask_name, init_from=str(init_from) if init_from else None, section=train_section)
 
     def loss_fn(m, idx, gen):
-        return recmae_loss(m, slots, idx, gen, rm["train_sensing_ratio"], rm["r_patch"], norm.std_db)
+        return recmae_loss(m, slots, idx, gen, rm["train_sensing_ratio"], rm["r_patch"], norm.std_db, mask_fn)
 
     history = fit(model, loss_fn, len(slots), cfg, checkpoint, meta, progress, stop_after_epochs, on_mismatch)
     return model.eval(), norm, history

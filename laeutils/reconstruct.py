@@ -43,9 +43,10 @@ class Reconstructor:
 
     name = "reconstructor"
 
-    def reconstruct(self, observed_dbm, mask) -> np.ndarray:
+    def reconstruct(self, observed_dbm, mask, dtype=np.float32) -> np.ndarray:
+        """[B, T, H, W] dBm from the sensed values; dtype=np.float64 keeps full precision for comparisons."""
         obs, m = validate_inputs(observed_dbm, mask)
-        out = np.asarray(self._reconstruct(obs, m), dtype=np.float32)
+        out = np.asarray(self._reconstruct(obs, m), dtype=dtype)
         if out.shape != obs.shape or not np.isfinite(out).all():
             raise RuntimeError(f"{self.name} returned shape {out.shape} or non-finite values")
         return out

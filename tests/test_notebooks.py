@@ -18,6 +18,13 @@ EXPECTED = {  # files each notebook must write under results/
     "03_recmae_training": ["tables/03_recmae_size_timing.csv", "tables/03_recmae_training_curve.csv",
                            "tables/03_recmae_eval.md", "figures/03_recmae_training_curve.png",
                            "figures/03_recmae_example.png", "metrics/recmae.json"],
+    "04_baselines": ["tables/04_ae_training_curve.csv", "tables/04_kriging_check.csv", "tables/table_II.md",
+                     "tables/table_II.tex", "tables/table_II_reconstruction.csv", "figures/fig_ex1_reconstruction.png",
+                     "paper_comparison.md", "metrics/reconstruction.json"],
+    "05_planning_reconstructor": ["tables/05_planning_reconstructor.md", "figures/05_planning_rec_training_curve.png",
+                                  "figures/05_planning_rec_example.png", "metrics/planning_reconstructor.json"],
+    "06_planning": ["tables/06_planning_heuristics.md", "figures/06_planning_per_slot_mse.png",
+                    "figures/06_planning_trajectory.png", "metrics/planning.json"],
 }
 
 

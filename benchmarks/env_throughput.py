@@ -1,0 +1,66 @@
+"""Planning-environment speed: slot-steps per second with the configured UAVs and reward
+reconstructor, unbatched (one episode per step call) vs batched (all test episodes per call).
+
+    .venv/bin/python benchmarks/env_throughput.py [--reconstructor recmae|tps|kriging]
+
+Needs data/dataset and data/planning_rec. Prints the figures and writes results/benchmarks/env.json.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+import torch
+
+from laeutils import dataset as D, io, params as P, runtime
+from laeutils.env import CartographyVecEnv
+from laeutils.interpolators import TPSReconstructor
+from laeutils.kriging import KrigingReconstructor
+from laeutils.paths import project_root
+from laeutils.planners import RandomMoves
+from laeutils.recmae_fit import RecMAEReconstructor
+
+
+def run(env, episodes, rng):
+    planner = RandomMoves()
+    t0 = time.perf_counter()
+    obs = env.reset(episodes)
+    steps = len(episodes)
+    while not env.done:
+        obs, _, _ = env.step(planner.act(env, obs, rng))
+        steps += len(episodes)
+    return steps / (time.perf_counter() - t0)
+
+
+def main(argv=None):
+    params = P.load()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reconstructor", default=params["planning"]["reconstructor"], choices=["recmae", "tps", "kriging"])
+    args = ap.parse_args(argv)
+    root = project_root()
+    runtime.configure(params["run"]["threads"])
+    pl, cell = params["planning"], params["grid"]["cell_m"]
+    maps = np.asarray(D.load_split(root / "data" / "dataset", "test").maps)
+    if args.reconstructor == "recmae":
+        rec = RecMAEReconstructor.from_checkpoint(root / "data" / "planning_rec" / "checkpoint.pt",
+                                                  r_patch=params["recmae"]["r_patch_inference"], batch_size=len(maps))
+    else:
+        rec = {"tps": TPSReconstructor, "kriging": KrigingReconstructor}[args.reconstructor](cell)
+    env = CartographyVecEnv(maps, rec, pl["n_uavs"], pl["static_spacing"], pl["init_positions"], pl["max_move"],
+                            pl["uav_footprint"], pl["static_footprint"], pl["history"], pl["reward_offset"])
+    rng = np.random.default_rng(0)
+    n = len(maps)
+    unbatched = np.mean([run(env, [e], rng) for e in range(min(n, 5))])
+    batched = run(env, np.arange(n), rng)
+    out = {"reconstructor": args.reconstructor, "n_uavs": pl["n_uavs"], "threads": params["run"]["threads"],
+           "torch_threads": torch.get_num_threads(), "unbatched_slot_steps_per_s": float(unbatched),
+           "batched_slot_steps_per_s": float(batched), "batch": n, "speed_up": float(batched / unbatched)}
+    name = "env.json" if args.reconstructor == params["planning"]["reconstructor"] else f"env_{args.reconstructor}.json"
+    io.save_json(root / "results" / "benchmarks" / name, out)
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,203 @@
+"""Multi-UAV spectrum-cartography environment (Sections III-C, IV-B, V-B).
+
+An episode is one scenario of n_T slots. `reset` senses slot 0 from the fixed initial positions;
+each `step` moves every UAV by at most `max_move` cells per axis, senses the next slot (its T
+frames at the UAVs' 3 × 3 footprints and the static sensors' cells), reconstructs it, and pays the
+shared reward 30 − E_t, with E_t the MSE (dB²) between the reconstruction and the ground truth.
+Cumulative MSE = Σ_t E_t over all n_T slots, slot 0 included (the same for every planner).
+
+Observations are what the control centre can broadcast, never the ground truth: for each of the
+last K slots (oldest first, zeros before the episode), 4 channels [K, 4, H, W]:
+  0 the reconstruction, normalised as (dBm − mean) / std of the training maps
+  1 the sensed cells of that slot
+  2 this UAV's position (one-hot)
+  3 the other UAVs' positions (the centre shares them)
+`state()` (for centralised critics) is [K, 3, H, W]: reconstruction, sensed cells, all UAV positions.
+
+`CartographyVecEnv` steps many episodes together with one batched reconstructor call per step;
+`CartographyParallelEnv` wraps one episode in the PettingZoo ParallelEnv API.
+"""
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from laeutils.reconstruct import Reconstructor
+from laeutils.sensors import apply_moves, footprint_mask, static_grid
+
+
+class CartographyVecEnv:
+    """n_envs episodes of `maps` [E, n_T, T, H, W] dBm, stepped in lock-step."""
+
+    def __init__(self, maps: np.ndarray, reconstructor: Reconstructor, n_uavs: int = 4, static_spacing: int | None = 16,
+                 init_positions=None, max_move: int = 2, uav_footprint: int = 3, static_footprint: int = 1,
+                 history: int = 4, reward_offset: float = 30.0, norm=(-65.0, 10.0)):
+        self.maps, self.rec = maps, reconstructor
+        self.n_slots, self.frames, h, w = maps.shape[1:]
+        self.shape = (h, w)
+        if not 1 <= n_uavs:
+            raise ValueError(f"n_uavs={n_uavs!r} must be >= 1")
+        init = np.asarray(init_positions if init_positions is not None else default_init_positions(n_uavs, self.shape))
+        if init.shape != (n_uavs, 2) or (init < 0).any() or (init >= np.array(self.shape)).any():
+            raise ValueError(f"init_positions must be {n_uavs} (row, col) cells inside {self.shape}, got {init.tolist()}")
+        self.n_uavs, self.init, self.max_move, self.uav_fp = n_uavs, init.astype(np.int64), max_move, uav_footprint
+        self.history, self.reward_offset, self.norm = history, reward_offset, norm
+        self.static_cells = static_grid(self.shape, static_spacing)
+        self.static_mask = footprint_mask(self.static_cells[None], self.shape, static_footprint)[0] \
+            if len(self.static_cells) else np.zeros(self.shape, bool)
+        self.agents = [f"uav_{i}" for i in range(n_uavs)]
+
+    # --- episode control -------------------------------------------------------------------------
+    def reset(self, episodes) -> np.ndarray:
+        """Start the given episode indices [n_envs]; sense slot 0 at the initial positions. -> obs."""
+        self.episodes = np.asarray(episodes, np.int64)
+        n = len(self.episodes)
+        self.t = 0
+        self.positions = np.repeat(self.init[None], n, axis=0)
+        self.recon_hist = np.zeros((n, self.history, *self.shape), np.float32)
+        self.sensed_hist = np.zeros((n, self.history, *self.shape), bool)
+        self.pos_hist = np.zeros((n, self.history, self.n_uavs, 2), np.int64)
+        self.pos_valid = np.zeros((n, self.history), bool)
+        self.errors = np.zeros((n, self.n_slots))
+        self.trajectory = np.zeros((n, self.n_slots, self.n_uavs, 2), np.int64)
+        self._sense()
+        return self.observations()
+
+    @property
+    def done(self) -> bool:
+        return self.t >= self.n_slots - 1
+
+    def step(self, actions: np.ndarray):
+        """actions [n_envs, M, 2] in [−1, 1] (d_row, d_col). -> (obs, rewards [n_envs], done)."""
+        if self.done:
+            raise RuntimeError("episode is over: call reset")
+        actions = np.asarray(actions, np.float64)
+        if actions.shape != self.positions.shape:
+            raise ValueError(f"actions must be [n_envs, M, 2] = {self.positions.shape}, got {actions.shape}")
+        self.positions = apply_moves(self.positions, actions, self.max_move, self.shape)
+        self.t += 1
+        err = self._sense()
+        return self.observations(), self.reward_offset - err, self.done
+
+    def _sense(self) -> np.ndarray:
+        mask = self.sensing_mask(self.positions)
+        truth = self.maps[self.episodes, self.t]  # [n, T, H, W]
+        observed = np.where(mask[:, None], truth, np.nan).astype(np.float32)
+        recon = self.rec.reconstruct(observed, mask)
+        err = ((recon.astype(np.float64) - truth) ** 2).mean(axis=(1, 2, 3))
+        self.errors[:, self.t] = err
+        self.trajectory[:, self.t] = self.positions
+        self.last_recon, self.last_mask = recon, mask
+        roll = lambda a, new: np.concatenate([a[:, 1:], new[:, None]], axis=1)  # noqa: E731
+        self.recon_hist = roll(self.recon_hist, ((recon.mean(axis=1) - self.norm[0]) / self.norm[1]).astype(np.float32))
+        self.sensed_hist = roll(self.sensed_hist, mask)
+        self.pos_hist = roll(self.pos_hist, self.positions)
+        self.pos_valid = roll(self.pos_valid, np.ones(len(mask), bool))
+        return err
+
+    def sensing_mask(self, positions: np.ndarray) -> np.ndarray:
+        """[n, M, 2] UAV cells -> [n, H, W] bool: UAV footprints ∪ static sensors."""
+        return footprint_mask(positions, self.shape, self.uav_fp) | self.static_mask
+
+    # --- what the control centre broadcasts ------------------------------------------------------
+    def _position_maps(self) -> np.ndarray:
+        """[n, K, M, H, W] one-hot UAV positions per kept slot (zeros for slots before the episode)."""
+        n = len(self.episodes)
+        out = np.zeros((n, self.history, self.n_uavs, *self.shape), np.float32)
+        e, k, m = np.nonzero(np.broadcast_to(self.pos_valid[:, :, None], (n, self.history, self.n_uavs)))
+        out[e, k, m, self.pos_hist[e, k, m, 0], self.pos_hist[e, k, m, 1]] = 1.0
+        return out
+
+    def observations(self) -> np.ndarray:
+        """[n_envs, M, K, 4, H, W] float32 (see the module docstring)."""
+        pos = self._position_maps()
+        others = pos.sum(axis=2, keepdims=True) - pos
+        n, k, m = pos.shape[:3]
+        common = np.stack([self.recon_hist, self.sensed_hist.astype(np.float32)], axis=2)  # [n, K, 2, H, W]
+        common = np.broadcast_to(common[:, None], (n, m, k, 2, *self.shape))
+        return np.concatenate([common, pos.transpose(0, 2, 1, 3, 4)[:, :, :, None],
+                               others.transpose(0, 2, 1, 3, 4)[:, :, :, None]], axis=3)
+
+    def state(self) -> np.ndarray:
+        """[n_envs, K, 3, H, W] float32 global state."""
+        return np.stack([self.recon_hist, self.sensed_hist.astype(np.float32), self._position_maps().sum(axis=2)], axis=2)
+
+    def cumulative_mse(self) -> np.ndarray:
+        """Σ_t E_t over the slots sensed so far, [n_envs] dB²."""
+        return self.errors[:, : self.t + 1].sum(axis=1)
+
+
+def default_init_positions(n_uavs: int, shape: tuple[int, int]) -> np.ndarray:
+    """UAVs start together near the centre: a 2-wide formation 4 cells apart ((30, 30), (30, 34), ... on 64 × 64)."""
+    c = np.array(shape) // 2
+    offsets = np.array([[-2, -2], [-2, 2], [2, -2], [2, 2]] + [[-2 + 4 * (i // 2), -2 + 4 * (i % 2)] for i in range(4, 16)])
+    if n_uavs > len(offsets):
+        raise ValueError(f"default_init_positions supports up to {len(offsets)} UAVs, got {n_uavs}")
+    return c + offsets[:n_uavs]
+
+
+try:
+    from pettingzoo import ParallelEnv as _ParallelBase
+except ImportError:  # pettingzoo is a dependency; keep the core usable without it
+    _ParallelBase = object
+
+
+class CartographyParallelEnv(_ParallelBase):
+    """One episode at a time behind the PettingZoo ParallelEnv API (reset(seed, options), step(actions), state())."""
+
+    metadata = {"name": "lae_cartography_v0", "render_modes": [], "is_parallelizable": True}
+
+    def __init__(self, vec: CartographyVecEnv):
+        from gymnasium import spaces
+
+        self.vec, self.render_mode = vec, None
+        self.possible_agents = list(vec.agents)
+        h, w = vec.shape
+        self._obs_space = spaces.Box(-np.inf, np.inf, (vec.history, 4, h, w), np.float32)
+        self._act_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self.state_space = spaces.Box(-np.inf, np.inf, (vec.history, 3, h, w), np.float32)
+        self.agents: list[str] = []
+        self._rng = np.random.default_rng()
+
+    @functools.lru_cache(maxsize=None)
+    def observation_space(self, agent):
+        return self._obs_space
+
+    @functools.lru_cache(maxsize=None)
+    def action_space(self, agent):
+        return self._act_space
+
+    def reset(self, seed=None, options=None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+            for i, a in enumerate(self.possible_agents):
+                self._act_space.seed(seed + i)
+        episode = (options or {}).get("episode")
+        episode = int(self._rng.integers(len(self.vec.maps))) if episode is None else int(episode)
+        obs = self.vec.reset([episode])[0]
+        self.agents = list(self.possible_agents)
+        infos = {a: {"error_db2": float(self.vec.errors[0, 0]), "slot": 0} for a in self.agents}
+        return {a: obs[i] for i, a in enumerate(self.agents)}, infos
+
+    def step(self, actions):
+        act = np.stack([np.asarray(actions[a], np.float64) for a in self.agents])[None]
+        obs, reward, done = self.vec.step(act)
+        t = self.vec.t
+        observations = {a: obs[0, i] for i, a in enumerate(self.agents)}
+        rewards = {a: float(reward[0]) for a in self.agents}
+        terminations = {a: False for a in self.agents}
+        truncations = {a: bool(done) for a in self.agents}
+        infos = {a: {"error_db2": float(self.vec.errors[0, t]), "slot": t} for a in self.agents}
+        if done:
+            self.agents = []
+        return observations, rewards, terminations, truncations, infos
+
+    def state(self):
+        return self.vec.state()[0]
+
+    def render(self):
+        return None
+
+    def close(self):
+        pass

@@ -1,0 +1,64 @@
+"""Sensor footprints for the planning stage (Section V-B): UAVs sense the 3 × 3 cells around them,
+static sensors their own cell on a regular grid. Positions are (row, col) cells; masks [H, W] bool."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def static_grid(shape: tuple[int, int], spacing: int | None) -> np.ndarray:
+    """Static sensor cells [M_s, 2] (row, col) every `spacing` cells, centred (offset spacing // 2); none if None."""
+    if spacing is None:
+        return np.zeros((0, 2), np.int64)
+    if not isinstance(spacing, (int, np.integer)) or spacing < 1:
+        raise ValueError(f"static spacing {spacing!r} must be a positive integer number of cells, or None")
+    rows = np.arange(spacing // 2, shape[0], spacing)
+    cols = np.arange(spacing // 2, shape[1], spacing)
+    return np.stack(np.meshgrid(rows, cols, indexing="ij"), -1).reshape(-1, 2)
+
+
+def footprint_mask(positions: np.ndarray, shape: tuple[int, int], footprint: int) -> np.ndarray:
+    """[..., M, 2] cell positions -> [..., H, W] bool: the footprint × footprint cells around each
+    position (clipped at the grid's edges). footprint must be odd (1 = the cell itself)."""
+    if footprint < 1 or footprint % 2 == 0:
+        raise ValueError(f"footprint {footprint!r} must be an odd number of cells >= 1")
+    positions = np.asarray(positions)
+    lead = positions.shape[:-2]
+    out = np.zeros((*lead, *shape), bool)
+    r = footprint // 2
+    flat_out = out.reshape(-1, *shape)
+    flat_pos = positions.reshape(-1, *positions.shape[-2:])
+    for b, pos in enumerate(flat_pos):
+        for row, col in pos:
+            flat_out[b, max(0, row - r): row + r + 1, max(0, col - r): col + r + 1] = True
+    return out
+
+
+def apply_moves(positions: np.ndarray, actions: np.ndarray, max_move: int, shape: tuple[int, int]) -> np.ndarray:
+    """Continuous actions in [−1, 1]² -> integer moves of at most max_move cells per axis, clipped to the grid.
+
+    positions [..., M, 2] (row, col); actions [..., M, 2] (d_row, d_col), clipped to [−1, 1] first.
+    Two UAVs may share a cell: their footprints then overlap (no collision avoidance is enforced;
+    the planner pays for it through a smaller sensed area).
+    """
+    moves = np.rint(np.clip(actions, -1.0, 1.0) * max_move).astype(np.int64)
+    new = positions + moves
+    new[..., 0] = np.clip(new[..., 0], 0, shape[0] - 1)
+    new[..., 1] = np.clip(new[..., 1], 0, shape[1] - 1)
+    return new
+
+
+def random_planning_masks(rng: np.random.Generator, n: int, shape: tuple[int, int], n_uavs=(1, 4),
+                          spacings=(4, 8, 16, None), uav_footprint: int = 3, static_footprint: int = 1) -> np.ndarray:
+    """Masks drawn like the planning environment's: [n, H, W] bool, each the union of a static grid of a
+    random spacing from `spacings` (None = no static sensors) and 3 × 3 footprints of a random number
+    (in [n_uavs[0], n_uavs[1]]) of UAVs at uniformly random cells."""
+    out = np.zeros((n, *shape), bool)
+    for b in range(n):
+        s = spacings[int(rng.integers(len(spacings)))]
+        cells = static_grid(shape, s)
+        if len(cells):
+            out[b] |= footprint_mask(cells[None], shape, static_footprint)[0]
+        m = int(rng.integers(n_uavs[0], n_uavs[1] + 1))
+        pos = np.column_stack([rng.integers(0, shape[0], m), rng.integers(0, shape[1], m)])
+        out[b] |= footprint_mask(pos[None], shape, uav_footprint)[0]
+    return out

@@ -1,0 +1,154 @@
+"""Planning environment: footprints, moves, observations without ground truth, rewards, API."""
+import numpy as np
+import pytest
+
+from laeutils.env import CartographyParallelEnv, CartographyVecEnv, default_init_positions
+from laeutils.planners import GreedyInformative, Lawnmower, RandomMoves, StaticOnly, evaluate_planner
+from laeutils.reconstruct import Reconstructor
+from laeutils.sensors import apply_moves, footprint_mask, static_grid
+
+
+class MeanOfSensed(Reconstructor):
+    name = "mean"
+
+    def _reconstruct(self, observed, mask):
+        mean = (observed * mask).sum((2, 3)) / mask.sum((2, 3))
+        return np.broadcast_to(mean[..., None, None], observed.shape)
+
+
+def scenarios(e=3, n_t=4, t=2, size=16, seed=0):
+    rng = np.random.default_rng(seed)
+    return (-70 + 5 * rng.standard_normal((e, n_t, t, size, size))).astype(np.float32)
+
+
+def make_env(maps=None, **kw):
+    maps = scenarios() if maps is None else maps
+    kw.setdefault("static_spacing", 8)
+    kw.setdefault("init_positions", [[2, 2], [2, 13]])
+    return CartographyVecEnv(maps, MeanOfSensed(), n_uavs=len(kw["init_positions"]), history=3, **kw)
+
+
+def test_static_grid_by_hand():
+    cells = static_grid((64, 64), 16)
+    assert cells.tolist() == [[r, c] for r in (8, 24, 40, 56) for c in (8, 24, 40, 56)]
+    assert len(static_grid((64, 64), 4)) == 256 and len(static_grid((64, 64), None)) == 0
+    with pytest.raises(ValueError, match="spacing"):
+        static_grid((64, 64), 0)
+
+
+def test_footprints_with_edges():
+    m = footprint_mask(np.array([[0, 0], [5, 5]]), (8, 8), 3)
+    expected = np.zeros((8, 8), bool)
+    expected[0:2, 0:2] = True  # clipped at the corner: 2 x 2
+    expected[4:7, 4:7] = True
+    np.testing.assert_array_equal(m, expected)
+    assert footprint_mask(np.array([[3, 4]]), (8, 8), 1).sum() == 1
+    with pytest.raises(ValueError, match="odd"):
+        footprint_mask(np.array([[3, 4]]), (8, 8), 2)
+
+
+def test_moves_are_clipped_to_two_cells_and_to_the_grid():
+    pos = np.array([[[5, 5], [0, 15], [10, 10]]])
+    act = np.array([[[1.0, -1.0], [-3.0, 5.0], [0.26, -0.24]]])
+    new = apply_moves(pos, act, 2, (16, 16))
+    assert new.tolist() == [[[7, 3], [0, 15], [11, 10]]]  # ±2 max; clipped at the edge; rint(0.52) = 1, rint(-0.48) = 0
+    assert (np.abs(new - pos) <= 2).all()
+
+
+def test_reward_is_30_minus_mse_and_cumulative_mse_sums_slots():
+    maps = scenarios()
+    env = make_env(maps)
+    env.reset([0, 2])
+    total = env.errors[:, 0].copy()
+    rec = MeanOfSensed()
+    while not env.done:
+        _, reward, _ = env.step(np.full((2, 2, 2), 0.5))
+        mask = env.sensing_mask(env.positions)
+        truth = maps[[0, 2], env.t]
+        mse = ((rec.reconstruct(np.where(mask[:, None], truth, np.nan), mask) - truth) ** 2).mean((1, 2, 3))
+        np.testing.assert_allclose(reward, 30.0 - mse, rtol=1e-5)
+        total += mse
+    assert env.t == 3
+    np.testing.assert_allclose(env.cumulative_mse(), total, rtol=1e-5)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros((2, 2, 2)))
+
+
+def test_sensing_mask_is_footprints_and_static_cells():
+    env = make_env()
+    env.reset([0])
+    m = env.last_mask[0]
+    assert m[1:4, 1:4].all() and m[1:4, 12:15].all()
+    assert m[4, 4] and m[12, 12]  # static grid of spacing 8 on 16 x 16: (4, 4), (4, 12), (12, 4), (12, 12)
+    assert m.sum() == 9 + 9 + 4
+
+
+def test_observations_contain_no_ground_truth_of_unsensed_cells():
+    maps = scenarios()
+    env = make_env(maps)
+    obs_a = [env.reset([1])]
+    acts = [np.array([[[1.0, 0.5], [-0.5, -1.0]]])] * 3
+    for a in acts:
+        obs_a.append(env.step(a)[0])
+    changed = maps.copy()
+    for t in range(maps.shape[1]):  # change the truth wherever no sensor of that slot looks
+        mask = env.sensing_mask(env.trajectory[0, t][None])[0]
+        changed[1, t][:, ~mask] += 17.0
+    env2 = make_env(changed)
+    obs_b = [env2.reset([1])] + [env2.step(a)[0] for a in acts]
+    for a, b in zip(obs_a, obs_b):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_observation_channels_and_state():
+    env = make_env()
+    obs = env.reset([0])
+    assert obs.shape == (1, 2, 3, 4, 16, 16)
+    k = 2  # the newest slot is last
+    assert obs[0, 0, k, 2, 2, 2] == 1 and obs[0, 0, k, 2].sum() == 1  # own position
+    assert obs[0, 0, k, 3, 2, 13] == 1 and obs[0, 0, k, 3].sum() == 1  # the other UAV
+    assert (obs[0, :, :k] == 0).all()  # no slots before the episode
+    assert env.state().shape == (1, 3, 3, 16, 16)
+
+
+def test_seeded_resets_are_reproducible_and_pettingzoo_api():
+    from pettingzoo.test import parallel_api_test
+
+    penv = CartographyParallelEnv(make_env())
+    parallel_api_test(penv, num_cycles=10)
+    a, _ = penv.reset(seed=3)
+    b, _ = penv.reset(seed=3)
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k])
+    obs, infos = penv.reset(options={"episode": 2})
+    assert set(obs) == {"uav_0", "uav_1"} and infos["uav_0"]["slot"] == 0
+
+
+@pytest.mark.parametrize("planner", [StaticOnly(), RandomMoves(), Lawnmower(), GreedyInformative()],
+                         ids=lambda p: p.name)
+def test_heuristics_respect_the_move_limit(planner):
+    env = make_env(scenarios(e=2, n_t=6))
+    res = evaluate_planner(planner, env, [0, 1], repeats=2, seed=1)
+    steps = np.abs(np.diff(res["trajectories"], axis=2))
+    assert (steps <= 2).all()
+    assert res["per_slot_mse"].shape == (2, 2, 6) and res["cumulative_mse"].shape == (2, 2)
+    assert res["trajectories"].min() >= 0 and res["trajectories"].max() < 16
+
+
+def test_greedy_spreads_uavs_and_static_stays():
+    env = make_env(init_positions=[[8, 8], [8, 8]], static_spacing=None)
+    res = evaluate_planner(GreedyInformative(), env, [0], repeats=1)
+    first_move = res["trajectories"][0, 0, 1]
+    assert not (first_move[0] == first_move[1]).all()  # coordinated: not the same cell
+    res = evaluate_planner(StaticOnly(), env, [0], repeats=1)
+    assert (res["trajectories"][0, 0] == [[8, 8], [8, 8]]).all()
+
+
+def test_bad_parameters():
+    with pytest.raises(ValueError, match="init_positions"):
+        make_env(init_positions=[[2, 2], [2, 16]])
+    with pytest.raises(ValueError, match="actions"):
+        env = make_env()
+        env.reset([0])
+        env.step(np.zeros((1, 3, 2)))
+    assert default_init_positions(4, (64, 64)).tolist() == [[30, 30], [30, 34], [34, 30], [34, 34]]
