@@ -98,3 +98,122 @@ stages:
       - results/figures/03_recmae_example.pdf: {cache: false}
     metrics:
       - results/metrics/recmae.json: {cache: false}
+
+  baselines:
+    cmd: ${nb} notebooks/04_baselines.ipynb results/notebooks/04_baselines.ipynb
+    deps:
+      - notebooks/04_baselines.ipynb
+      - data/dataset
+      - data/recmae
+      - docs/paper_reported.yaml
+      - laeutils/ae.py
+      - laeutils/kriging.py
+      - laeutils/interpolators.py
+      - laeutils/comparison.py
+      - laeutils/recmae.py
+      - laeutils/recmae_fit.py
+      - laeutils/training.py
+      - laeutils/masks.py
+      - laeutils/reconstruct.py
+      - laeutils/evaluation.py
+      - laeutils/channel.py
+      - laeutils/plots.py
+    params:
+      - run
+      - grid
+      - channel
+      - dataset.frames_per_slot
+      - recmae
+      - ae
+      - evaluation
+    outs:
+      - data/ae:
+          persist: true
+      - results/notebooks/04_baselines.ipynb: {cache: false}
+      - results/tables/04_ae_training_curve.csv: {cache: false}
+      - results/tables/04_ae_training_curve.md: {cache: false}
+      - results/tables/04_kriging_check.csv: {cache: false}
+      - results/tables/04_kriging_check.md: {cache: false}
+      - results/tables/04_reconstruction_per_seed.csv: {cache: false}
+      - results/tables/04_reconstruction_per_seed.md: {cache: false}
+      - results/tables/table_II_reconstruction.csv: {cache: false}
+      - results/tables/table_II_reconstruction.md: {cache: false}
+      - results/tables/table_II.csv: {cache: false}
+      - results/tables/table_II.md: {cache: false}
+      - results/tables/table_II.tex: {cache: false}
+      - results/figures/04_ae_training_curve.png: {cache: false}
+      - results/figures/04_ae_training_curve.pdf: {cache: false}
+      - results/figures/fig_ex1_reconstruction.png: {cache: false}
+      - results/figures/fig_ex1_reconstruction.pdf: {cache: false}
+      - results/paper_comparison.md: {cache: false}
+    metrics:
+      - results/metrics/reconstruction.json: {cache: false}
+
+  planning_reconstructor:
+    cmd: ${nb} notebooks/05_planning_reconstructor.ipynb results/notebooks/05_planning_reconstructor.ipynb
+    deps:
+      - notebooks/05_planning_reconstructor.ipynb
+      - data/dataset
+      - data/recmae
+      - laeutils/sensors.py
+      - laeutils/recmae.py
+      - laeutils/recmae_fit.py
+      - laeutils/training.py
+      - laeutils/kriging.py
+      - laeutils/interpolators.py
+      - laeutils/reconstruct.py
+      - laeutils/evaluation.py
+      - laeutils/plots.py
+    params:
+      - run
+      - grid
+      - recmae
+      - planning_rec
+      - planning
+      - evaluation.batch_size
+    outs:
+      - data/planning_rec:
+          persist: true
+      - results/notebooks/05_planning_reconstructor.ipynb: {cache: false}
+      - results/tables/05_planning_rec_training_curve.csv: {cache: false}
+      - results/tables/05_planning_rec_training_curve.md: {cache: false}
+      - results/tables/05_planning_reconstructor.csv: {cache: false}
+      - results/tables/05_planning_reconstructor.md: {cache: false}
+      - results/figures/05_planning_rec_training_curve.png: {cache: false}
+      - results/figures/05_planning_rec_training_curve.pdf: {cache: false}
+      - results/figures/05_planning_rec_example.png: {cache: false}
+      - results/figures/05_planning_rec_example.pdf: {cache: false}
+    metrics:
+      - results/metrics/planning_reconstructor.json: {cache: false}
+
+  planning:
+    cmd: ${nb} notebooks/06_planning.ipynb results/notebooks/06_planning.ipynb
+    deps:
+      - notebooks/06_planning.ipynb
+      - data/dataset
+      - data/planning_rec
+      - laeutils/env.py
+      - laeutils/sensors.py
+      - laeutils/planners.py
+      - laeutils/recmae.py
+      - laeutils/recmae_fit.py
+      - laeutils/kriging.py
+      - laeutils/interpolators.py
+      - laeutils/reconstruct.py
+      - laeutils/plots.py
+    params:
+      - run
+      - grid
+      - recmae.r_patch_inference
+      - planning
+      - evaluation.batch_size
+    outs:
+      - results/notebooks/06_planning.ipynb: {cache: false}
+      - results/tables/06_planning_heuristics.csv: {cache: false}
+      - results/tables/06_planning_heuristics.md: {cache: false}
+      - results/figures/06_planning_per_slot_mse.png: {cache: false}
+      - results/figures/06_planning_per_slot_mse.pdf: {cache: false}
+      - results/figures/06_planning_trajectory.png: {cache: false}
+      - results/figures/06_planning_trajectory.pdf: {cache: false}
+    metrics:
+      - results/metrics/planning.json: {cache: false}

@@ -39,7 +39,7 @@ recmae:
   r_patch: 0.75
   r_patch_inference: 0.75
   train_sensing_ratio: 0.1
-  epochs: 25
+  epochs: 18
   batch_size: 4
   lr: 0.001
   weight_decay: 0.05
@@ -49,14 +49,37 @@ recmae:
 ae:
   width: 32
   latent: 128
-  epochs: 2000
-  batch_size: 32
+  epochs: 15
+  batch_size: 8
   lr: 0.001
   weight_decay: 0.0001
-  warmup_epochs: 10
-  checkpoint_every: 50
+  warmup_epochs: 1
+  checkpoint_every: 3
+  seed: 0
+planning_rec:
+  epochs: 5
+  batch_size: 4
+  lr: 0.0005
+  weight_decay: 0.05
+  warmup_epochs: 1
+  checkpoint_every: 1
+  seed: 1
+  spacings: [4, 8, 16, null]
+  n_uavs: [1, 4]
+planning:
+  n_uavs: 4
+  static_spacing: 16
+  init_positions: null
+  max_move: 2
+  uav_footprint: 3
+  static_footprint: 1
+  history: 4
+  reward_offset: 30.0
+  reconstructor: recmae
+  repeats: 5
   seed: 0
 evaluation:
   sensing_ratios: [0.1, 0.05, 0.03]
   mask_seeds: [0, 1, 2]
   batch_size: 16
+  pykrige_slots: 8

@@ -93,7 +93,7 @@ cpu:
     encoder_layers: 4
     decoder_layers: 2
     heads: 4
-    epochs: 25                 # ~25 epochs fit the 20-minute training budget on 2 cores
+    epochs: 18                 # ~66 s per epoch on 2 cores: 18 epochs fit the 20-minute training budget
     batch_size: 4              # small batches: more optimiser steps for the same compute
     lr: 1.0e-3
     warmup_epochs: 2

@@ -102,6 +102,6 @@ class AEReconstructor(Reconstructor):
         with torch.inference_mode():
             for s in range(0, len(observed), self.batch_size):
                 obs = torch.from_numpy((observed[s:s + self.batch_size] - self.norm.mean_dbm) / self.norm.std_db)
-                m = torch.from_numpy(np.ascontiguousarray(mask[s:s + self.batch_size, 0]))
+                m = torch.from_numpy(mask[s:s + self.batch_size, 0].copy())
                 out[s:s + self.batch_size] = self.model(ae_input(obs, m)).numpy() * self.norm.std_db + self.norm.mean_dbm
         return np.where(mask, observed, out) if self.keep_observed else out

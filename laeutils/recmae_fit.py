@@ -135,7 +135,7 @@ class RecMAEReconstructor(Reconstructor):
         with torch.inference_mode():
             for s in range(0, len(observed), self.batch_size):
                 obs = torch.from_numpy((observed[s:s + self.batch_size] - self.norm.mean_dbm) / self.norm.std_db)
-                m = torch.from_numpy(np.ascontiguousarray(mask[s:s + self.batch_size]))
+                m = torch.from_numpy(mask[s:s + self.batch_size].copy())
                 pred, _ = self.model(model_input(obs, m), self.r_patch, gen)
                 rec = unpatchify(pred, self.model.patch, obs.shape[1:]).numpy() * self.norm.std_db + self.norm.mean_dbm
                 out[s:s + self.batch_size] = rec

@@ -94,3 +94,18 @@ def test_bad_input(rec):
         rec.reconstruct(smooth_slots(1, 2), np.zeros((1, 16, 16), bool))
     with pytest.raises(ValueError, match="bool"):
         rec.reconstruct(smooth_slots(1, 2), np.ones((1, 16, 16), np.int8))
+
+
+def test_genie_is_exact_without_shadowing_and_never_reads_unsensed_truth():
+    from laeutils.channel import ChannelModel
+    from laeutils.kriging import GenieKriging
+
+    ch = ChannelModel(area_m=64.0)  # 16 x 16 cells of 4 m
+    rng = np.random.default_rng(0)
+    ue_xy = rng.uniform(0, 64, (2, 3, 2, 2))  # [slots, T, N, 2]
+    truth = ch.power_map_dbm(ue_xy)  # no shadowing: the mean map is the whole map
+    mask = random_sensor_masks(rng, 2, (16, 16), 0.1)
+    out = GenieKriging(ch, ue_xy).reconstruct(np.where(mask[:, None], truth, np.nan), mask)
+    np.testing.assert_allclose(out, truth, atol=1e-3)
+    with pytest.raises(ValueError, match="bound to 2 slots"):
+        GenieKriging(ch, ue_xy).reconstruct(truth[:1], mask[:1])

@@ -65,6 +65,15 @@ def _bad(params, section, key, value):
     ("evaluation", "sensing_ratios", [0.1, 0.0], "(0, 1]"),
     ("channel", "sigma_nlos_db", float("nan"), "a number"),
     ("run", "threads", True, "an integer"),
+    ("planning", "static_spacing", 0, "integer >= 1"),
+    ("planning", "static_spacing", "16", "an integer or null"),
+    ("planning", "init_positions", [[0, 0]], "4 [row, col] cells"),           # wrong count for 4 UAVs
+    ("planning", "init_positions", [[0, 0], [1, 1], [2, 2], [64, 3]], "inside the 64 x 64 grid"),
+    ("planning", "uav_footprint", 2, "odd integer"),
+    ("planning", "reconstructor", "gp", "one of"),
+    ("planning_rec", "spacings", [4, 0], "integers >= 1, or null"),
+    ("planning_rec", "n_uavs", [3, 1], "0 <= min <= max"),
+    ("ae", "warmup_epochs", 2, "fewer than ae.epochs"),
 ])
 def test_bad_values_name_the_key(smoke_params, section, key, value, words):
     with pytest.raises(P.ParamError) as e:

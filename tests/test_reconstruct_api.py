@@ -17,11 +17,19 @@ class MeanOfSensed(Reconstructor):
 
 
 def reconstructors():
+    from laeutils.ae import AEReconstructor, CompletionAE
+    from laeutils.channel import ChannelModel
+    from laeutils.interpolators import IDWReconstructor, NearestReconstructor, TPSReconstructor
+    from laeutils.kriging import GenieKriging, KrigingReconstructor
     from laeutils.recmae import RecMAE
     from laeutils.recmae_fit import Normaliser, RecMAEReconstructor
 
+    norm = Normaliser(-70.0, 10.0)
     model = RecMAE(4, (16, 16), (2, 4, 4), dim=16, encoder_layers=1, decoder_layers=1, heads=2)
-    return [MeanOfSensed(), RecMAEReconstructor(model, Normaliser(-70.0, 10.0))]
+    ue_xy = np.full((2, 4, 1, 2), 30.0)  # one UE per slot at (30 m, 30 m)
+    return [MeanOfSensed(), RecMAEReconstructor(model, norm), AEReconstructor(CompletionAE(4, 4, 8), norm),
+            KrigingReconstructor(), TPSReconstructor(), IDWReconstructor(), NearestReconstructor(),
+            GenieKriging(ChannelModel(area_m=64.0), ue_xy)]
 
 
 GOOD_OBS = np.full((2, 4, 16, 16), -70.0, np.float32)
