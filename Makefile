@@ -15,7 +15,7 @@ export DVC_NO_UPDATER := 1
 export PYTHONUNBUFFERED := 1
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: help env repro test lab profile status clean-env
+.PHONY: help env repro test lab profile status bench clean-env
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
@@ -44,6 +44,10 @@ profile: env  ## switch params.yaml to PROFILE=smoke|cpu|paper; then `make repro
 status: env  ## what dvc would rerun, and the metrics
 	$(BIN)/dvc status
 	$(BIN)/dvc metrics show
+
+bench: env  ## time reconstruction and the planning environment (needs `make repro` first); writes results/benchmarks/
+	$(BIN)/python benchmarks/reconstruction.py
+	$(BIN)/python benchmarks/env_throughput.py
 
 clean-env:  ## remove .venv
 	rm -rf $(VENV)

@@ -39,7 +39,7 @@ recmae:
   r_patch: 0.75
   r_patch_inference: 0.75
   train_sensing_ratio: 0.1
-  epochs: 18
+  epochs: 34
   batch_size: 4
   lr: 0.001
   weight_decay: 0.05
@@ -49,7 +49,7 @@ recmae:
 ae:
   width: 32
   latent: 128
-  epochs: 15
+  epochs: 30
   batch_size: 8
   lr: 0.001
   weight_decay: 0.0001
@@ -57,7 +57,7 @@ ae:
   checkpoint_every: 3
   seed: 0
 planning_rec:
-  epochs: 5
+  epochs: 8
   batch_size: 4
   lr: 0.0005
   weight_decay: 0.05

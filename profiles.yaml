@@ -93,18 +93,18 @@ cpu:
     encoder_layers: 4
     decoder_layers: 2
     heads: 4
-    epochs: 18                 # ~66 s per epoch on 2 cores: 18 epochs fit the 20-minute training budget
+    epochs: 34                 # 33 s per epoch measured on 2 cores: 34 epochs fit the 20-minute budget
     batch_size: 4              # small batches: more optimiser steps for the same compute
     lr: 1.0e-3
     warmup_epochs: 2
     checkpoint_every: 5
   ae:
-    epochs: 15                 # ~12 minutes on 2 cores
+    epochs: 30                 # 28.5 s per epoch measured on 2 cores: ~14 minutes
     batch_size: 8
     warmup_epochs: 1
     checkpoint_every: 3
   planning_rec:
-    epochs: 5                  # fine-tuning from the Table II checkpoint, ~3 minutes
+    epochs: 8                  # fine-tuning from the Table II checkpoint, ~4.5 minutes
     batch_size: 4
     lr: 5.0e-4
     warmup_epochs: 1

@@ -58,6 +58,17 @@ def _range(check=lambda a, b: True):
     return lambda v: v[0] <= v[1] and check(v[0], v[1])
 
 
+# The optimiser settings every trained model shares (laeutils.training.TrainConfig).
+_TRAINING = {
+    "epochs": Spec("int", _pos, "an integer >= 1"),
+    "batch_size": Spec("int", _pos, "an integer >= 1"),
+    "lr": Spec("float", _pos, "a positive learning rate"),
+    "weight_decay": Spec("float", _nonneg, "a number >= 0"),
+    "warmup_epochs": Spec("int", _nonneg, "an integer >= 0, < epochs"),
+    "checkpoint_every": Spec("int", _pos, "an integer >= 1 (epochs)"),
+    "seed": Spec("int", _nonneg, "an integer >= 0"),
+}
+
 # section -> key -> Spec. Units in the key names: _m metres, _s seconds, _db dB, _hz Hz.
 SCHEMA: dict[str, dict[str, Spec]] = {
     "run": {
@@ -104,33 +115,15 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "r_patch": Spec("float", _unit_open, "a ratio in [0, 1)"),
         "r_patch_inference": Spec("float", _unit_open, "a ratio in [0, 1)"),
         "train_sensing_ratio": Spec("float", _unit_open_closed, "a ratio in (0, 1]"),
-        "epochs": Spec("int", _pos, "an integer >= 1"),
-        "batch_size": Spec("int", _pos, "an integer >= 1"),
-        "lr": Spec("float", _pos, "a positive learning rate"),
-        "weight_decay": Spec("float", _nonneg, "a number >= 0"),
-        "warmup_epochs": Spec("int", _nonneg, "an integer >= 0, < epochs"),
-        "checkpoint_every": Spec("int", _pos, "an integer >= 1 (epochs)"),
-        "seed": Spec("int", _nonneg, "an integer >= 0"),
+        **_TRAINING,
     },
     "ae": {
         "width": Spec("int", _pos, "an integer >= 1 (channels of the first level)"),
         "latent": Spec("int", _pos, "an integer >= 1 (bottleneck channels)"),
-        "epochs": Spec("int", _pos, "an integer >= 1"),
-        "batch_size": Spec("int", _pos, "an integer >= 1"),
-        "lr": Spec("float", _pos, "a positive learning rate"),
-        "weight_decay": Spec("float", _nonneg, "a number >= 0"),
-        "warmup_epochs": Spec("int", _nonneg, "an integer >= 0, < epochs"),
-        "checkpoint_every": Spec("int", _pos, "an integer >= 1 (epochs)"),
-        "seed": Spec("int", _nonneg, "an integer >= 0"),
+        **_TRAINING,
     },
     "planning_rec": {
-        "epochs": Spec("int", _pos, "an integer >= 1"),
-        "batch_size": Spec("int", _pos, "an integer >= 1"),
-        "lr": Spec("float", _pos, "a positive learning rate"),
-        "weight_decay": Spec("float", _nonneg, "a number >= 0"),
-        "warmup_epochs": Spec("int", _nonneg, "an integer >= 0, < epochs"),
-        "checkpoint_every": Spec("int", _pos, "an integer >= 1 (epochs)"),
-        "seed": Spec("int", _nonneg, "an integer >= 0"),
+        **_TRAINING,
         "spacings": Spec("list_opt_int", lambda v: len(v) >= 1 and all(x is None or x >= 1 for x in v),
                          "a non-empty list of static spacings in cells (integers >= 1, or null for none)"),
         "n_uavs": Spec("range_int", _range(lambda a, b: a >= 0), "[min, max] UAVs with 0 <= min <= max"),
