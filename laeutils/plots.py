@@ -115,10 +115,32 @@ def slots_comparison(truth, recons: dict, mask, area_m: float, title: str = ""):
     for ax in axes.flat:
         ax.set_xticks([])
         ax.set_yticks([])
-    value_rows = [0] + [1 + 2 * i for i in range(len(recons))]
-    fig.colorbar(im, ax=axes[value_rows, :].ravel().tolist(), shrink=0.5, label="dBm")
+    # interleaved rows: the dBm scale goes to the right, the error scale below, so they never overlap
+    fig.colorbar(im, ax=axes, location="right", shrink=0.4, label="dBm")
     if recons:
-        fig.colorbar(ime, ax=axes[2::2, :].ravel().tolist(), shrink=0.5, label="|error| (dB)")
+        fig.colorbar(ime, ax=axes, location="bottom", shrink=0.4, aspect=40, label="|error| (dB)")
     if title:
         fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def trajectory_panel(truth, recons, trajectory, errors, static_cells, area_m: float, cell_m: float, shown):
+    """Truth (top) and reconstruction (bottom) of the slots in `shown`, with each UAV's path so far.
+
+    truth, recons: [n_T, H, W] dBm (one frame per slot); trajectory: [n_T, M, 2] (row, col) cells;
+    errors: [n_T] dB²; static_cells: [M_s, 2] (row, col).
+    """
+    fig, axes = plt.subplots(2, len(shown), figsize=(3 * len(shown) + 1, 6), squeeze=False, constrained_layout=True)
+    vmin, vmax = float(np.min(truth)), float(np.max(truth))
+    for j, t in enumerate(shown):
+        for i, img in enumerate((truth[t], recons[t])):
+            ax = axes[i, j]
+            title = f"truth, slot {t + 1}" if i == 0 else f"reconstruction, slot {t + 1}, E = {errors[t]:.1f} dB²"
+            im = power_map(ax, img, area_m, vmin, vmax, title, colorbar=False)
+            for m in range(trajectory.shape[1]):
+                path = (trajectory[: t + 1, m, ::-1] + 0.5) * cell_m  # (row, col) -> (x, y) in m
+                ax.plot(path[:, 0], path[:, 1], "w-", lw=1)
+                ax.plot(*path[-1], "wo", ms=3)
+            ax.plot((static_cells[:, 1] + 0.5) * cell_m, (static_cells[:, 0] + 0.5) * cell_m, "k+", ms=4)
+    fig.colorbar(im, ax=axes, shrink=0.7, label="dBm")
     return fig
