@@ -36,7 +36,7 @@ test: env  ## run the test suite (includes every notebook under papermill, smoke
 	$(BIN)/python -m pytest
 
 lab: env  ## open JupyterLab on 127.0.0.1 with the project's environment
-	$(BIN)/jupyter lab --ip 127.0.0.1 --no-browser notebooks
+	$(BIN)/jupyter lab --ip 127.0.0.1 --no-browser --allow-root notebooks
 
 profile: env  ## switch params.yaml to PROFILE=smoke|cpu|paper; then `make repro`
 	$(BIN)/python -m laeutils.params use $(PROFILE)
