@@ -15,7 +15,7 @@ export DVC_NO_UPDATER := 1
 export PYTHONUNBUFFERED := 1
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: help env repro test lab profile status bench clean-env
+.PHONY: help env repro test verify lab profile status bench clean-env
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
@@ -25,6 +25,7 @@ $(STAMP): environment.lock pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r environment.lock
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
+	$(BIN)/python -m ipykernel install --sys-prefix --name laeutils --display-name "Python (laeutils)" >/dev/null
 	touch $(STAMP)
 
 env: $(STAMP)  ## build .venv from environment.lock (once; again when the lock changes)
@@ -35,15 +36,20 @@ repro: env  ## run the whole pipeline (dvc repro) with the profile in params.yam
 test: env  ## run the test suite (includes every notebook under papermill, smoke profile)
 	$(BIN)/python -m pytest
 
-lab: env  ## open JupyterLab on 127.0.0.1 with the project's environment
-	$(BIN)/jupyter lab --ip 127.0.0.1 --no-browser --allow-root notebooks
+verify: env  ## rebuild (or reuse) the pipeline's outputs, then compare every metric with the committed one
+	$(BIN)/dvc repro
+	$(BIN)/python -m laeutils.verify
+
+lab: env  ## open JupyterLab at the project root (kernel "Python (laeutils)"); notebooks run by hand write to scratch/
+	$(BIN)/jupyter lab --ip 127.0.0.1 --no-browser --allow-root --notebook-dir .
 
 profile: env  ## switch params.yaml to PROFILE=smoke|cpu|paper; then `make repro`
 	$(BIN)/python -m laeutils.params use $(PROFILE)
 
-status: env  ## what dvc would rerun, and the metrics
-	$(BIN)/dvc status
-	$(BIN)/dvc metrics show
+status: env  ## what dvc would rerun, and the headline numbers (results/summary.md)
+	@$(BIN)/dvc status
+	@echo
+	@$(BIN)/python -m laeutils.summary --print
 
 bench: env  ## time reconstruction and the planning environment (needs `make repro` first); writes results/benchmarks/
 	$(BIN)/python benchmarks/reconstruction.py

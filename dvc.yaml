@@ -1,19 +1,31 @@
-# The pipeline: each stage executes one notebook with papermill (parameters from params.yaml),
-# writes its executed copy, figures and tables to results/ (committed, cache: false) and its
-# data to data/ (DVC-cached, git-ignored). `dvc repro` reruns exactly the stages whose
-# notebook, code, parameters or inputs changed; `dvc dag` draws the flow.
+# The pipeline, one stage per notebook. Each stage runs its notebook with papermill (parameters from
+# params.yaml, out_dir=results, data_dir=data), writes the executed copy, figures, tables and metrics to
+# results/ (committed, cache: false) and its data and checkpoints to data/ (DVC-cached, git-ignored).
+# Every stage depends on exactly the laeutils files its notebook imports, directly or transitively
+# (`python -m laeutils.deps notebooks/NN_*.ipynb`; tests/test_pipeline.py checks it), so `dvc repro`
+# reruns exactly the stages whose notebook, code, parameters or inputs changed; `dvc dag` draws the flow.
+# Progress: papermill's cell bar, and each notebook's own bars ("RecMAE epochs", "Kriging: slots") in
+# the terminal (LAE_PROGRESS=text writes them to the kernel's stderr, not into the executed notebook).
 vars:
-  - nb: mkdir -p results/notebooks && papermill --no-progress-bar --log-level WARNING
+  - nb: >-
+      mkdir -p results/notebooks && LAE_PROGRESS=text papermill --progress-bar --log-level WARNING -k python3
+      -p out_dir results -p data_dir data
 
 stages:
   channel_model:
     cmd: ${nb} notebooks/01_channel_model.ipynb results/notebooks/01_channel_model.ipynb
     deps:
       - notebooks/01_channel_model.ipynb
-      - laeutils/channel.py
-      - laeutils/shadowing.py
-      - laeutils/mobility.py
+      - laeutils/__init__.py
+      - laeutils/io.py
+      - laeutils/params.py
+      - laeutils/paths.py
       - laeutils/plots.py
+      - laeutils/runtime.py
+      - laeutils/world/__init__.py
+      - laeutils/world/channel.py
+      - laeutils/world/mobility.py
+      - laeutils/world/shadowing.py
     params:
       - run
       - grid
@@ -22,6 +34,7 @@ stages:
       - dataset.seed
     outs:
       - results/notebooks/01_channel_model.ipynb: {cache: false}
+      - results/timings/01_channel_model.json: {cache: false}
       - results/tables/01_channel_constants.csv: {cache: false}
       - results/tables/01_channel_constants.md: {cache: false}
       - results/figures/01_los_and_path_loss.png: {cache: false}
@@ -35,11 +48,18 @@ stages:
     cmd: ${nb} notebooks/02_dataset.ipynb results/notebooks/02_dataset.ipynb
     deps:
       - notebooks/02_dataset.ipynb
-      - laeutils/dataset.py
-      - laeutils/channel.py
-      - laeutils/shadowing.py
-      - laeutils/mobility.py
+      - laeutils/__init__.py
+      - laeutils/io.py
+      - laeutils/params.py
+      - laeutils/paths.py
       - laeutils/plots.py
+      - laeutils/progress.py
+      - laeutils/runtime.py
+      - laeutils/world/__init__.py
+      - laeutils/world/channel.py
+      - laeutils/world/dataset.py
+      - laeutils/world/mobility.py
+      - laeutils/world/shadowing.py
     params:
       - run
       - grid
@@ -49,6 +69,7 @@ stages:
     outs:
       - data/dataset
       - results/notebooks/02_dataset.ipynb: {cache: false}
+      - results/timings/02_dataset.json: {cache: false}
       - results/tables/02_dataset_summary.csv: {cache: false}
       - results/tables/02_dataset_summary.md: {cache: false}
       - results/figures/02_slot_frames.png: {cache: false}
@@ -65,23 +86,39 @@ stages:
     deps:
       - notebooks/03_recmae_training.ipynb
       - data/dataset
-      - laeutils/recmae.py
-      - laeutils/recmae_fit.py
-      - laeutils/training.py
-      - laeutils/masks.py
-      - laeutils/reconstruct.py
-      - laeutils/evaluation.py
+      - laeutils/__init__.py
+      - laeutils/io.py
+      - laeutils/params.py
+      - laeutils/paths.py
       - laeutils/plots.py
+      - laeutils/progress.py
+      - laeutils/reconstruction/__init__.py
+      - laeutils/reconstruction/api.py
+      - laeutils/reconstruction/evaluation.py
+      - laeutils/reconstruction/learned.py
+      - laeutils/reconstruction/masks.py
+      - laeutils/reconstruction/recmae.py
+      - laeutils/reconstruction/recmae_fit.py
+      - laeutils/reconstruction/training.py
+      - laeutils/runtime.py
+      - laeutils/world/__init__.py
+      - laeutils/world/channel.py
+      - laeutils/world/dataset.py
+      - laeutils/world/mobility.py
+      - laeutils/world/shadowing.py
     params:
       - run
       - grid
-      - dataset.frames_per_slot
+      - channel
+      - mobility
+      - dataset
       - recmae
       - evaluation
     outs:
       - data/recmae:
-          persist: true        # keep the checkpoint between runs, so an interrupted training resumes
+          persist: true   # keep the checkpoint between runs: an interrupted training resumes
       - results/notebooks/03_recmae_training.ipynb: {cache: false}
+      - results/timings/03_recmae_training.json: {cache: false}
       - results/tables/03_recmae_size_timing.csv: {cache: false}
       - results/tables/03_recmae_size_timing.md: {cache: false}
       - results/tables/03_recmae_training_curve.csv: {cache: false}
@@ -106,30 +143,44 @@ stages:
       - data/dataset
       - data/recmae
       - docs/paper_reported.yaml
-      - laeutils/ae.py
-      - laeutils/kriging.py
-      - laeutils/interpolators.py
+      - laeutils/__init__.py
       - laeutils/comparison.py
-      - laeutils/recmae.py
-      - laeutils/recmae_fit.py
-      - laeutils/training.py
-      - laeutils/masks.py
-      - laeutils/reconstruct.py
-      - laeutils/evaluation.py
-      - laeutils/channel.py
+      - laeutils/io.py
+      - laeutils/params.py
+      - laeutils/paths.py
       - laeutils/plots.py
+      - laeutils/progress.py
+      - laeutils/reconstruction/__init__.py
+      - laeutils/reconstruction/ae.py
+      - laeutils/reconstruction/api.py
+      - laeutils/reconstruction/evaluation.py
+      - laeutils/reconstruction/interpolators.py
+      - laeutils/reconstruction/kriging.py
+      - laeutils/reconstruction/learned.py
+      - laeutils/reconstruction/masks.py
+      - laeutils/reconstruction/recmae.py
+      - laeutils/reconstruction/recmae_fit.py
+      - laeutils/reconstruction/training.py
+      - laeutils/runtime.py
+      - laeutils/world/__init__.py
+      - laeutils/world/channel.py
+      - laeutils/world/dataset.py
+      - laeutils/world/mobility.py
+      - laeutils/world/shadowing.py
     params:
       - run
       - grid
       - channel
-      - dataset.frames_per_slot
+      - mobility
+      - dataset
       - recmae
       - ae
       - evaluation
     outs:
       - data/ae:
-          persist: true
+          persist: true   # keep the checkpoint between runs: an interrupted training resumes
       - results/notebooks/04_baselines.ipynb: {cache: false}
+      - results/timings/04_baselines.json: {cache: false}
       - results/tables/04_ae_training_curve.csv: {cache: false}
       - results/tables/04_ae_training_curve.md: {cache: false}
       - results/tables/04_kriging_check.csv: {cache: false}
@@ -138,6 +189,8 @@ stages:
       - results/tables/04_reconstruction_per_seed.md: {cache: false}
       - results/tables/table_II_reconstruction.csv: {cache: false}
       - results/tables/table_II_reconstruction.md: {cache: false}
+      - results/tables/table_II_mse_by_rho.csv: {cache: false}
+      - results/tables/table_II_mse_by_rho.md: {cache: false}
       - results/tables/table_II.csv: {cache: false}
       - results/tables/table_II.md: {cache: false}
       - results/tables/table_II.tex: {cache: false}
@@ -155,26 +208,49 @@ stages:
       - notebooks/05_planning_reconstructor.ipynb
       - data/dataset
       - data/recmae
-      - laeutils/sensors.py
-      - laeutils/recmae.py
-      - laeutils/recmae_fit.py
-      - laeutils/training.py
-      - laeutils/kriging.py
-      - laeutils/interpolators.py
-      - laeutils/reconstruct.py
-      - laeutils/evaluation.py
+      - laeutils/__init__.py
+      - laeutils/io.py
+      - laeutils/params.py
+      - laeutils/paths.py
+      - laeutils/planning/__init__.py
+      - laeutils/planning/sensors.py
       - laeutils/plots.py
+      - laeutils/progress.py
+      - laeutils/reconstruction/__init__.py
+      - laeutils/reconstruction/api.py
+      - laeutils/reconstruction/evaluation.py
+      - laeutils/reconstruction/interpolators.py
+      - laeutils/reconstruction/kriging.py
+      - laeutils/reconstruction/learned.py
+      - laeutils/reconstruction/masks.py
+      - laeutils/reconstruction/recmae.py
+      - laeutils/reconstruction/recmae_fit.py
+      - laeutils/reconstruction/training.py
+      - laeutils/runtime.py
+      - laeutils/world/__init__.py
+      - laeutils/world/channel.py
+      - laeutils/world/dataset.py
+      - laeutils/world/mobility.py
+      - laeutils/world/shadowing.py
     params:
       - run
       - grid
+      - channel
+      - mobility
+      - dataset
       - recmae
       - planning_rec
-      - planning
+      - planning.n_uavs
+      - planning.static_spacing
+      - planning.uav_footprint
+      - planning.static_footprint
+      - planning.seed
       - evaluation.batch_size
     outs:
       - data/planning_rec:
-          persist: true
+          persist: true   # keep the checkpoint between runs: an interrupted training resumes
       - results/notebooks/05_planning_reconstructor.ipynb: {cache: false}
+      - results/timings/05_planning_reconstructor.json: {cache: false}
       - results/tables/05_planning_rec_training_curve.csv: {cache: false}
       - results/tables/05_planning_rec_training_curve.md: {cache: false}
       - results/tables/05_planning_reconstructor.csv: {cache: false}
@@ -191,29 +267,116 @@ stages:
     deps:
       - notebooks/06_planning.ipynb
       - data/dataset
+      - data/recmae
       - data/planning_rec
-      - laeutils/env.py
-      - laeutils/sensors.py
-      - laeutils/planners.py
-      - laeutils/recmae.py
-      - laeutils/recmae_fit.py
-      - laeutils/kriging.py
-      - laeutils/interpolators.py
-      - laeutils/reconstruct.py
+      - laeutils/__init__.py
+      - laeutils/io.py
+      - laeutils/params.py
+      - laeutils/paths.py
+      - laeutils/planning/__init__.py
+      - laeutils/planning/env.py
+      - laeutils/planning/planners.py
+      - laeutils/planning/rewards.py
+      - laeutils/planning/sensors.py
       - laeutils/plots.py
+      - laeutils/progress.py
+      - laeutils/reconstruction/__init__.py
+      - laeutils/reconstruction/api.py
+      - laeutils/reconstruction/interpolators.py
+      - laeutils/reconstruction/kriging.py
+      - laeutils/reconstruction/learned.py
+      - laeutils/reconstruction/masks.py
+      - laeutils/reconstruction/recmae.py
+      - laeutils/reconstruction/recmae_fit.py
+      - laeutils/reconstruction/training.py
+      - laeutils/runtime.py
+      - laeutils/world/__init__.py
+      - laeutils/world/channel.py
+      - laeutils/world/dataset.py
+      - laeutils/world/mobility.py
+      - laeutils/world/shadowing.py
     params:
       - run
       - grid
+      - channel
+      - mobility
+      - dataset
       - recmae.r_patch_inference
       - planning
       - evaluation.batch_size
     outs:
       - results/notebooks/06_planning.ipynb: {cache: false}
+      - results/timings/06_planning.json: {cache: false}
       - results/tables/06_planning_heuristics.csv: {cache: false}
       - results/tables/06_planning_heuristics.md: {cache: false}
+      - results/tables/06_planning_cumulative_mse.csv: {cache: false}
+      - results/tables/06_planning_cumulative_mse.md: {cache: false}
+      - results/tables/06_planning_per_slot.csv: {cache: false}
+      - results/tables/06_planning_per_slot.md: {cache: false}
+      - results/tables/06_planning_per_slot_wide.csv: {cache: false}
+      - results/tables/06_planning_per_slot_wide.md: {cache: false}
       - results/figures/06_planning_per_slot_mse.png: {cache: false}
       - results/figures/06_planning_per_slot_mse.pdf: {cache: false}
       - results/figures/06_planning_trajectory.png: {cache: false}
       - results/figures/06_planning_trajectory.pdf: {cache: false}
     metrics:
       - results/metrics/planning.json: {cache: false}
+
+  summary:   # results/summary.md: the headline numbers the README quotes, from the metrics
+    cmd: python -m laeutils.summary
+    deps:
+      - laeutils/__init__.py
+      - laeutils/io.py
+      - laeutils/paths.py
+      - laeutils/summary.py
+      - results/timings/01_channel_model.json
+      - results/timings/02_dataset.json
+      - results/timings/03_recmae_training.json
+      - results/timings/04_baselines.json
+      - results/timings/05_planning_reconstructor.json
+      - results/timings/06_planning.json
+      - results/metrics/dataset.json
+      - results/metrics/recmae.json
+      - results/metrics/reconstruction.json
+      - results/metrics/planning_reconstructor.json
+      - results/metrics/planning.json
+    outs:
+      - results/summary.md: {cache: false}
+
+# `dvc plots show` / `dvc plots diff`: training curves, Table II, the planners, and the key figures.
+plots:
+  - RecMAE training loss (training split):
+      template: linear
+      x: epoch
+      y:
+        results/tables/03_recmae_training_curve.csv: loss
+  - AE training loss (training split):
+      template: linear
+      x: epoch
+      y:
+        results/tables/04_ae_training_curve.csv: loss
+  - planning RecMAE fine-tuning loss (training split):
+      template: linear
+      x: epoch
+      y:
+        results/tables/05_planning_rec_training_curve.csv: loss
+  - Table II, test MSE (dB²) vs sensing ratio:
+      template: linear
+      x: rho
+      y:
+        results/tables/table_II_mse_by_rho.csv: [recmae, ae, kriging, tps, idw, nearest, genie]
+  - planners, cumulative MSE (dB²) by reward reconstructor:
+      template: bar_horizontal
+      x: stage1
+      y:
+        results/tables/06_planning_cumulative_mse.csv: planner
+  - planners, error per slot (dB²):
+      template: linear
+      x: slot
+      y:
+        results/tables/06_planning_per_slot_wide.csv: [tuned/random, tuned/lawnmower, tuned/greedy, tuned/static,
+          stage1/random, stage1/greedy, tps/random, tps/greedy]
+  - results/figures/fig_ex1_reconstruction.png
+  - results/figures/03_recmae_training_curve.png
+  - results/figures/06_planning_per_slot_mse.png
+  - results/figures/06_planning_trajectory.png

@@ -75,7 +75,7 @@ planning:
   static_footprint: 1
   history: 4
   reward_offset: 30.0
-  reconstructor: recmae
+  reward_reconstructor: tuned
   repeats: 5
   seed: 0
 evaluation:

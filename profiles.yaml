@@ -78,7 +78,7 @@ paper:
     static_footprint: 1        # a static sensor senses its own cell
     history: 4                 # K past slots in the observations (not stated in the paper)
     reward_offset: 30.0        # reward = 30 - E_t
-    reconstructor: recmae      # the reward's reconstructor: recmae (fine-tuned), tps or kriging
+    reward_reconstructor: tuned  # the reward's reconstructor: stage1 (Table II RecMAE, the paper's), tuned, tps, kriging
     repeats: 5                 # repeats for the cumulative MSE
     seed: 0
   evaluation:

@@ -1,9 +1,10 @@
 """Planning-environment speed: slot-steps per second with the configured UAVs and reward
 reconstructor, unbatched (one episode per step call) vs batched (all test episodes per call).
 
-    .venv/bin/python benchmarks/env_throughput.py [--reconstructor recmae|tps|kriging]
+    .venv/bin/python benchmarks/env_throughput.py [--reconstructor stage1|tuned|tps|kriging]
 
-Needs data/dataset and data/planning_rec. Prints the figures and writes results/benchmarks/env.json.
+Needs data/dataset (and data/recmae or data/planning_rec for the RecMAE rewards). Prints the figures and
+writes results/benchmarks/env.json (the configured reward) or env_<reconstructor>.json.
 """
 from __future__ import annotations
 
@@ -14,13 +15,11 @@ import time
 import numpy as np
 import torch
 
-from laeutils import dataset as D, io, params as P, runtime
-from laeutils.env import CartographyVecEnv
-from laeutils.interpolators import TPSReconstructor
-from laeutils.kriging import KrigingReconstructor
+from laeutils import io, params as P, runtime
+from laeutils.world import dataset as D
 from laeutils.paths import project_root
-from laeutils.planners import RandomMoves
-from laeutils.recmae_fit import RecMAEReconstructor
+from laeutils.planning.planners import RandomMoves
+from laeutils.planning.rewards import REWARD_RECONSTRUCTORS, make_env
 
 
 def run(env, episodes, rng):
@@ -37,19 +36,13 @@ def run(env, episodes, rng):
 def main(argv=None):
     params = P.load()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--reconstructor", default=params["planning"]["reconstructor"], choices=["recmae", "tps", "kriging"])
+    ap.add_argument("--reconstructor", default=params["planning"]["reward_reconstructor"], choices=REWARD_RECONSTRUCTORS)
     args = ap.parse_args(argv)
     root = project_root()
     runtime.configure(params["run"]["threads"])
-    pl, cell = params["planning"], params["grid"]["cell_m"]
-    maps = np.asarray(D.load_split(root / "data" / "dataset", "test").maps)
-    if args.reconstructor == "recmae":
-        rec = RecMAEReconstructor.from_checkpoint(root / "data" / "planning_rec" / "checkpoint.pt",
-                                                  r_patch=params["recmae"]["r_patch_inference"], batch_size=len(maps))
-    else:
-        rec = {"tps": TPSReconstructor, "kriging": KrigingReconstructor}[args.reconstructor](cell)
-    env = CartographyVecEnv(maps, rec, pl["n_uavs"], pl["static_spacing"], pl["init_positions"], pl["max_move"],
-                            pl["uav_footprint"], pl["static_footprint"], pl["history"], pl["reward_offset"])
+    pl = params["planning"]
+    maps = np.asarray(D.load_split(root / "data" / "dataset", "test", verify=True).maps)
+    env = make_env(params, maps, args.reconstructor, root / "data", batch_size=len(maps))
     rng = np.random.default_rng(0)
     n = len(maps)
     unbatched = np.mean([run(env, [e], rng) for e in range(min(n, 5))])
@@ -57,7 +50,7 @@ def main(argv=None):
     out = {"reconstructor": args.reconstructor, "n_uavs": pl["n_uavs"], "threads": params["run"]["threads"],
            "torch_threads": torch.get_num_threads(), "unbatched_slot_steps_per_s": float(unbatched),
            "batched_slot_steps_per_s": float(batched), "batch": n, "speed_up": float(batched / unbatched)}
-    name = "env.json" if args.reconstructor == params["planning"]["reconstructor"] else f"env_{args.reconstructor}.json"
+    name = "env.json" if args.reconstructor == pl["reward_reconstructor"] else f"env_{args.reconstructor}.json"
     io.save_json(root / "results" / "benchmarks" / name, out)
     print(json.dumps(out, indent=2))
 

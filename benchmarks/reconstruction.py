@@ -16,12 +16,13 @@ import time
 import numpy as np
 import torch
 
-from laeutils import dataset as D, io, params as P, runtime
-from laeutils.ae import AEReconstructor
-from laeutils.kriging import KrigingReconstructor, PyKrigeReconstructor
-from laeutils.masks import evaluation_masks
+from laeutils import io, params as P, runtime
+from laeutils.world import dataset as D
+from laeutils.reconstruction.ae import AEReconstructor
+from laeutils.reconstruction.kriging import KrigingReconstructor, PyKrigeReconstructor
+from laeutils.reconstruction.masks import evaluation_masks
 from laeutils.paths import project_root
-from laeutils.recmae_fit import RecMAEReconstructor
+from laeutils.reconstruction.recmae_fit import RecMAEReconstructor
 
 
 def timed(rec, obs, mask, repeats=1):
@@ -64,7 +65,7 @@ def main(argv=None):
                                 ("ae", "ae", AEReconstructor, {})):
         ckpt = root / "data" / path / "checkpoint.pt"
         if not ckpt.exists():
-            out[name] = f"no checkpoint at {ckpt}: run dvc repro first"
+            out[name] = f"no checkpoint at {ckpt.relative_to(root)}: run dvc repro first"
             continue
         rec = cls.from_checkpoint(ckpt, batch_size=bs, **kw)
         _, t = timed(rec, obs, mask, repeats=2)

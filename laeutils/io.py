@@ -1,13 +1,16 @@
 """Atomic file writes: a crash never leaves a half-written file behind.
 
 Each writer writes to a temporary file in the target's folder, fsyncs it and then
-`os.replace`s it over the target, which is atomic on POSIX file systems.
+`os.replace`s it over the target, which is atomic on POSIX file systems. The file gets the
+permissions a plain `open` would give (0666 less the umask), and temporary files that a killed
+earlier write of the same target left behind are removed. JSON is strict: NaN and ±inf are an error.
 """
 from __future__ import annotations
 
 import contextlib
 import hashlib
 import json
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -21,7 +24,11 @@ def atomic_open(path: str | Path, mode: str = "wb") -> Iterator[IO]:
     """Open a temporary sibling of `path` for writing; on success it replaces `path`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    for stale in path.parent.glob(f".{path.name}.*.tmp"):  # left by a killed write of this target
+        with contextlib.suppress(FileNotFoundError):
+            stale.unlink()
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.chmod(tmp, 0o666 & ~_umask())
     try:
         with os.fdopen(fd, mode) as f:
             yield f
@@ -34,13 +41,43 @@ def atomic_open(path: str | Path, mode: str = "wb") -> Iterator[IO]:
         raise
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
 def atomic_write_text(path: str | Path, text: str) -> None:
     with atomic_open(path, "w") as f:
         f.write(text)
 
 
+class NonFiniteResultError(ValueError):
+    """A result to be written is NaN or infinite."""
+
+
+def check_finite(obj, where: str = "") -> None:
+    """Raise NonFiniteResultError naming the first NaN/inf in nested dicts, lists, numbers or arrays."""
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            check_finite(v, f"{where}/{k}" if where else str(k))
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            check_finite(v, f"{where}[{i}]")
+    elif isinstance(obj, np.ndarray) and np.issubdtype(obj.dtype, np.number):
+        if not np.isfinite(obj).all():
+            raise NonFiniteResultError(f"non-finite value in {where or 'array'}: {obj[~np.isfinite(obj)][:3]}")
+    elif isinstance(obj, (float, np.floating)) and not math.isfinite(obj):
+        raise NonFiniteResultError(f"non-finite value {obj} at {where or 'top level'}")
+
+
 def save_json(path: str | Path, obj) -> None:
-    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, default=_json_default) + "\n")
+    """Strict JSON: a NaN or ±inf anywhere raises NonFiniteResultError naming its key (nothing is written)."""
+    try:
+        check_finite(obj)
+    except NonFiniteResultError as e:
+        raise NonFiniteResultError(f"refusing to write {Path(path).name}: {e}") from None
+    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, default=_json_default, allow_nan=False) + "\n")
 
 
 def load_json(path: str | Path):
@@ -72,15 +109,23 @@ def sha256_file(path: str | Path, chunk: int = 1 << 22) -> str:
     return h.hexdigest()
 
 
+def _shown(path: Path) -> Path:
+    """`path` relative to the project root when inside it, so what a notebook displays has no machine path."""
+    from laeutils.paths import rel
+
+    return Path(rel(path))
+
+
 def save_figure(fig, path: str | Path, pdf: bool = False) -> list[Path]:
-    """Save a matplotlib figure as PNG (and PDF) atomically, without time stamps; return the paths."""
+    """Save a matplotlib figure as PNG (and PDF) atomically, without time stamps; return the paths
+    (relative to the project root when inside it)."""
     path = Path(path).with_suffix(".png")
     written = []
     for suffix, meta in ((".png", {"Software": None}), (".pdf", {"CreationDate": None, "Producer": None}))[: 2 if pdf else 1]:
         target = path.with_suffix(suffix)
         with atomic_open(target, "wb") as f:
             fig.savefig(f, format=suffix[1:], dpi=120, bbox_inches="tight", metadata=meta)
-        written.append(target)
+        written.append(_shown(target))
     return written
 
 
@@ -103,11 +148,11 @@ def save_table(df_rows: list[dict], path_stem: str | Path, floatfmt: str = ".3f"
     md = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     md += ["| " + " | ".join(fmt(r[c]) for c in cols) + " |" for r in df_rows]
     atomic_write_text(stem.with_suffix(".md"), "\n".join(md) + "\n")
-    out = [stem.with_suffix(".csv"), stem.with_suffix(".md")]
+    out = [_shown(stem.with_suffix(".csv")), _shown(stem.with_suffix(".md"))]
     if latex:
         tex = ["\\begin{tabular}{" + "l" * len(cols) + "}", "\\hline", " & ".join(cols) + " \\\\", "\\hline"]
         tex += [" & ".join(fmt(r[c]) for c in cols) + " \\\\" for r in df_rows]
         tex += ["\\hline", "\\end{tabular}"]
         atomic_write_text(stem.with_suffix(".tex"), "\n".join(tex) + "\n")
-        out.append(stem.with_suffix(".tex"))
+        out.append(_shown(stem.with_suffix(".tex")))
     return out

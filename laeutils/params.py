@@ -58,7 +58,7 @@ def _range(check=lambda a, b: True):
     return lambda v: v[0] <= v[1] and check(v[0], v[1])
 
 
-# The optimiser settings every trained model shares (laeutils.training.TrainConfig).
+# The optimiser settings every trained model shares (laeutils.reconstruction.training.TrainConfig).
 _TRAINING = {
     "epochs": Spec("int", _pos, "an integer >= 1"),
     "batch_size": Spec("int", _pos, "an integer >= 1"),
@@ -137,7 +137,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "static_footprint": Spec("int", lambda v: v >= 1 and v % 2 == 1, "an odd integer >= 1 (cells)"),
         "history": Spec("int", _pos, "an integer >= 1 (slots K in the observations)"),
         "reward_offset": Spec("float", allowed="a number (reward = offset - MSE)"),
-        "reconstructor": Spec("str", lambda v: v in ("recmae", "tps", "kriging"), "one of 'recmae', 'tps', 'kriging'"),
+        "reward_reconstructor": Spec("str", lambda v: v in ("stage1", "tuned", "tps", "kriging"),
+                                     "one of 'stage1' (the Table II RecMAE), 'tuned', 'tps', 'kriging'"),
         "repeats": Spec("int", _pos, "an integer >= 1"),
         "seed": Spec("int", _nonneg, "an integer >= 0"),
     },
@@ -193,6 +194,9 @@ def validate(params: dict) -> dict:
     """Check every key against SCHEMA and the cross-key rules; return `params` unchanged."""
     if not isinstance(params, dict):
         raise ParamError(f"parameters must be a mapping, got {type(params).__name__}")
+    if "profile" not in params:
+        raise ParamError(f"parameter 'profile' is missing: expected one of {list(PROFILES)} "
+                         "(regenerate params.yaml with `make profile PROFILE=...`)")
     for section, value in params.items():
         if section == "profile":
             if value not in PROFILES:
@@ -241,6 +245,22 @@ def _check_cross(p: dict) -> None:
             _fail("planning.init_positions", pos, f"{pl['n_uavs']} [row, col] cells inside the {h} x {w} grid")
     elif pl["n_uavs"] > 16:
         _fail("planning.n_uavs", pl["n_uavs"], "at most 16 with the default formation (set planning.init_positions)")
+    n_tokens = (t // pt) * (h // ph) * (w // pw)
+    for key in ("r_patch", "r_patch_inference"):
+        if n_tokens - int(round(rm[key] * n_tokens)) < 1:
+            _fail(f"recmae.{key}", rm[key], f"a ratio that leaves at least one of the {n_tokens} tokens visible")
+    for key, values in (("evaluation.sensing_ratios", p["evaluation"]["sensing_ratios"]),
+                        ("evaluation.mask_seeds", p["evaluation"]["mask_seeds"]),
+                        ("planning_rec.spacings", p["planning_rec"]["spacings"])):
+        if len(set(values)) != len(values):
+            _fail(key, values, "a list without repeated values")
+    for key, bound in (("static_spacing", h), ("max_move", h - 1), ("uav_footprint", h), ("static_footprint", h),
+                       ("history", p["dataset"]["slots_per_episode"])):
+        v = pl[key]
+        if v is not None and v > bound:
+            _fail(f"planning.{key}", v, f"at most {bound} on a {h} x {w} grid with {p['dataset']['slots_per_episode']} slots")
+    if p["dataset"]["slots_per_episode"] < 2:
+        _fail("dataset.slots_per_episode", p["dataset"]["slots_per_episode"], "at least 2 (planning moves between slots)")
     for sec in ("recmae", "ae", "planning_rec"):
         if p[sec]["warmup_epochs"] >= p[sec]["epochs"]:
             _fail(f"{sec}.warmup_epochs", p[sec]["warmup_epochs"], f"fewer than {sec}.epochs = {p[sec]['epochs']}")
@@ -267,7 +287,7 @@ def resolve_profile(profile: str, profiles_path: str | Path | None = None) -> di
     if profile not in PROFILES:
         _fail("profile", profile, f"one of {list(PROFILES)}")
     path = Path(profiles_path) if profiles_path else project_root() / "profiles.yaml"
-    spec = yaml.safe_load(path.read_text())
+    spec = _load_yaml(path)
     params = deep_merge(spec["paper"], spec.get(profile) or {}) if profile != "paper" else copy.deepcopy(spec["paper"])
     params = {"profile": profile, **params}
     return validate(params)
@@ -279,7 +299,32 @@ def load(path: str | Path | None = None, profile: str | None = None) -> dict:
         profiles = Path(path).parent / "profiles.yaml" if path else None
         return resolve_profile(profile, profiles)
     path = Path(path) if path else project_root() / "params.yaml"
-    return validate(yaml.safe_load(path.read_text()))
+    return validate(_load_yaml(path))
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """A YAML loader that refuses a key given twice in one mapping (plain YAML keeps the last silently)."""
+
+
+def _construct_mapping(loader, node, deep=False):
+    seen = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise ParamError(f"key {key!r} appears twice in one section (lines {seen[key] + 1} and "
+                             f"{key_node.start_mark.line + 1}): keep one")
+        seen[key] = key_node.start_mark.line
+    return yaml.SafeLoader.construct_mapping(loader, node, deep)
+
+
+_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _load_yaml(path: Path):
+    try:
+        return yaml.load(Path(path).read_text(), Loader=_UniqueKeyLoader)
+    except ParamError as e:
+        raise ParamError(f"{Path(path).name}: {e}") from None
 
 
 def grid_shape(params: dict) -> tuple[int, int]:

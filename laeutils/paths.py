@@ -1,7 +1,17 @@
-"""Where the project lives: the root is the nearest folder above the cwd that holds dvc.yaml."""
+"""Where the project lives, and where a notebook reads and writes.
+
+The root is the nearest folder above the cwd that holds dvc.yaml. Papermill and DVC pass `out_dir`
+and `data_dir` explicitly (`results`, `data`); a notebook run by hand with its default parameters
+(None) writes to the git-ignored `scratch/results` and `scratch/data` instead, so it never writes
+over the DVC-tracked outputs. Its inputs (the dataset, upstream checkpoints) are then read from the
+pipeline's `data/` when the scratch folder lacks them (`input_dir`, `seed_from_pipeline`).
+"""
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
+
+SCRATCH = "scratch"
 
 
 def project_root(start: str | Path | None = None) -> Path:
@@ -13,12 +23,50 @@ def project_root(start: str | Path | None = None) -> Path:
     pkg_root = Path(__file__).resolve().parent.parent
     if (pkg_root / "dvc.yaml").is_file():
         return pkg_root
-    raise FileNotFoundError(f"no dvc.yaml found in {here} or its parents: run from inside the project")
+    raise FileNotFoundError(f"no dvc.yaml found in {here.name!r} or its parents: run from inside the project")
+
+
+def rel(path: str | Path) -> str:
+    """`path` relative to the project root when it lies inside it (what notebooks print), else unchanged."""
+    p = Path(path)
+    try:
+        return str(p.resolve().relative_to(project_root()))
+    except (ValueError, FileNotFoundError):
+        return str(p)
 
 
 def resolve_dirs(out_dir: str | None = None, data_dir: str | None = None) -> tuple[Path, Path]:
-    """(results dir, data dir): the given folders, or the project's `results/` and `data/`."""
+    """(results dir, data dir): the given folders, or scratch/results and scratch/data for a run by hand."""
     root = project_root() if out_dir is None or data_dir is None else None
-    out = Path(out_dir) if out_dir else root / "results"
-    data = Path(data_dir) if data_dir else root / "data"
+    out = Path(out_dir) if out_dir else root / SCRATCH / "results"
+    data = Path(data_dir) if data_dir else root / SCRATCH / "data"
+    if root is not None:
+        print(f"run by hand: writing to {rel(out)} and {rel(data)} (the pipeline passes out_dir=results, data_dir=data)")
     return out, data
+
+
+def _pipeline_data() -> Path | None:
+    try:
+        return project_root() / "data"
+    except FileNotFoundError:
+        return None
+
+
+def input_dir(data: Path, name: str) -> Path:
+    """An upstream stage's folder: `data/name` if it exists, else the pipeline's `data/name` (read only)."""
+    own = Path(data) / name
+    pipe = _pipeline_data()
+    if own.exists() or pipe is None or not (pipe / name).exists() or own.resolve() == (pipe / name).resolve():
+        return own
+    print(f"reading {name} from the pipeline's {rel(pipe / name)} ({rel(own)} does not exist)")
+    return pipe / name
+
+
+def seed_from_pipeline(data: Path, name: str) -> None:
+    """Before a stage trains into `data/name`: copy the pipeline's `data/name` there if only it exists,
+    so a run by hand resumes the pipeline's (complete) checkpoint instead of training from scratch."""
+    own, pipe = Path(data) / name, _pipeline_data()
+    if own.exists() or pipe is None or not (pipe / name).exists() or own.resolve() == (pipe / name).resolve():
+        return
+    shutil.copytree(pipe / name, own)
+    print(f"copied the pipeline's {rel(pipe / name)} to {rel(own)}: training resumes from it")

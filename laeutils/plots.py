@@ -6,6 +6,12 @@ import numpy as np
 
 DBM_CMAP = "viridis"
 ERR_CMAP = "magma"
+INLINE_DPI = 60  # figures shown in the notebooks (saved files use io.save_figure's dpi): keeps executed notebooks small
+
+
+def setup() -> None:
+    """Matplotlib defaults for the notebooks: modest inline resolution, readable fonts."""
+    plt.rcParams.update({"figure.dpi": INLINE_DPI, "savefig.dpi": 120, "font.size": 9})
 
 
 def power_map(ax, pmap_dbm, area_m: float, vmin=None, vmax=None, title: str = "", colorbar: bool = True,
@@ -67,7 +73,7 @@ def reconstruction_panel(truth, mask, recon, area_m: float, frames=(0, 5, 10, 15
     err = np.abs(recon - truth)
     for j, t in enumerate(frames):
         observed = np.where(mask, truth[t], np.nan)
-        im0 = power_map(axes[0, j], truth[t], area_m, vmin, vmax, f"truth, frame {t}", colorbar=False)
+        im0 = power_map(axes[0, j], truth[t], area_m, vmin, vmax, f"truth, frame {t + 1}", colorbar=False)
         power_map(axes[1, j], observed, area_m, vmin, vmax, f"sensed ({mask.mean():.0%})", colorbar=False)
         power_map(axes[2, j], recon[t], area_m, vmin, vmax, "reconstruction", colorbar=False)
         im3 = power_map(axes[3, j], err[t], area_m, 0, float(err.max()), f"|error|, MSE {np.mean(err[t]**2):.2f} dB²",
@@ -79,68 +85,109 @@ def reconstruction_panel(truth, mask, recon, area_m: float, frames=(0, 5, 10, 15
     return fig
 
 
+METRIC_WORDS = {"loss": "training loss (MSE, normalised units)",
+                "mse_unobserved_db2": "training MSE on unsensed cells (dB²)"}
+
+
 def training_curve(history: list[dict], keys=("loss",), title: str = ""):
-    """Per-epoch curves from `training.fit`'s history (log scale)."""
+    """Per-epoch curves on the training split from `training.fit`'s history (log scale), the metric named in words."""
     fig, axes = plt.subplots(1, len(keys), figsize=(4.2 * len(keys), 3.2), squeeze=False, constrained_layout=True)
     epochs = [h["epoch"] for h in history]
     for ax, k in zip(axes.flat, keys):
-        ax.plot(epochs, [h[k] for h in history])
-        ax.set(xlabel="epoch", ylabel=k, yscale="log", title=title)
+        ax.plot(epochs, [h[k] for h in history], "o-", ms=2)
+        ax.set(xlabel="epoch", ylabel=METRIC_WORDS.get(k, k), yscale="log")
+    if title:
+        fig.suptitle(f"{title} (training split)", fontsize=10)
     return fig
 
 
-def slots_comparison(truth, recons: dict, mask, area_m: float, title: str = ""):
-    """Fig. ex1: columns = slots; rows = truth, then per method its map and |error|.
+def slots_comparison(truth, recons: dict, mask, area_m: float, title: str = "", err_percentile: float = 99.0):
+    """Fig. ex1: columns = slots 1..S; rows = truth with the sensors, then per method its map and |error|.
 
     truth: [S, H, W] dBm (one frame per slot); recons: name -> [S, H, W]; mask: [S, H, W] bool.
+    The error colour scale ends at the `err_percentile` percentile of all methods' errors (larger errors
+    saturate), so one method's hotspot does not darken the others' panels; each error panel prints its MSE.
     """
     s = len(truth)
     nrows = 1 + 2 * len(recons)
-    fig, axes = plt.subplots(nrows, s, figsize=(1.7 * s + 1.2, 1.75 * nrows), squeeze=False, constrained_layout=True)
+    fig, axes = plt.subplots(nrows, s, figsize=(1.7 * s + 1.4, 1.75 * nrows), squeeze=False, constrained_layout=True)
     vmin, vmax = float(truth.min()), float(truth.max())
-    emax = max(float(np.abs(r - truth).max()) for r in recons.values())
+    errs = {n: np.abs(r - truth) for n, r in recons.items()}
+    emax = float(np.percentile(np.concatenate([e.ravel() for e in errs.values()]), err_percentile)) if errs else 1.0
+    ext = (0, area_m, 0, area_m)
+    cell = area_m / truth.shape[-1]
     for j in range(s):
-        im = axes[0, j].imshow(truth[j], origin="lower", vmin=vmin, vmax=vmax, cmap=DBM_CMAP)
+        im = axes[0, j].imshow(truth[j], origin="lower", extent=ext, vmin=vmin, vmax=vmax, cmap=DBM_CMAP)
         yy, xx = np.nonzero(mask[j])
-        axes[0, j].scatter(xx, yy, s=1, c="w", marker=".")
+        axes[0, j].scatter((xx + 0.5) * cell, (yy + 0.5) * cell, s=1, c="w", marker=".")
         axes[0, j].set_title(f"slot {j + 1}", fontsize=8)
         for i, (name, rec) in enumerate(recons.items()):
-            axes[1 + 2 * i, j].imshow(rec[j], origin="lower", vmin=vmin, vmax=vmax, cmap=DBM_CMAP)
-            err = np.abs(rec[j] - truth[j])
-            ime = axes[2 + 2 * i, j].imshow(err, origin="lower", vmin=0, vmax=emax, cmap=ERR_CMAP)
-            axes[2 + 2 * i, j].set_title(f"{np.mean(err**2):.2f} dB²", fontsize=7)
+            axes[1 + 2 * i, j].imshow(rec[j], origin="lower", extent=ext, vmin=vmin, vmax=vmax, cmap=DBM_CMAP)
+            ime = axes[2 + 2 * i, j].imshow(errs[name][j], origin="lower", extent=ext, vmin=0, vmax=emax, cmap=ERR_CMAP)
+            axes[2 + 2 * i, j].text(0.03, 0.04, f"MSE {np.mean(errs[name][j] ** 2):.2f} dB²", transform=axes[2 + 2 * i, j].transAxes,
+                                    fontsize=6, color="k", bbox={"facecolor": "w", "alpha": 0.8, "pad": 1, "lw": 0})
     labels = ["truth + sensors"] + [x for n in recons for x in (n, f"|error| {n}")]
     for i, lab in enumerate(labels):
-        axes[i, 0].set_ylabel(lab, fontsize=8)
+        axes[i, 0].set_ylabel(lab, fontsize=7)
     for ax in axes.flat:
-        ax.set_xticks([])
-        ax.set_yticks([])
+        ax.set_xticks([0, area_m / 2, area_m])
+        ax.set_yticks([0, area_m / 2, area_m])
+        ax.tick_params(labelsize=5, length=2)
+    for ax in axes[-1]:
+        ax.set_xlabel("x (m)", fontsize=6)
     # interleaved rows: the dBm scale goes to the right, the error scale below, so they never overlap
-    fig.colorbar(im, ax=axes, location="right", shrink=0.4, label="dBm")
+    fig.colorbar(im, ax=axes, location="right", shrink=0.4, label="received power (dBm)")
     if recons:
-        fig.colorbar(ime, ax=axes, location="bottom", shrink=0.4, aspect=40, label="|error| (dB)")
+        fig.colorbar(ime, ax=axes, location="bottom", shrink=0.4, aspect=40, extend="max",
+                     label=f"|error| (dB); scale ends at the {err_percentile:g}th percentile of all errors ({emax:.1f} dB)")
     if title:
         fig.suptitle(title, fontsize=10)
     return fig
 
 
-def trajectory_panel(truth, recons, trajectory, errors, static_cells, area_m: float, cell_m: float, shown):
-    """Truth (top) and reconstruction (bottom) of the slots in `shown`, with each UAV's path so far.
+def trajectory_panel(truth, recons, trajectory, errors, static_cells, area_m: float, cell_m: float, shown,
+                     planner: str = "", reconstructor: str = ""):
+    """Truth (top) and reconstruction (bottom) of the slots in `shown` (0-based; labelled 1-based), with each
+    UAV's path so far, the static sensors and a legend.
 
     truth, recons: [n_T, H, W] dBm (one frame per slot); trajectory: [n_T, M, 2] (row, col) cells;
     errors: [n_T] dB²; static_cells: [M_s, 2] (row, col).
     """
-    fig, axes = plt.subplots(2, len(shown), figsize=(3 * len(shown) + 1, 6), squeeze=False, constrained_layout=True)
+    from matplotlib.lines import Line2D
+
+    fig, axes = plt.subplots(2, len(shown), figsize=(3 * len(shown) + 1, 6.4), squeeze=False, constrained_layout=True)
     vmin, vmax = float(np.min(truth)), float(np.max(truth))
     for j, t in enumerate(shown):
         for i, img in enumerate((truth[t], recons[t])):
             ax = axes[i, j]
-            title = f"truth, slot {t + 1}" if i == 0 else f"reconstruction, slot {t + 1}, E = {errors[t]:.1f} dB²"
+            title = f"truth, slot {t + 1}" if i == 0 else f"reconstruction, slot {t + 1}\nE = {errors[t]:.1f} dB²"
             im = power_map(ax, img, area_m, vmin, vmax, title, colorbar=False)
             for m in range(trajectory.shape[1]):
                 path = (trajectory[: t + 1, m, ::-1] + 0.5) * cell_m  # (row, col) -> (x, y) in m
                 ax.plot(path[:, 0], path[:, 1], "w-", lw=1)
-                ax.plot(*path[-1], "wo", ms=3)
-            ax.plot((static_cells[:, 1] + 0.5) * cell_m, (static_cells[:, 0] + 0.5) * cell_m, "k+", ms=4)
-    fig.colorbar(im, ax=axes, shrink=0.7, label="dBm")
+                ax.plot(*path[-1], "wo", ms=3, mec="k", mew=0.5)
+            if len(static_cells):
+                ax.plot((static_cells[:, 1] + 0.5) * cell_m, (static_cells[:, 0] + 0.5) * cell_m, "k+", ms=4)
+    handles = [Line2D([], [], color="w", marker="o", mec="k", mew=0.5, ls="-", label="UAV path and position"),
+               Line2D([], [], color="k", marker="+", ls="", label="static sensor")]
+    fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8, facecolor="0.85")
+    fig.colorbar(im, ax=axes, shrink=0.7, label="received power (dBm), first frame of each slot")
+    if planner or reconstructor:
+        fig.suptitle(f"planner: {planner}; reward reconstructor: {reconstructor}", fontsize=10)
+    return fig
+
+
+def per_slot_errors(runs: dict, kinds, planners, n_slots: int):
+    """E_t per slot (mean over episodes and repeats) per planner, one panel per reward reconstructor,
+    on one y-axis from 0, so small differences look small. runs[(kind, planner)] = evaluate_planner's dict."""
+    fig, axes = plt.subplots(1, len(kinds), figsize=(4.6 * len(kinds), 3.4), squeeze=False, sharey=True,
+                             constrained_layout=True)
+    for ax, kind in zip(axes.flat, kinds):
+        for planner in planners:
+            err = runs[(kind, planner)]["per_slot_mse"].mean(axis=(0, 1))
+            ax.plot(np.arange(1, n_slots + 1), err, "o-", ms=3, label=planner)
+        ax.set(xlabel="slot", title=f"reward reconstructor: {kind}", ylim=(0, None))
+        ax.set_xticks(np.arange(1, n_slots + 1))
+    axes[0, 0].set_ylabel("reconstruction error $E_t$ (dB²)")
+    axes[0, -1].legend(fontsize=7)
     return fig

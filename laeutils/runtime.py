@@ -1,8 +1,9 @@
-"""Thread counts and seeds, set explicitly at the top of every notebook."""
+"""Thread counts and seeds, set explicitly at the top of every notebook; the notebooks' common preamble."""
 from __future__ import annotations
 
 import os
 import random
+import time
 
 import numpy as np
 
@@ -36,3 +37,70 @@ def configure(threads: int, seed: int | None = None) -> dict:
         np.random.seed(seed)
         info["seed"] = seed
     return info
+
+
+_CLOCK: dict = {}
+NOTEBOOK_PARAMETERS = ("profile", "params_path", "out_dir", "data_dir")
+_IPYTHON_NAMES = {"In", "Out", "get_ipython", "exit", "quit", "open"}
+
+
+def check_parameters(namespace: dict, known=NOTEBOOK_PARAMETERS) -> dict:
+    """The notebook parameters in `namespace` (a notebook's globals()); an unknown one is an error.
+
+    Papermill injects `-p name value` as a plain assignment, so a typo (`-p profle cpu`) would otherwise
+    run silently with the defaults. Modules, functions and IPython's own names are not parameters."""
+    import types
+
+    unknown = sorted(k for k, v in namespace.items()
+                     if not k.startswith("_") and k not in _IPYTHON_NAMES and k not in known
+                     and not isinstance(v, (types.ModuleType, type)) and not callable(v))
+    if unknown:
+        raise ValueError(f"unknown notebook parameter(s) {unknown}: the parameters are {list(known)}")
+    return {k: namespace.get(k) for k in known}
+
+
+def setup(namespace: dict, seed_section: str | None = None):
+    """The notebooks' preamble: check the papermill parameters, load and validate the parameters, set
+    threads and seeds (from `seed_section`'s `seed`, or dataset.seed), and resolve the output folders.
+
+    -> (params, results dir, data dir)."""
+    from laeutils import params as P, plots
+    from laeutils.paths import resolve_dirs
+
+    p = check_parameters(namespace)
+    _relative_warnings()
+    _CLOCK["start"] = time.perf_counter()
+    params = P.load(p["params_path"], p["profile"])
+    seed = params[seed_section]["seed"] if seed_section else params["dataset"]["seed"]
+    configure(params["run"]["threads"], seed=seed)
+    plots.setup()
+    results, data = resolve_dirs(p["out_dir"], p["data_dir"])
+    _CLOCK["params"] = params
+    return params, results, data
+
+
+def finish(results, stage: str) -> dict:
+    """The notebook's last cell: write its wall time (s, since `setup`) to results/timings/<stage>.json."""
+    from pathlib import Path
+
+    from laeutils.io import save_json
+
+    if "start" not in _CLOCK:
+        raise RuntimeError("runtime.finish() without runtime.setup() first")
+    p = _CLOCK["params"]
+    out = {"stage": stage, "profile": p["profile"], "threads": p["run"]["threads"],
+           "wall_s": round(time.perf_counter() - _CLOCK["start"], 1)}
+    save_json(Path(results) / "timings" / f"{stage}.json", out)
+    return out
+
+
+def _relative_warnings() -> None:
+    """Warnings name their source file relative to the project root (no machine paths in executed notebooks)."""
+    import warnings
+
+    from laeutils.paths import rel
+
+    def fmt(message, category, filename, lineno, line=None):
+        return f"{rel(filename)}:{lineno}: {category.__name__}: {message}\n"
+
+    warnings.formatwarning = fmt

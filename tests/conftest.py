@@ -3,6 +3,7 @@ import copy
 import pytest
 
 from laeutils import params as P
+from tests.smoke import SmokeChain
 
 
 @pytest.fixture(scope="session")
@@ -14,3 +15,9 @@ def smoke_params():
 def params(smoke_params):
     """A fresh, mutable copy of the smoke profile."""
     return copy.deepcopy(smoke_params)
+
+
+@pytest.fixture(scope="session")
+def smoke(tmp_path_factory):
+    """The smoke pipeline in a temporary workspace; `smoke.run_through(stem)` runs the chain up to a notebook."""
+    return SmokeChain(tmp_path_factory.mktemp("smoke_pipeline"))

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 import torch
 
-from laeutils.ae import AEReconstructor, CompletionAE, ae_input, train_ae
-from laeutils.training import load_checkpoint
+from laeutils.reconstruction.ae import AEReconstructor, CompletionAE, ae_input, train_ae
+from laeutils.reconstruction.learned import Normaliser
+from laeutils.reconstruction.training import load_checkpoint
 
 
 def test_shapes_through_the_autoencoder():
@@ -72,7 +73,7 @@ def test_train_resume_and_checkpoint_round_trip(ae_params, tmp_path):
 
 
 def test_time_varying_masks_are_refused():
-    rec = AEReconstructor(CompletionAE(frames=2, width=4, latent=8), __import__("laeutils.recmae_fit", fromlist=["x"]).Normaliser(-70.0, 10.0))
+    rec = AEReconstructor(CompletionAE(frames=2, width=4, latent=8), Normaliser(-70.0, 10.0))
     mask = np.zeros((1, 2, 16, 16), bool)
     mask[0, 0, 1, 1] = mask[0, 1, 2, 2] = True
     with pytest.raises(ValueError, match="same mask"):

@@ -2,10 +2,11 @@
 import numpy as np
 import pytest
 
-from laeutils.interpolators import IDWReconstructor, NearestReconstructor, TPSReconstructor
-from laeutils.kriging import (KrigingReconstructor, PyKrigeReconstructor, cell_xy, empirical_semivariogram,
+from laeutils.reconstruction.interpolators import IDWReconstructor, NearestReconstructor, TPSReconstructor
+from laeutils.reconstruction.kriging import (KrigingReconstructor, PyKrigeReconstructor, empirical_semivariogram,
                               exponential_variogram, fit_exponential_variogram, krige_slot)
-from laeutils.masks import random_sensor_masks
+from laeutils.reconstruction.api import cell_centres_xy
+from laeutils.reconstruction.masks import random_sensor_masks
 
 
 def smooth_slots(n=3, t=4, size=16, seed=0):
@@ -26,8 +27,8 @@ def smooth_slots(n=3, t=4, size=16, seed=0):
 def test_batched_kriging_equals_pykrige(seed):
     truth = smooth_slots(2, 3, 16, seed)
     mask = random_sensor_masks(np.random.default_rng(seed), 2, (16, 16), 0.12)
-    ref, fast = PyKrigeReconstructor(), KrigingReconstructor()
-    grid = cell_xy((16, 16), 4.0)
+    ref, fast = PyKrigeReconstructor(4.0), KrigingReconstructor(4.0)
+    grid = cell_centres_xy((16, 16), 4.0)
     for s in range(2):
         idx = np.flatnonzero(mask[s].ravel())
         z = truth[s].reshape(3, -1)[:, idx].astype(np.float64)
@@ -59,7 +60,7 @@ def test_variogram_fit_recovers_known_parameters():
     assert exponential_variogram([2.0, 30.0, 0.5], 0.0) == pytest.approx(0.5)
 
 
-ALL = [KrigingReconstructor(), NearestReconstructor(), IDWReconstructor(), TPSReconstructor()]
+ALL = [KrigingReconstructor(4.0), NearestReconstructor(4.0), IDWReconstructor(4.0), TPSReconstructor(4.0)]
 
 
 @pytest.mark.parametrize("rec", ALL, ids=lambda r: r.name)
@@ -72,7 +73,7 @@ def test_exact_at_sensed_cells_and_finite(rec):
     np.testing.assert_allclose(out[m], truth[m], atol=1e-3)
 
 
-@pytest.mark.parametrize("rec", [KrigingReconstructor(), TPSReconstructor(), IDWReconstructor()], ids=lambda r: r.name)
+@pytest.mark.parametrize("rec", [KrigingReconstructor(4.0), TPSReconstructor(4.0), IDWReconstructor(4.0)], ids=lambda r: r.name)
 def test_interpolators_beat_the_sensed_mean_on_smooth_fields(rec):
     truth = smooth_slots(seed=3)
     mask = random_sensor_masks(np.random.default_rng(5), 3, (16, 16), 0.15)
@@ -84,7 +85,7 @@ def test_interpolators_beat_the_sensed_mean_on_smooth_fields(rec):
 def test_time_varying_masks_are_handled_per_frame():
     truth = smooth_slots(1, 2)
     mask = np.stack([random_sensor_masks(np.random.default_rng(k), 1, (16, 16), 0.1)[0] for k in range(2)])[None]
-    out = TPSReconstructor().reconstruct(np.where(mask, truth, np.nan), mask)
+    out = TPSReconstructor(4.0).reconstruct(np.where(mask, truth, np.nan), mask)
     np.testing.assert_allclose(out[mask], truth[mask], atol=1e-3)
 
 
@@ -96,16 +97,18 @@ def test_bad_input(rec):
         rec.reconstruct(smooth_slots(1, 2), np.ones((1, 16, 16), np.int8))
 
 
-def test_genie_is_exact_without_shadowing_and_never_reads_unsensed_truth():
-    from laeutils.channel import ChannelModel
-    from laeutils.kriging import GenieKriging
+def test_genie_is_exact_without_shadowing_and_never_reads_unsensed_truth(params):
+    import dataclasses
 
-    ch = ChannelModel(area_m=64.0)  # 16 x 16 cells of 4 m
+    from laeutils.world.channel import ChannelModel
+    from laeutils.reconstruction.kriging import GenieKriging
+
+    ch = dataclasses.replace(ChannelModel.from_params(params), area_m=64.0)  # 16 x 16 cells of 4 m
     rng = np.random.default_rng(0)
     ue_xy = rng.uniform(0, 64, (2, 3, 2, 2))  # [slots, T, N, 2]
     truth = ch.power_map_dbm(ue_xy)  # no shadowing: the mean map is the whole map
     mask = random_sensor_masks(rng, 2, (16, 16), 0.1)
-    out = GenieKriging(ch, ue_xy).reconstruct(np.where(mask[:, None], truth, np.nan), mask)
+    out = GenieKriging(ch, ue_xy, 4.0).reconstruct(np.where(mask[:, None], truth, np.nan), mask)
     np.testing.assert_allclose(out, truth, atol=1e-3)
     with pytest.raises(ValueError, match="bound to 2 slots"):
-        GenieKriging(ch, ue_xy).reconstruct(truth[:1], mask[:1])
+        GenieKriging(ch, ue_xy, 4.0).reconstruct(truth[:1], mask[:1])

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from laeutils import channel as C
+from laeutils.world import channel as C
 
 
 def test_elevation_angle_by_hand():
@@ -40,8 +40,8 @@ def test_path_loss_by_hand():
     assert C.path_loss_db(50.0, 37.5532333, 3.8) == pytest.approx(102.11409, abs=1e-4)
 
 
-def test_received_power_by_hand():
-    ch = C.ChannelModel()
+def test_received_power_by_hand(params):
+    ch = C.ChannelModel.from_params(params)
     # UE at the centre of cell (row 0, col 0) = (2 m, 2 m): that cell sees d2D = 0, d3D = 50 m,
     # P_LOS = 0.9999751, so P = 20 - (0.9999751*74.93057 + 0.0000249*102.11409) = -54.93125 dBm
     pmap = ch.power_map_dbm(np.array([[2.0, 2.0]]))
@@ -57,8 +57,8 @@ def test_received_power_by_hand():
     assert pmap2[0, 12] == pytest.approx(-59.19796 + 3.0103, abs=1e-3)
 
 
-def test_absent_ues_are_ignored_and_shadowing_enters_weighted_by_p_nlos():
-    ch = C.ChannelModel()
+def test_absent_ues_are_ignored_and_shadowing_enters_weighted_by_p_nlos(params):
+    ch = C.ChannelModel.from_params(params)
     one = ch.power_map_dbm(np.array([[100.0, 130.0]]))
     padded = ch.power_map_dbm(np.array([[100.0, 130.0], [np.nan, np.nan]]))
     np.testing.assert_allclose(one, padded, atol=1e-5)
@@ -75,3 +75,12 @@ def test_dbm_mw_round_trip():
     np.testing.assert_allclose(C.mw_to_dbm(C.dbm_to_mw(p)), p)
     assert C.dbm_to_mw(20.0) == pytest.approx(100.0)
     assert math.isclose(C.cell_centres_m(256, 4)[-1], 254.0)
+
+
+def test_strongest_power_bounds_the_dataset_by_hand(params):
+    ch = C.ChannelModel.from_params(params)
+    # P_UE − PL_LOS(50 m) = 20 − 74.93057 = −54.93057 dBm for one UE; five co-located UEs add 10 log10(5) = 6.98970 dB
+    assert ch.strongest_power_dbm(1) == pytest.approx(-54.93057, abs=1e-4)
+    assert ch.strongest_power_dbm(5) == pytest.approx(-54.93057 + 6.98970, abs=1e-4)
+    xy = np.array([[2.0, 2.0]] * 5)  # five UEs at one cell centre: the strongest map there is
+    assert ch.power_map_dbm(xy).max() <= ch.strongest_power_dbm(5) + 1e-3

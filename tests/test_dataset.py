@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from laeutils import dataset as D
+from laeutils.world import dataset as D
 from laeutils.io import sha256_file
 
 

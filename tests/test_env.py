@@ -2,10 +2,10 @@
 import numpy as np
 import pytest
 
-from laeutils.env import CartographyParallelEnv, CartographyVecEnv, default_init_positions
-from laeutils.planners import GreedyInformative, Lawnmower, RandomMoves, StaticOnly, evaluate_planner
-from laeutils.reconstruct import Reconstructor
-from laeutils.sensors import apply_moves, footprint_mask, static_grid
+from laeutils.planning.env import CartographyParallelEnv, CartographyVecEnv, default_init_positions
+from laeutils.planning.planners import GreedyInformative, Lawnmower, RandomMoves, StaticOnly, evaluate_planner
+from laeutils.reconstruction.api import Reconstructor
+from laeutils.planning.sensors import apply_moves, footprint_mask, static_grid
 
 
 class MeanOfSensed(Reconstructor):
@@ -25,6 +25,8 @@ def make_env(maps=None, **kw):
     maps = scenarios() if maps is None else maps
     kw.setdefault("static_spacing", 8)
     kw.setdefault("init_positions", [[2, 2], [2, 13]])
+    for k, v in dict(max_move=2, uav_footprint=3, static_footprint=1, reward_offset=30.0, norm=(-70.0, 5.0)).items():
+        kw.setdefault(k, v)
     return CartographyVecEnv(maps, MeanOfSensed(), n_uavs=len(kw["init_positions"]), history=3, **kw)
 
 
@@ -103,12 +105,55 @@ def test_observations_contain_no_ground_truth_of_unsensed_cells():
 def test_observation_channels_and_state():
     env = make_env()
     obs = env.reset([0])
-    assert obs.shape == (1, 2, 3, 4, 16, 16)
+    assert obs.shape == (1, 2, 3, 5, 16, 16)
     k = 2  # the newest slot is last
     assert obs[0, 0, k, 2, 2, 2] == 1 and obs[0, 0, k, 2].sum() == 1  # own position
     assert obs[0, 0, k, 3, 2, 13] == 1 and obs[0, 0, k, 3].sum() == 1  # the other UAV
     assert (obs[0, :, :k] == 0).all()  # no slots before the episode
-    assert env.state().shape == (1, 3, 3, 16, 16)
+    assert (obs[0, :, k, 4] == 0).all()  # the clock of slot 0
+    assert env.state().shape == (1, 3, 4, 16, 16)
+    obs = env.step(np.zeros((1, 2, 2)))[0]
+    # n_T = 4 slots: after one step the newest entry is slot 1, clock 1/3; the one before it slot 0
+    np.testing.assert_allclose(obs[0, :, 2, 4], 1 / 3)
+    np.testing.assert_allclose(env.state()[0, 2, 3], 1 / 3)
+    assert (obs[0, :, 1, 4] == 0).all()
+
+
+def test_the_horizon_is_a_termination_not_a_truncation():
+    penv = CartographyParallelEnv(make_env())
+    penv.reset(options={"episode": 0})
+    for t in range(1, 4):
+        _, _, term, trunc, infos = penv.step({a: np.zeros(2, np.float32) for a in penv.possible_agents})
+        assert all(v == (t == 3) for v in term.values()) and not any(trunc.values())
+        assert infos["uav_0"]["slot"] == t
+    assert penv.agents == []
+    with pytest.raises(RuntimeError, match="reset"):
+        penv.step({a: np.zeros(2) for a in penv.possible_agents})
+
+
+def test_non_finite_actions_and_bad_episodes_are_rejected():
+    env = make_env()
+    with pytest.raises(RuntimeError, match="before reset"):
+        env.step(np.zeros((1, 2, 2)))
+    for bad in ([], [-1], [0.5], [3]):
+        with pytest.raises(ValueError, match="episodes"):
+            env.reset(bad)
+    env.reset([0, 1])
+    rng = np.random.default_rng(0)
+    for _ in range(5):  # NaN or inf anywhere in the batch, never a teleport
+        act = rng.uniform(-1, 1, (2, 2, 2))
+        act[tuple(rng.integers(0, 2, 3))] = rng.choice([np.nan, np.inf, -np.inf])
+        with pytest.raises(ValueError, match="finite"):
+            env.step(act)
+    assert env.t == 0
+    penv = CartographyParallelEnv(make_env())
+    penv.reset(options={"episode": 0})
+    with pytest.raises(ValueError, match="missing"):
+        penv.step({"uav_0": np.zeros(2)})
+    with pytest.raises(ValueError, match="unknown"):
+        penv.step({"uav_0": np.zeros(2), "uav_1": np.zeros(2), "uav_9": np.zeros(2)})
+    with pytest.raises(ValueError, match="episode"):
+        penv.reset(options={"episode": 1.5})
 
 
 def test_seeded_resets_are_reproducible_and_pettingzoo_api():
@@ -147,6 +192,11 @@ def test_greedy_spreads_uavs_and_static_stays():
 def test_bad_parameters():
     with pytest.raises(ValueError, match="init_positions"):
         make_env(init_positions=[[2, 2], [2, 16]])
+    with pytest.raises(ValueError, match="init_positions"):
+        make_env(init_positions=[[2.0, 2.0], [np.nan, 3.0]])
+    with pytest.raises(ValueError, match="n_uavs"):
+        CartographyVecEnv(scenarios(), MeanOfSensed(), n_uavs=2.0, static_spacing=8, init_positions=None, max_move=2,
+                          uav_footprint=3, static_footprint=1, history=3, reward_offset=30.0, norm=(-70.0, 5.0))
     with pytest.raises(ValueError, match="actions"):
         env = make_env()
         env.reset([0])

@@ -18,11 +18,23 @@ def test_atomic_write_leaves_no_partial_file(tmp_path):
     assert os.listdir(tmp_path) == ["out.json"]  # no temporary file left behind
 
 
+def test_sha256_matches_the_published_test_vectors(tmp_path):
+    (tmp_path / "abc").write_bytes(b"abc")  # FIPS 180-2, appendix B.1
+    assert io.sha256_file(tmp_path / "abc") == "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+    (tmp_path / "empty").write_bytes(b"")
+    assert io.sha256_file(tmp_path / "empty") == "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855"
+    (tmp_path / "big").write_bytes(b"a" * 1_000_000)  # the million-'a' vector, read in several chunks
+    assert io.sha256_file(tmp_path / "big", chunk=4096) == "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0"
+
+
 def test_npy_round_trip_and_hash(tmp_path):
     a = np.arange(12, dtype=np.float32).reshape(3, 4)
     h = io.save_npy(tmp_path / "a.npy", a)
-    np.testing.assert_array_equal(np.load(tmp_path / "a.npy"), a)
-    assert h == io.sha256_file(tmp_path / "a.npy") and len(h) == 64
+    b = np.load(tmp_path / "a.npy")
+    np.testing.assert_array_equal(b, a)
+    assert b.dtype == np.float32 and b.shape == (3, 4)
+    a[0, 0] = 99.0  # another array, another hash
+    assert io.save_npy(tmp_path / "b.npy", a) != h
 
 
 def test_table_writers(tmp_path):

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from laeutils.mobility import Crossroad
+from laeutils.world.mobility import Crossroad
 
 
 @pytest.fixture
@@ -43,4 +43,6 @@ def test_turns_happen_and_are_seeded(road):
 
 def test_bad_road_width():
     with pytest.raises(ValueError, match="road_width_m"):
-        Crossroad(256.0, 300.0)
+        Crossroad(256.0, 300.0, (1.0, 1.5), 0.3)
+    with pytest.raises(ValueError, match="turn_prob"):
+        Crossroad(256.0, 12.0, (1.0, 1.5), 1.5)

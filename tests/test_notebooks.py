@@ -1,14 +1,17 @@
-"""Every notebook runs end to end under papermill with the smoke profile, in pipeline order,
-into a temporary results/ and data/ (the project's own folders are never touched)."""
-from pathlib import Path
+"""Every notebook runs end to end under papermill with the smoke profile, into a temporary results/
+and data/ (the project's own folders are never touched), and its metrics are finite and plausible.
+
+The notebooks form a chain (03 trains on 02's dataset, 04 loads 03's checkpoint, ...): the `smoke`
+fixture runs the chain up to the notebook a test needs, once per session, so any test can run
+alone (`pytest -k 04_baselines` runs 01-04).
+"""
+import json
+import math
 
 import papermill as pm
 import pytest
 
-from laeutils.paths import project_root
-
-ROOT = project_root(Path(__file__).parent)
-NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+from tests.smoke import NOTEBOOKS, run_notebook
 
 EXPECTED = {  # files each notebook must write under results/
     "01_channel_model": ["figures/01_los_and_path_loss.png", "figures/01_shadowing.png",
@@ -19,36 +22,56 @@ EXPECTED = {  # files each notebook must write under results/
                            "tables/03_recmae_eval.md", "figures/03_recmae_training_curve.png",
                            "figures/03_recmae_example.png", "metrics/recmae.json"],
     "04_baselines": ["tables/04_ae_training_curve.csv", "tables/04_kriging_check.csv", "tables/table_II.md",
-                     "tables/table_II.tex", "tables/table_II_reconstruction.csv", "figures/fig_ex1_reconstruction.png",
-                     "paper_comparison.md", "metrics/reconstruction.json"],
+                     "tables/table_II.tex", "tables/table_II_reconstruction.csv", "tables/table_II_mse_by_rho.csv",
+                     "figures/fig_ex1_reconstruction.png", "paper_comparison.md", "metrics/reconstruction.json"],
     "05_planning_reconstructor": ["tables/05_planning_reconstructor.md", "figures/05_planning_rec_training_curve.png",
                                   "figures/05_planning_rec_example.png", "metrics/planning_reconstructor.json"],
-    "06_planning": ["tables/06_planning_heuristics.md", "figures/06_planning_per_slot_mse.png",
-                    "figures/06_planning_trajectory.png", "metrics/planning.json"],
+    "06_planning": ["tables/06_planning_heuristics.md", "tables/06_planning_per_slot.csv",
+                    "figures/06_planning_per_slot_mse.png", "figures/06_planning_trajectory.png", "metrics/planning.json"],
 }
-
-
-@pytest.fixture(scope="session")
-def workspace(tmp_path_factory):
-    return tmp_path_factory.mktemp("smoke_pipeline")
 
 
 def test_every_notebook_is_covered():
     assert [nb.stem for nb in NOTEBOOKS] == sorted(EXPECTED)
 
 
+def _numbers(obj, where=""):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _numbers(v, f"{where}/{k}")
+    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        yield where, obj
+
+
+# plausible ranges for the smoke profile's metrics (dB², dBm, seconds), by key name
+PLAUSIBLE = {"mse_db2": (0.0, 500.0), "mse_unobserved_db2": (0.0, 500.0), "cumulative_mse_db2": (0.0, 5000.0),
+             "min_dbm": (-200.0, -30.0), "max_dbm": (-100.0, -30.0), "mean_dbm": (-120.0, -40.0),
+             "above_p_max_frac": (0.0, 1.0), "sensed_fraction": (0.0, 1.0)}
+
+
 @pytest.mark.notebook
 @pytest.mark.parametrize("nb", NOTEBOOKS, ids=[nb.stem for nb in NOTEBOOKS])
-def test_notebook_runs_with_smoke_profile(nb, workspace):
-    results, data = workspace / "results", workspace / "data"
-    pm.execute_notebook(str(nb), str(workspace / nb.name), kernel_name="python3", cwd=str(ROOT),
-                        parameters={"profile": "smoke", "out_dir": str(results), "data_dir": str(data)},
-                        progress_bar=False)
-    missing = [f for f in EXPECTED[nb.stem] if not (results / f).is_file()]
+def test_notebook_runs_with_smoke_profile(nb, smoke):
+    smoke.run_through(nb.stem)
+    missing = [f for f in EXPECTED[nb.stem] if not (smoke.results / f).is_file()]
     assert not missing, f"{nb.name} did not write {missing}"
+    timing = json.loads((smoke.results / "timings" / f"{nb.stem}.json").read_text())
+    assert timing["profile"] == "smoke" and timing["wall_s"] > 0
+    for f in EXPECTED[nb.stem]:
+        if f.startswith("metrics/"):
+            for key, v in _numbers(json.loads((smoke.results / f).read_text())):
+                assert math.isfinite(v), f"{f}: {key} = {v}"
+                lo, hi = PLAUSIBLE.get(key.rsplit("/", 1)[-1], (-math.inf, math.inf))
+                assert lo <= v <= hi, f"{f}: {key} = {v} outside the plausible [{lo}, {hi}]"
 
 
-def test_source_notebooks_have_parameters_cell_and_no_outputs():
+@pytest.mark.notebook
+def test_a_typo_in_a_papermill_parameter_fails_the_notebook(tmp_path):
+    with pytest.raises(pm.PapermillExecutionError, match="unknown notebook parameter"):
+        run_notebook(NOTEBOOKS[0], tmp_path, profle="cpu")
+
+
+def test_source_notebooks_have_parameters_cell_no_outputs_and_the_project_kernel():
     import nbformat
 
     for nb_path in NOTEBOOKS:
@@ -56,3 +79,5 @@ def test_source_notebooks_have_parameters_cell_and_no_outputs():
         code = [c for c in nb.cells if c.cell_type == "code"]
         assert any("parameters" in c.metadata.get("tags", []) for c in code), nb_path.name
         assert all(not c.outputs and c.execution_count is None for c in code), f"{nb_path.name} has outputs"
+        assert nb.metadata["kernelspec"]["name"] == "laeutils", nb_path.name
+        assert "runtime.finish(results" in code[-1].source, f"{nb_path.name} does not record its wall time"

@@ -70,10 +70,18 @@ def _bad(params, section, key, value):
     ("planning", "init_positions", [[0, 0]], "4 [row, col] cells"),           # wrong count for 4 UAVs
     ("planning", "init_positions", [[0, 0], [1, 1], [2, 2], [64, 3]], "inside the 64 x 64 grid"),
     ("planning", "uav_footprint", 2, "odd integer"),
-    ("planning", "reconstructor", "gp", "one of"),
+    ("planning", "reward_reconstructor", "gp", "one of"),
     ("planning_rec", "spacings", [4, 0], "integers >= 1, or null"),
     ("planning_rec", "n_uavs", [3, 1], "0 <= min <= max"),
     ("ae", "warmup_epochs", 2, "fewer than ae.epochs"),
+    ("recmae", "r_patch", 0.9995, "at least one of the 512 tokens visible"),    # round(0.9995·512) = 512 dropped
+    ("evaluation", "sensing_ratios", [0.1, 0.05, 0.1], "without repeated values"),
+    ("evaluation", "mask_seeds", [0, 0, 1], "without repeated values"),
+    ("planning_rec", "spacings", [4, 4, None], "without repeated values"),
+    ("planning", "static_spacing", 65, "at most 64"),
+    ("planning", "max_move", 64, "at most 63"),
+    ("planning", "uav_footprint", 65, "at most 64"),
+    ("planning", "history", 11, "at most 10"),
 ])
 def test_bad_values_name_the_key(smoke_params, section, key, value, words):
     with pytest.raises(P.ParamError) as e:
@@ -98,6 +106,23 @@ def test_unknown_and_missing_keys(smoke_params):
         P.validate(p)
     with pytest.raises(P.ParamError, match="profile"):
         P.resolve_profile("gpu")
+
+
+def test_a_patch_ratio_that_leaves_no_visible_token(smoke_params):
+    p = copy.deepcopy(smoke_params)
+    p["recmae"]["patch_size"] = [16, 64, 64]  # a single token: any r_patch > 0.5 drops it
+    with pytest.raises(P.ParamError, match="at least one of the 1 tokens visible"):
+        P.validate(p)
+
+
+def test_duplicate_yaml_keys_and_a_missing_profile_are_errors(tmp_path, smoke_params):
+    text = P.dump(smoke_params)
+    (tmp_path / "params.yaml").write_text(text.replace("  threads: 2\n", "  threads: 2\n  threads: 8\n"))
+    with pytest.raises(P.ParamError, match="'threads' appears twice"):
+        P.load(tmp_path / "params.yaml")
+    (tmp_path / "params.yaml").write_text(text.replace("profile: smoke\n", ""))
+    with pytest.raises(P.ParamError, match="'profile' is missing"):
+        P.load(tmp_path / "params.yaml")
 
 
 def test_profile_override_of_unknown_key(tmp_path):

@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 import torch
 
-from laeutils import recmae as R
-from laeutils.recmae_fit import (Normaliser, RecMAEReconstructor, model_input, random_pixel_masks, recmae_loss,
-                                 train_recmae)
-from laeutils.training import load_checkpoint
+from laeutils.reconstruction import recmae as R
+from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
+from laeutils.reconstruction.recmae_fit import RecMAEReconstructor, model_input, recmae_loss, train_recmae
+from laeutils.reconstruction.training import load_checkpoint
 
 
 def tiny(**kw):
@@ -50,7 +50,8 @@ def test_patchify_round_trip_and_token_order():
 
 
 def test_shapes_through_every_module():
-    m = R.RecMAE(16, (64, 64), (2, 8, 8), dim=32, encoder_layers=1, decoder_layers=1, heads=2)
+    m = R.RecMAE(frames=16, size=(64, 64), patch=(2, 8, 8), dim=32, encoder_layers=1, decoder_layers=1, heads=2,
+                 mlp_ratio=4.0)
     assert m.n_tokens == 512 and m.pos.shape == (1, 512, 32)
     x = torch.randn(3, 2, 16, 64, 64)
     assert m.embed(x).shape == (3, 32, 8, 8, 8)

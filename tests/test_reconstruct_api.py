@@ -1,9 +1,13 @@
 """The shared reconstruction API: validation of inputs, for every reconstructor in the project."""
+import dataclasses
+
 import numpy as np
 import pytest
 
-from laeutils.masks import evaluation_masks, expand_time, n_sensed, random_sensor_masks
-from laeutils.reconstruct import Reconstructor, metrics, validate_inputs
+from laeutils import params as P
+
+from laeutils.reconstruction.masks import evaluation_masks, expand_time, n_sensed, random_sensor_masks
+from laeutils.reconstruction.api import Reconstructor, metrics, validate_inputs
 
 
 class MeanOfSensed(Reconstructor):
@@ -17,19 +21,22 @@ class MeanOfSensed(Reconstructor):
 
 
 def reconstructors():
-    from laeutils.ae import AEReconstructor, CompletionAE
-    from laeutils.channel import ChannelModel
-    from laeutils.interpolators import IDWReconstructor, NearestReconstructor, TPSReconstructor
-    from laeutils.kriging import GenieKriging, KrigingReconstructor
-    from laeutils.recmae import RecMAE
-    from laeutils.recmae_fit import Normaliser, RecMAEReconstructor
+    from laeutils.reconstruction.ae import AEReconstructor, CompletionAE
+    from laeutils.world.channel import ChannelModel
+    from laeutils.reconstruction.interpolators import IDWReconstructor, NearestReconstructor, TPSReconstructor
+    from laeutils.reconstruction.kriging import GenieKriging, KrigingReconstructor
+    from laeutils.reconstruction.recmae import RecMAE
+    from laeutils.reconstruction.learned import Normaliser
+    from laeutils.reconstruction.recmae_fit import RecMAEReconstructor
 
     norm = Normaliser(-70.0, 10.0)
-    model = RecMAE(4, (16, 16), (2, 4, 4), dim=16, encoder_layers=1, decoder_layers=1, heads=2)
+    model = RecMAE(frames=4, size=(16, 16), patch=(2, 4, 4), dim=16, encoder_layers=1, decoder_layers=1, heads=2,
+                   mlp_ratio=2.0)
     ue_xy = np.full((2, 4, 1, 2), 30.0)  # one UE per slot at (30 m, 30 m)
-    return [MeanOfSensed(), RecMAEReconstructor(model, norm), AEReconstructor(CompletionAE(4, 4, 8), norm),
-            KrigingReconstructor(), TPSReconstructor(), IDWReconstructor(), NearestReconstructor(),
-            GenieKriging(ChannelModel(area_m=64.0), ue_xy)]
+    return [MeanOfSensed(), RecMAEReconstructor(model, norm, r_patch=0.5),
+            AEReconstructor(CompletionAE(frames=4, width=4, latent=8), norm),
+            KrigingReconstructor(4.0), TPSReconstructor(4.0), IDWReconstructor(4.0), NearestReconstructor(4.0),
+            GenieKriging(dataclasses.replace(ChannelModel.from_params(P.resolve_profile("smoke")), area_m=64.0), ue_xy, 4.0)]
 
 
 GOOD_OBS = np.full((2, 4, 16, 16), -70.0, np.float32)
@@ -37,12 +44,42 @@ GOOD_MASK = np.zeros((2, 16, 16), bool)
 GOOD_MASK[:, 3, 5] = GOOD_MASK[:, 10, 2] = True
 
 
+def _field():
+    """A smooth, time-varying field (dBm) and a 10 % random mask: real inputs, not a constant."""
+    rr, cc = np.mgrid[0:16, 0:16]
+    t = np.arange(4)[:, None, None]
+    f = -80 + 0.8 * rr + 0.5 * cc + 3 * np.sin((rr + t) / 3.0) * np.cos(cc / 4.0)
+    obs = np.stack([f, f[:, ::-1]]).astype(np.float32)  # two different slots
+    mask = random_sensor_masks(np.random.default_rng(5), 2, (16, 16), 0.10)
+    return obs, mask
+
+
 @pytest.mark.parametrize("rec", reconstructors(), ids=lambda r: r.name)
-def test_good_input_gives_finite_maps_of_the_same_shape(rec):
-    out = rec.reconstruct(GOOD_OBS, GOOD_MASK)
-    assert out.shape == GOOD_OBS.shape and out.dtype == np.float32 and np.isfinite(out).all()
-    out4 = rec.reconstruct(GOOD_OBS, expand_time(GOOD_MASK, 4).copy())
+def test_good_input_gives_finite_maps_that_honour_the_readings(rec):
+    obs, mask = _field()
+    out = rec.reconstruct(np.where(mask[:, None], obs, np.nan), mask)
+    assert out.shape == obs.shape and out.dtype == np.float32 and np.isfinite(out).all()
+    out4 = rec.reconstruct(np.where(mask[:, None], obs, np.nan), expand_time(mask, 4).copy())
     np.testing.assert_allclose(out, out4)
+    if rec.name not in ("mean", ) and not rec.name.startswith("Genie"):  # every method but these interpolates
+        m = expand_time(mask, 4)
+        np.testing.assert_allclose(out[m], obs[m], atol=2e-3)
+
+
+def test_tps_reproduces_a_plane_and_classical_methods_beat_the_mean():
+    from laeutils.reconstruction.interpolators import IDWReconstructor, NearestReconstructor, TPSReconstructor
+    from laeutils.reconstruction.kriging import KrigingReconstructor
+
+    rr, cc = np.mgrid[0:16, 0:16]
+    plane = np.broadcast_to(-80 + 0.8 * rr + 0.5 * cc, (1, 3, 16, 16)).astype(np.float64)
+    mask = random_sensor_masks(np.random.default_rng(2), 1, (16, 16), 0.10)
+    out = TPSReconstructor(4.0).reconstruct(np.where(mask[:, None], plane, np.nan), mask, dtype=np.float64)
+    np.testing.assert_allclose(out, plane, atol=1e-6)  # a degree-1 polynomial is in the TPS's span
+    obs, mask = _field()
+    base = ((MeanOfSensed().reconstruct(np.where(mask[:, None], obs, np.nan), mask) - obs) ** 2).mean()
+    for rec in (KrigingReconstructor(4.0), TPSReconstructor(4.0), IDWReconstructor(4.0), NearestReconstructor(4.0)):
+        err = ((rec.reconstruct(np.where(mask[:, None], obs, np.nan), mask) - obs) ** 2).mean()
+        assert err < 0.5 * base, (rec.name, err, base)
 
 
 @pytest.mark.parametrize("rec", reconstructors(), ids=lambda r: r.name)

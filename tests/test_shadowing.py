@@ -7,7 +7,7 @@ within 0.03 in correlation (about 4 standard errors for these sizes).
 import numpy as np
 import pytest
 
-from laeutils.shadowing import GudmundsonField
+from laeutils.world.shadowing import GudmundsonField
 
 SIGMA, CELL, DCORR = 6.0, 4.0, 50.0
 

@@ -1,7 +1,7 @@
 """Channel model of Section III-B: probabilistic LOS/NLOS path loss seen from sensors at h_sensor.
 
 Units: distances in m, angles in degrees, losses in dB, powers in dBm (mW when linear).
-Shadowing fields come from `laeutils.shadowing`; this module only combines them.
+Shadowing fields come from `laeutils.world.shadowing`; this module only combines them.
 """
 from __future__ import annotations
 
@@ -54,18 +54,20 @@ def cell_centres_m(area_m: float, cell_m: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class ChannelModel:
-    """The paper's channel on an H×W grid of sensor positions at height h_sensor_m."""
+    """The paper's channel on an H×W grid of sensor positions at height h_sensor_m.
 
-    area_m: float = 256.0
-    cell_m: float = 4.0
-    h_sensor_m: float = 50.0
-    frequency_hz: float = 1.8e9
-    d0_m: float = 1.0
-    n_los: float = 2.2
-    n_nlos: float = 3.8
-    a_los: float = 9.61
-    b_los: float = 0.16
-    ue_tx_power_dbm: float = 20.0
+    No defaults: build it with `from_params` (or pass every value), so it never disagrees with the profile."""
+
+    area_m: float
+    cell_m: float
+    h_sensor_m: float
+    frequency_hz: float
+    d0_m: float
+    n_los: float
+    n_nlos: float
+    a_los: float
+    b_los: float
+    ue_tx_power_dbm: float
 
     @classmethod
     def from_params(cls, params: dict) -> "ChannelModel":
@@ -77,6 +79,14 @@ class ChannelModel:
     def shape(self) -> tuple[int, int]:
         n = int(round(self.area_m / self.cell_m))
         return n, n
+
+    def strongest_power_dbm(self, n_ues: int) -> float:
+        """An upper bound on any cell's received power (dBm): n_ues UEs right below the sensor, in LOS.
+
+        P_UE − PL_LOS(d_3D = h_sensor) + 10·log10(n_ues); shadowing enters only the NLOS term, whose weight
+        is ~1e-5 there, and NLOS is weaker than LOS at every distance up to a 4σ shadow on our channel."""
+        pl = path_loss_db(self.h_sensor_m, reference_path_loss_db(self.frequency_hz, self.d0_m), self.n_los, self.d0_m)
+        return float(self.ue_tx_power_dbm - pl + 10.0 * np.log10(n_ues))
 
     def link_terms(self, ue_xy: np.ndarray):
         """Mean received power per UE before shadowing, and the NLOS weight.

@@ -60,11 +60,10 @@ def _blocks(dim: int, heads: int, mlp_ratio: float, depth: int) -> nn.ModuleList
 class RecMAE(nn.Module):
     """forward(x [B, 2, T, H, W], r_patch) -> (pred [B, N, P_t·P_h·P_w], dropped [B, N] bool)."""
 
-    def __init__(self, frames: int = 16, size: tuple[int, int] = (64, 64), patch=(2, 8, 8), dim: int = 768,
-                 encoder_layers: int = 12, decoder_layers: int = 12, heads: int = 12, mlp_ratio: float = 4.0,
-                 in_chans: int = 2):
+    def __init__(self, *, frames: int, size: tuple[int, int], patch: tuple[int, int, int], dim: int,
+                 encoder_layers: int, decoder_layers: int, heads: int, mlp_ratio: float, in_chans: int = 2):
         super().__init__()
-        self.patch, self.frames, self.size = tuple(patch), frames, tuple(size)
+        self.patch, self.frames, self.size = tuple(patch), int(frames), tuple(size)
         self.grid = (frames // patch[0], size[0] // patch[1], size[1] // patch[2])
         self.n_tokens = math.prod(self.grid)
         self.embed = nn.Conv3d(in_chans, dim, kernel_size=self.patch, stride=self.patch)
@@ -85,9 +84,7 @@ class RecMAE(nn.Module):
 
     @classmethod
     def from_params(cls, params: dict) -> "RecMAE":
-        rm, n = params["recmae"], int(round(params["grid"]["area_m"] / params["grid"]["cell_m"]))
-        return cls(params["dataset"]["frames_per_slot"], (n, n), tuple(rm["patch_size"]), rm["embed_dim"],
-                   rm["encoder_layers"], rm["decoder_layers"], rm["heads"], rm["mlp_ratio"])
+        return cls(**model_config(params))
 
     def encode(self, x: torch.Tensor, r_patch: float, generator: torch.Generator | None = None):
         """x: [B, 2, T, H, W] -> visible tokens h [B, n_keep, D], ids_keep [B, n_keep], dropped [B, N]."""
@@ -111,3 +108,11 @@ class RecMAE(nn.Module):
     def forward(self, x: torch.Tensor, r_patch: float, generator: torch.Generator | None = None):
         h, ids_keep, dropped = self.encode(x, r_patch, generator)
         return self.decode(h, ids_keep), dropped
+
+
+def model_config(params: dict) -> dict:
+    """The one mapping from parameters to RecMAE's keyword arguments (also the checkpoint's meta["model"])."""
+    rm, n = params["recmae"], int(round(params["grid"]["area_m"] / params["grid"]["cell_m"]))
+    return {"frames": params["dataset"]["frames_per_slot"], "size": [n, n], "patch": list(rm["patch_size"]),
+            "dim": rm["embed_dim"], "encoder_layers": rm["encoder_layers"], "decoder_layers": rm["decoder_layers"],
+            "heads": rm["heads"], "mlp_ratio": rm["mlp_ratio"]}

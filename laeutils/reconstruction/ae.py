@@ -16,9 +16,9 @@ import numpy as np
 import torch
 from torch import nn
 
-from laeutils.reconstruct import Reconstructor
-from laeutils.recmae_fit import Normaliser, random_pixel_masks
-from laeutils.training import TrainConfig, fit, load_checkpoint
+from laeutils.reconstruction.api import Reconstructor
+from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
+from laeutils.reconstruction.training import TrainConfig, check_complete, fit, load_checkpoint
 
 
 def _conv(cin, cout):
@@ -28,7 +28,7 @@ def _conv(cin, cout):
 class CompletionAE(nn.Module):
     """forward(x [B, T+1, H, W]) -> [B, T, H, W] normalised values."""
 
-    def __init__(self, frames: int = 16, width: int = 32, latent: int = 128):
+    def __init__(self, *, frames: int, width: int, latent: int):
         super().__init__()
         c1, c2, c3 = width, 2 * width, 4 * width
         self.frames, self.width, self.latent = frames, width, latent
@@ -44,8 +44,17 @@ class CompletionAE(nn.Module):
             nn.ConvTranspose2d(c1, c1, 2, stride=2), nn.LeakyReLU(0.1), *_conv(c1, c1),
             nn.Conv2d(c1, frames, 3, padding=1))
 
+    @classmethod
+    def from_params(cls, params: dict) -> "CompletionAE":
+        return cls(**ae_config(params))
+
     def forward(self, x):
         return self.decoder(self.encoder(x))
+
+
+def ae_config(params: dict) -> dict:
+    """The one mapping from parameters to CompletionAE's keyword arguments (also the checkpoint's meta["model"])."""
+    return {"frames": params["dataset"]["frames_per_slot"], "width": params["ae"]["width"], "latent": params["ae"]["latent"]}
 
 
 def ae_input(values_norm: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -60,11 +69,11 @@ def train_ae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, progres
     a = params["ae"]
     cfg = TrainConfig.from_section(a)
     torch.manual_seed(cfg.seed)
-    model = CompletionAE(params["dataset"]["frames_per_slot"], a["width"], a["latent"])
+    model = CompletionAE.from_params(params)
     norm = Normaliser.fit(train_maps_dbm)
     slots = torch.from_numpy((np.asarray(train_maps_dbm, np.float32) - norm.mean_dbm) / norm.std_db)
     ratio = params["recmae"]["train_sensing_ratio"]
-    meta = {"model": {"frames": model.frames, "width": a["width"], "latent": a["latent"]},
+    meta = {"model": ae_config(params),
             "normaliser": {"mean_dbm": norm.mean_dbm, "std_db": norm.std_db}, "sensing_ratio": ratio,
             "n_train": len(slots)}
 
@@ -75,7 +84,8 @@ def train_ae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, progres
         unobs = err.detach().masked_select(~mask[:, None].expand_as(err)).mean().item() * norm.std_db**2
         return err.mean(), {"mse_unobserved_db2": unobs}
 
-    history = fit(model, loss_fn, len(slots), cfg, checkpoint, meta, progress, stop_after_epochs, on_mismatch)
+    history = fit(model, loss_fn, len(slots), cfg, checkpoint, meta, progress, stop_after_epochs, on_mismatch,
+                  desc="AE epochs")
     return model.eval(), norm, history
 
 
@@ -88,14 +98,18 @@ class AEReconstructor(Reconstructor):
         self.model, self.norm, self.batch_size, self.keep_observed = model.eval(), norm, batch_size, keep_observed
 
     @classmethod
-    def from_checkpoint(cls, path: str | Path, **kw) -> "AEReconstructor":
-        state = load_checkpoint(Path(path))
-        c = state["meta"]["model"]
-        model = CompletionAE(c["frames"], c["width"], c["latent"])
+    def from_checkpoint(cls, path: str | Path, require_complete: bool = True, **kw) -> "AEReconstructor":
+        """The reconstructor of a verified checkpoint; one short of its final epoch is refused
+        (require_complete=True) or used with a warning."""
+        state = load_checkpoint(Path(path), {"frames", "width", "latent"}, "completion AE")
+        check_complete(state, Path(path), require_complete)
+        model = CompletionAE(**state["meta"]["model"])
         model.load_state_dict(state["model"])
         return cls(model, Normaliser(**state["meta"]["normaliser"]), **kw)
 
     def _reconstruct(self, observed, mask):
+        if observed.shape[1] != self.model.frames:
+            raise ValueError(f"this AE was trained on slots of T = {self.model.frames} frames, got T = {observed.shape[1]}")
         if not (mask == mask[:, :1]).all():
             raise ValueError("AE needs the same mask in every frame of a slot ([B, H, W] masks)")
         out = np.empty_like(observed)

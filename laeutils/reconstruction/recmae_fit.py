@@ -7,28 +7,16 @@ of ratio r_patch; loss = MSE between reconstructed and true patches over all N t
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from laeutils.reconstruct import Reconstructor
-from laeutils.recmae import RecMAE, patchify, unpatchify
-from laeutils.training import TrainConfig, fit, load_checkpoint
-
-
-@dataclass(frozen=True)
-class Normaliser:
-    """x_norm = (x_dBm − mean_dbm) / std_db, constants from the training set, stored with the checkpoint."""
-
-    mean_dbm: float
-    std_db: float
-
-    @classmethod
-    def fit(cls, maps_dbm: np.ndarray) -> "Normaliser":
-        m = np.asarray(maps_dbm, np.float64)
-        return cls(float(m.mean()), float(m.std()))
+from laeutils.io import sha256_file
+from laeutils.reconstruction.api import Reconstructor
+from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
+from laeutils.reconstruction.recmae import RecMAE, model_config, patchify, unpatchify
+from laeutils.reconstruction.training import TrainConfig, check_complete, fit, load_checkpoint
 
 
 def model_input(values_norm: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -40,16 +28,6 @@ def model_input(values_norm: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     m = mask if mask.dim() == 4 else mask[:, None].expand_as(values_norm)
     m = m.to(values_norm.dtype)
     return torch.stack([values_norm * m, m], dim=1)
-
-
-def random_pixel_masks(batch: int, shape: tuple[int, int], ratio: float, generator: torch.Generator) -> torch.Tensor:
-    """[B, H, W] bool, exactly round(ratio·H·W) sensed cells per sample."""
-    cells = shape[0] * shape[1]
-    k = max(1, int(round(ratio * cells)))
-    idx = torch.rand(batch, cells, generator=generator).argsort(dim=1)[:, :k]
-    out = torch.zeros(batch, cells, dtype=torch.bool)
-    out.scatter_(1, idx, True)
-    return out.reshape(batch, *shape)
 
 
 def recmae_loss(model: RecMAE, slots_norm: torch.Tensor, idx: torch.Tensor, generator: torch.Generator,
@@ -83,7 +61,8 @@ def train_recmae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, pro
     model = RecMAE.from_params(params)
     norm = Normaliser.fit(train_maps_dbm)
     if init_from is not None:
-        state = load_checkpoint(Path(init_from))
+        state = load_checkpoint(Path(init_from), MODEL_KEYS, "RecMAE")
+        check_complete(state, Path(init_from), require_complete=True)
         if state["meta"]["model"] != model_config(params):
             raise ValueError(f"{init_from} holds another model {state['meta']['model']}, expected {model_config(params)}")
         model.load_state_dict(state["model"])
@@ -92,20 +71,19 @@ def train_recmae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, pro
     meta = {"model": model_config(params), "normaliser": {"mean_dbm": norm.mean_dbm, "std_db": norm.std_db},
             "sensing_ratio": rm["train_sensing_ratio"], "r_patch": rm["r_patch"], "n_train": len(slots)}
     if mask_fn is not None or init_from is not None:  # fine-tuning runs record what they started from
-        meta.update(masks=mask_name, init_from=str(init_from) if init_from else None, section=train_section)
+        meta.update(masks=mask_name, section=train_section,
+                    init_from=f"{Path(init_from).parent.name}/{Path(init_from).name}" if init_from else None,
+                    init_sha256=sha256_file(init_from) if init_from else None)
 
     def loss_fn(m, idx, gen):
         return recmae_loss(m, slots, idx, gen, rm["train_sensing_ratio"], rm["r_patch"], norm.std_db, mask_fn)
 
-    history = fit(model, loss_fn, len(slots), cfg, checkpoint, meta, progress, stop_after_epochs, on_mismatch)
+    desc = "RecMAE epochs" if train_section == "recmae" else f"RecMAE fine-tuning epochs ({train_section})"
+    history = fit(model, loss_fn, len(slots), cfg, checkpoint, meta, progress, stop_after_epochs, on_mismatch, desc)
     return model.eval(), norm, history
 
 
-def model_config(params: dict) -> dict:
-    rm, n = params["recmae"], int(round(params["grid"]["area_m"] / params["grid"]["cell_m"]))
-    return {"frames": params["dataset"]["frames_per_slot"], "size": [n, n], "patch": list(rm["patch_size"]),
-            "dim": rm["embed_dim"], "encoder_layers": rm["encoder_layers"], "decoder_layers": rm["decoder_layers"],
-            "heads": rm["heads"], "mlp_ratio": rm["mlp_ratio"]}
+MODEL_KEYS = {"frames", "size", "patch", "dim", "encoder_layers", "decoder_layers", "heads", "mlp_ratio"}
 
 
 class RecMAEReconstructor(Reconstructor):
@@ -115,21 +93,25 @@ class RecMAEReconstructor(Reconstructor):
 
     name = "RecMAE"
 
-    def __init__(self, model: RecMAE, norm: Normaliser, r_patch: float = 0.0, batch_size: int = 16, seed: int = 0,
+    def __init__(self, model: RecMAE, norm: Normaliser, *, r_patch: float, batch_size: int = 16, seed: int = 0,
                  keep_observed: bool = True):
         self.model, self.norm, self.r_patch = model.eval(), norm, float(r_patch)
         self.batch_size, self.seed, self.keep_observed = batch_size, seed, keep_observed
 
     @classmethod
-    def from_checkpoint(cls, path: str | Path, **kw) -> "RecMAEReconstructor":
-        state = load_checkpoint(Path(path))
-        c = state["meta"]["model"]
-        model = RecMAE(c["frames"], tuple(c["size"]), tuple(c["patch"]), c["dim"], c["encoder_layers"],
-                       c["decoder_layers"], c["heads"], c["mlp_ratio"])
+    def from_checkpoint(cls, path: str | Path, require_complete: bool = True, **kw) -> "RecMAEReconstructor":
+        """The reconstructor of a verified checkpoint; one short of its final epoch is refused
+        (require_complete=True) or used with a warning."""
+        state = load_checkpoint(Path(path), MODEL_KEYS, "RecMAE")
+        check_complete(state, Path(path), require_complete)
+        model = RecMAE(**state["meta"]["model"])
         model.load_state_dict(state["model"])
         return cls(model, Normaliser(**state["meta"]["normaliser"]), **kw)
 
     def _reconstruct(self, observed: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        want = (self.model.frames, *self.model.size)
+        if observed.shape[1:] != want:
+            raise ValueError(f"this RecMAE was trained on slots of [T, H, W] = {list(want)}, got {list(observed.shape[1:])}")
         gen = torch.Generator().manual_seed(self.seed)
         out = np.empty_like(observed)
         with torch.inference_mode():

@@ -7,12 +7,17 @@ shared reward 30 − E_t, with E_t the MSE (dB²) between the reconstruction and
 Cumulative MSE = Σ_t E_t over all n_T slots, slot 0 included (the same for every planner).
 
 Observations are what the control centre can broadcast, never the ground truth: for each of the
-last K slots (oldest first, zeros before the episode), 4 channels [K, 4, H, W]:
+last K slots (oldest first, zeros before the episode), 5 channels [K, 5, H, W]:
   0 the reconstruction, normalised as (dBm − mean) / std of the training maps
   1 the sensed cells of that slot
   2 this UAV's position (one-hot)
   3 the other UAVs' positions (the centre shares them)
-`state()` (for centralised critics) is [K, 3, H, W]: reconstruction, sensed cells, all UAV positions.
+  4 the slot clock: every cell = t / (n_T − 1), t the slot that entry was sensed in (0 before the episode),
+    so the latest entry tells how many slots are left (the value of a position depends on it)
+`state()` (for centralised critics) is [K, 4, H, W]: reconstruction, sensed cells, all UAV positions, clock.
+
+The n_T-slot horizon is the end of the task: the last step is a *termination* (a critic must not
+bootstrap past it), never a truncation.
 
 `CartographyVecEnv` steps many episodes together with one batched reconstructor call per step;
 `CartographyParallelEnv` wraps one episode in the PettingZoo ParallelEnv API.
@@ -23,35 +28,65 @@ import functools
 
 import numpy as np
 
-from laeutils.reconstruct import Reconstructor
-from laeutils.sensors import apply_moves, footprint_mask, static_grid
+from laeutils.reconstruction.api import Reconstructor
+from laeutils.planning.sensors import apply_moves, footprint_mask, static_grid
 
 
 class CartographyVecEnv:
     """n_envs episodes of `maps` [E, n_T, T, H, W] dBm, stepped in lock-step."""
 
-    def __init__(self, maps: np.ndarray, reconstructor: Reconstructor, n_uavs: int = 4, static_spacing: int | None = 16,
-                 init_positions=None, max_move: int = 2, uav_footprint: int = 3, static_footprint: int = 1,
-                 history: int = 4, reward_offset: float = 30.0, norm=(-65.0, 10.0)):
+    def __init__(self, maps: np.ndarray, reconstructor: Reconstructor, *, n_uavs: int, static_spacing: int | None,
+                 init_positions, max_move: int, uav_footprint: int, static_footprint: int, history: int,
+                 reward_offset: float, norm: tuple[float, float]):
+        """maps [E, n_T, T, H, W] dBm; norm = (mean dBm, std dB) for the observations' reconstruction channel.
+        No defaults: `from_params` builds it from the `planning` section, so it never disagrees with the profile."""
+        maps = np.asarray(maps)
+        if maps.ndim != 5 or min(maps.shape) < 1:
+            raise ValueError(f"maps must be [E, n_T, T, H, W] with every size >= 1, got shape {maps.shape}")
+        if maps.shape[1] < 2:
+            raise ValueError(f"maps has n_T = {maps.shape[1]} slots per episode: planning needs at least 2")
         self.maps, self.rec = maps, reconstructor
         self.n_slots, self.frames, h, w = maps.shape[1:]
         self.shape = (h, w)
-        if not 1 <= n_uavs:
-            raise ValueError(f"n_uavs={n_uavs!r} must be >= 1")
+        for name, v, lo in (("n_uavs", n_uavs, 1), ("max_move", max_move, 1), ("history", history, 1),
+                            ("uav_footprint", uav_footprint, 1), ("static_footprint", static_footprint, 1)):
+            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < lo:
+                raise ValueError(f"{name}={v!r} must be an integer >= {lo}")
+        if len(norm) != 2 or not np.isfinite(norm).all() or norm[1] <= 0:
+            raise ValueError(f"norm={norm!r} must be (mean dBm, std dB > 0)")
+        if init_positions is not None:
+            arr = np.asarray(init_positions)
+            if not np.issubdtype(arr.dtype, np.integer):
+                raise ValueError(f"init_positions must be integer (row, col) cells, got {np.asarray(init_positions).tolist()}")
         init = np.asarray(init_positions if init_positions is not None else default_init_positions(n_uavs, self.shape))
         if init.shape != (n_uavs, 2) or (init < 0).any() or (init >= np.array(self.shape)).any():
             raise ValueError(f"init_positions must be {n_uavs} (row, col) cells inside {self.shape}, got {init.tolist()}")
         self.n_uavs, self.init, self.max_move, self.uav_fp = n_uavs, init.astype(np.int64), max_move, uav_footprint
-        self.history, self.reward_offset, self.norm = history, reward_offset, norm
+        self.history, self.reward_offset, self.norm = history, float(reward_offset), (float(norm[0]), float(norm[1]))
         self.static_cells = static_grid(self.shape, static_spacing)
         self.static_mask = footprint_mask(self.static_cells[None], self.shape, static_footprint)[0] \
             if len(self.static_cells) else np.zeros(self.shape, bool)
         self.agents = [f"uav_{i}" for i in range(n_uavs)]
 
+    @classmethod
+    def from_params(cls, params: dict, maps: np.ndarray, reconstructor: Reconstructor,
+                    norm: tuple[float, float]) -> "CartographyVecEnv":
+        """The environment of the `planning` section on `maps` [E, n_T, T, H, W] dBm."""
+        pl = params["planning"]
+        return cls(maps, reconstructor, n_uavs=pl["n_uavs"], static_spacing=pl["static_spacing"],
+                   init_positions=pl["init_positions"], max_move=pl["max_move"], uav_footprint=pl["uav_footprint"],
+                   static_footprint=pl["static_footprint"], history=pl["history"], reward_offset=pl["reward_offset"],
+                   norm=norm)
+
     # --- episode control -------------------------------------------------------------------------
     def reset(self, episodes) -> np.ndarray:
         """Start the given episode indices [n_envs]; sense slot 0 at the initial positions. -> obs."""
-        self.episodes = np.asarray(episodes, np.int64)
+        raw = np.asarray(episodes)
+        if raw.ndim != 1 or len(raw) == 0:
+            raise ValueError(f"episodes must be a non-empty 1-D list of episode indices, got {raw.tolist()}")
+        if not np.issubdtype(raw.dtype, np.integer) or (raw < 0).any() or (raw >= len(self.maps)).any():
+            raise ValueError(f"episodes must be integers in [0, {len(self.maps) - 1}], got {raw.tolist()}")
+        self.episodes = raw.astype(np.int64)
         n = len(self.episodes)
         self.t = 0
         self.positions = np.repeat(self.init[None], n, axis=0)
@@ -59,6 +94,7 @@ class CartographyVecEnv:
         self.sensed_hist = np.zeros((n, self.history, *self.shape), bool)
         self.pos_hist = np.zeros((n, self.history, self.n_uavs, 2), np.int64)
         self.pos_valid = np.zeros((n, self.history), bool)
+        self.clock_hist = np.zeros((n, self.history), np.float32)
         self.errors = np.zeros((n, self.n_slots))
         self.trajectory = np.zeros((n, self.n_slots, self.n_uavs, 2), np.int64)
         self._sense()
@@ -66,15 +102,21 @@ class CartographyVecEnv:
 
     @property
     def done(self) -> bool:
+        """True after the n_T-th slot: the episode has terminated (not truncated)."""
         return self.t >= self.n_slots - 1
 
     def step(self, actions: np.ndarray):
-        """actions [n_envs, M, 2] in [−1, 1] (d_row, d_col). -> (obs, rewards [n_envs], done)."""
+        """actions [n_envs, M, 2] in [−1, 1] (d_row, d_col). -> (obs, rewards [n_envs], done = terminated)."""
+        if not hasattr(self, "episodes"):
+            raise RuntimeError("step() before reset(): call reset(episodes) first")
         if self.done:
             raise RuntimeError("episode is over: call reset")
         actions = np.asarray(actions, np.float64)
         if actions.shape != self.positions.shape:
             raise ValueError(f"actions must be [n_envs, M, 2] = {self.positions.shape}, got {actions.shape}")
+        if not np.isfinite(actions).all():
+            bad = np.argwhere(~np.isfinite(actions))[0].tolist()
+            raise ValueError(f"actions must be finite (a diverging planner?): non-finite value at [env, uav, axis] = {bad}")
         self.positions = apply_moves(self.positions, actions, self.max_move, self.shape)
         self.t += 1
         err = self._sense()
@@ -94,6 +136,7 @@ class CartographyVecEnv:
         self.sensed_hist = roll(self.sensed_hist, mask)
         self.pos_hist = roll(self.pos_hist, self.positions)
         self.pos_valid = roll(self.pos_valid, np.ones(len(mask), bool))
+        self.clock_hist = roll(self.clock_hist, np.full(len(mask), self.t / (self.n_slots - 1), np.float32))
         return err
 
     def sensing_mask(self, positions: np.ndarray) -> np.ndarray:
@@ -109,19 +152,25 @@ class CartographyVecEnv:
         out[e, k, m, self.pos_hist[e, k, m, 0], self.pos_hist[e, k, m, 1]] = 1.0
         return out
 
+    def _clock_maps(self) -> np.ndarray:
+        """[n, K, H, W]: each kept slot's t / (n_T − 1) in every cell."""
+        return np.broadcast_to(self.clock_hist[:, :, None, None], (*self.clock_hist.shape, *self.shape))
+
     def observations(self) -> np.ndarray:
-        """[n_envs, M, K, 4, H, W] float32 (see the module docstring)."""
+        """[n_envs, M, K, 5, H, W] float32 (see the module docstring)."""
         pos = self._position_maps()
         others = pos.sum(axis=2, keepdims=True) - pos
         n, k, m = pos.shape[:3]
         common = np.stack([self.recon_hist, self.sensed_hist.astype(np.float32)], axis=2)  # [n, K, 2, H, W]
         common = np.broadcast_to(common[:, None], (n, m, k, 2, *self.shape))
+        clock = np.broadcast_to(self._clock_maps()[:, None, :, None], (n, m, k, 1, *self.shape))
         return np.concatenate([common, pos.transpose(0, 2, 1, 3, 4)[:, :, :, None],
-                               others.transpose(0, 2, 1, 3, 4)[:, :, :, None]], axis=3)
+                               others.transpose(0, 2, 1, 3, 4)[:, :, :, None], clock], axis=3)
 
     def state(self) -> np.ndarray:
-        """[n_envs, K, 3, H, W] float32 global state."""
-        return np.stack([self.recon_hist, self.sensed_hist.astype(np.float32), self._position_maps().sum(axis=2)], axis=2)
+        """[n_envs, K, 4, H, W] float32 global state: reconstruction, sensed cells, all UAV positions, clock."""
+        return np.stack([self.recon_hist, self.sensed_hist.astype(np.float32), self._position_maps().sum(axis=2),
+                         self._clock_maps()], axis=2)
 
     def cumulative_mse(self) -> np.ndarray:
         """Σ_t E_t over the slots sensed so far, [n_envs] dB²."""
@@ -154,9 +203,9 @@ class CartographyParallelEnv(_ParallelBase):
         self.vec, self.render_mode = vec, None
         self.possible_agents = list(vec.agents)
         h, w = vec.shape
-        self._obs_space = spaces.Box(-np.inf, np.inf, (vec.history, 4, h, w), np.float32)
+        self._obs_space = spaces.Box(-np.inf, np.inf, (vec.history, 5, h, w), np.float32)
         self._act_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
-        self.state_space = spaces.Box(-np.inf, np.inf, (vec.history, 3, h, w), np.float32)
+        self.state_space = spaces.Box(-np.inf, np.inf, (vec.history, 4, h, w), np.float32)
         self.agents: list[str] = []
         self._rng = np.random.default_rng()
 
@@ -174,20 +223,29 @@ class CartographyParallelEnv(_ParallelBase):
             for i, a in enumerate(self.possible_agents):
                 self._act_space.seed(seed + i)
         episode = (options or {}).get("episode")
-        episode = int(self._rng.integers(len(self.vec.maps))) if episode is None else int(episode)
+        if episode is None:
+            episode = int(self._rng.integers(len(self.vec.maps)))
+        elif not isinstance(episode, (int, np.integer)) or isinstance(episode, bool):
+            raise ValueError(f"options['episode']={episode!r} must be an integer episode index")
         obs = self.vec.reset([episode])[0]
         self.agents = list(self.possible_agents)
         infos = {a: {"error_db2": float(self.vec.errors[0, 0]), "slot": 0} for a in self.agents}
         return {a: obs[i] for i, a in enumerate(self.agents)}, infos
 
     def step(self, actions):
+        if not self.agents:
+            raise RuntimeError("no live agents: call reset() first (the episode has terminated or never started)")
+        missing, extra = set(self.agents) - set(actions), set(actions) - set(self.agents)
+        if missing or extra:
+            raise ValueError(f"actions must have one entry per live agent {self.agents}: "
+                             f"missing {sorted(missing)}, unknown {sorted(extra)}")
         act = np.stack([np.asarray(actions[a], np.float64) for a in self.agents])[None]
         obs, reward, done = self.vec.step(act)
         t = self.vec.t
         observations = {a: obs[0, i] for i, a in enumerate(self.agents)}
         rewards = {a: float(reward[0]) for a in self.agents}
-        terminations = {a: False for a in self.agents}
-        truncations = {a: bool(done) for a in self.agents}
+        terminations = {a: bool(done) for a in self.agents}  # the n_T-slot horizon ends the task
+        truncations = {a: False for a in self.agents}
         infos = {a: {"error_db2": float(self.vec.errors[0, t]), "slot": t} for a in self.agents}
         if done:
             self.agents = []

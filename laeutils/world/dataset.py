@@ -17,13 +17,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from tqdm.auto import tqdm
 
-from laeutils.channel import ChannelModel
+from laeutils.world.channel import ChannelModel
 from laeutils.io import load_json, save_json, save_npy, sha256_file
-from laeutils.mobility import Crossroad
+from laeutils.world.mobility import Crossroad
 from laeutils.params import grid_shape
-from laeutils.shadowing import GudmundsonField
+from laeutils.progress import bar
+from laeutils.world.shadowing import GudmundsonField
 
 SPLIT_CODES = {"train": 0, "test": 1}
 PARAM_SECTIONS = ("grid", "channel", "mobility", "dataset")
@@ -32,6 +32,8 @@ PARAM_SECTIONS = ("grid", "channel", "mobility", "dataset")
 def episode_seed(base_seed: int, split: str, index: int) -> np.random.SeedSequence:
     if split not in SPLIT_CODES:
         raise ValueError(f"split={split!r} must be one of {list(SPLIT_CODES)}")
+    if not isinstance(index, (int, np.integer)) or isinstance(index, bool) or index < 0:
+        raise ValueError(f"episode index {index!r} must be an integer >= 0")
     return np.random.SeedSequence(entropy=base_seed, spawn_key=(SPLIT_CODES[split], index))
 
 
@@ -62,13 +64,15 @@ def generate_split(params: dict, split: str, n_episodes: int | None = None, prog
     """Simulate a split: (maps [E, n_T, T_i, H, W] float32, ue_xy [E, n_T·T_i, N_max, 2] float32, n_ues [E])."""
     ds = params["dataset"]
     n_episodes = n_episodes if n_episodes is not None else ds[f"{split}_episodes"]
+    if not isinstance(n_episodes, (int, np.integer)) or isinstance(n_episodes, bool) or n_episodes < 1:
+        raise ValueError(f"n_episodes={n_episodes!r} must be an integer >= 1")
     gen = EpisodeGenerator(params)
     h, w = gen.channel.shape
     n_max = params["mobility"]["n_ues"][1]
     maps = np.empty((n_episodes, gen.n_slots, gen.n_frames_slot, h, w), np.float32)
     ue_xy = np.full((n_episodes, gen.n_slots * gen.n_frames_slot, n_max, 2), np.nan, np.float32)
     n_ues = np.empty(n_episodes, np.int64)
-    for e in tqdm(range(n_episodes), desc=f"{split} episodes", disable=not progress):
+    for e in bar(range(n_episodes), desc=f"dataset: {split} episodes", disable=not progress):
         maps[e], xy, n_ues[e] = gen(episode_seed(ds["seed"], split, e))
         ue_xy[e, :, : n_ues[e]] = xy
     return maps, ue_xy, n_ues
@@ -119,20 +123,60 @@ class Split:
         return self.ue_xy.reshape(e * s, t, *self.ue_xy.shape[2:])
 
 
-def load_split(data_dir: str | Path, split: str, verify: bool = False, mmap: bool = True) -> Split:
-    """Load a split written by `write_split`; check shapes (and sha256 if verify) against the sidecar."""
+def load_split(data_dir: str | Path, split: str, params: dict | None = None, verify: bool = True,
+               mmap: bool = True) -> Split:
+    """Load a split written by `write_split`, checked against its sidecar and against what the caller asks for.
+
+    Always: the sidecar's split name, files inside `data_dir`, and each array's shape and dtype. With
+    `params`: the generating parameters (grid, channel, mobility, dataset) equal those recorded, so
+    another profile's data is never used silently. With verify (the default; ~1 s for the cpu
+    training split): the sha256 of every file, so a flipped bit or a copied file is caught."""
+    if split not in SPLIT_CODES:
+        raise ValueError(f"split={split!r} must be one of {list(SPLIT_CODES)}")
     data_dir = Path(data_dir)
     sidecar = data_dir / f"{split}.json"
     if not sidecar.is_file():
         raise FileNotFoundError(f"{sidecar} not found: run the dataset stage (dvc repro dataset)")
-    meta = load_json(sidecar)
+    try:
+        meta = load_json(sidecar)
+    except ValueError as e:
+        raise ValueError(f"{sidecar} is not valid JSON ({e}): regenerate the dataset") from e
+    if meta.get("split") != split:
+        raise ValueError(f"{sidecar} describes split {meta.get('split')!r}, not {split!r}: the files were mixed up")
+    if params is not None:
+        want = {k: params[k] for k in PARAM_SECTIONS}
+        if meta.get("params") != want:
+            diff = sorted(f"{sec}.{k}" for sec in PARAM_SECTIONS for k in set(want[sec]) | set(meta.get("params", {}).get(sec, {}))
+                          if want[sec].get(k) != meta.get("params", {}).get(sec, {}).get(k))
+            raise ValueError(f"{sidecar} was generated with other parameters ({', '.join(diff) or 'sections differ'}): "
+                             "rerun the dataset stage for this profile")
     arrays = {}
-    for name, info in meta["files"].items():
-        path = data_dir / info["file"]
+    root = data_dir.resolve()
+    for name in ("maps", "ue_xy"):
+        info = meta.get("files", {}).get(name)
+        if info is None:
+            raise ValueError(f"{sidecar} lists no {name!r} file")
+        path = (data_dir / info["file"])
+        if path.resolve().parent != root:
+            raise ValueError(f"{sidecar}: file {info['file']!r} lies outside the dataset folder {data_dir}")
+        if not path.is_file():
+            raise FileNotFoundError(f"{path} not found (listed in {sidecar}): regenerate the dataset")
         if verify and sha256_file(path) != info["sha256"]:
-            raise ValueError(f"{path} does not match the sha256 in {sidecar}: regenerate the dataset")
-        arr = np.load(path, mmap_mode="r" if mmap else None, allow_pickle=False)
+            raise ValueError(f"{path} does not match the sha256 in {sidecar} (corrupt or replaced): regenerate the dataset")
+        try:
+            arr = np.load(path, mmap_mode="r" if mmap else None, allow_pickle=False)
+        except (ValueError, OSError, EOFError) as e:
+            raise ValueError(f"{path} is not a readable .npy file (truncated?): {e}") from e
         if list(arr.shape) != info["shape"] or str(arr.dtype) != info["dtype"]:
             raise ValueError(f"{path}: shape {arr.shape} {arr.dtype} differs from the sidecar {info['shape']} {info['dtype']}")
         arrays[name] = arr
-    return Split(arrays["maps"], arrays["ue_xy"], meta)
+    maps = arrays["maps"]
+    if maps.ndim != 5 or maps.shape[0] != meta.get("n_episodes"):
+        raise ValueError(f"{data_dir / meta['files']['maps']['file']}: shape {maps.shape} is not "
+                         f"[E = {meta.get('n_episodes')}, n_T, T, H, W]")
+    if params is not None:
+        ds = params["dataset"]
+        want = [ds[f"{split}_episodes"], ds["slots_per_episode"], ds["frames_per_slot"], *grid_shape(params)]
+        if list(maps.shape) != want:
+            raise ValueError(f"{split} maps have shape {list(maps.shape)}, the parameters ask for {want}")
+    return Split(maps, arrays["ue_xy"], meta)

@@ -37,9 +37,13 @@ class _Walker:
 class Crossroad:
     """Crossroad of two roads of width `road_width_m` through the centre of an `area_m` square."""
 
-    def __init__(self, area_m: float, road_width_m: float, speed_mps=(1.0, 1.5), turn_prob: float = 0.5):
+    def __init__(self, area_m: float, road_width_m: float, speed_mps: tuple[float, float], turn_prob: float):
         if not 0 < road_width_m < area_m:
             raise ValueError(f"road_width_m={road_width_m} must lie in (0, area_m={area_m})")
+        if not 0 <= turn_prob <= 1:
+            raise ValueError(f"turn_prob={turn_prob} must be a probability in [0, 1]")
+        if not 0 < speed_mps[0] <= speed_mps[1]:
+            raise ValueError(f"speed_mps={tuple(speed_mps)} must be [v_min, v_max] m/s with 0 < v_min <= v_max")
         self.area_m, self.width_m = float(area_m), float(road_width_m)
         self.speed_mps, self.turn_prob = (float(speed_mps[0]), float(speed_mps[1])), float(turn_prob)
         self.c = self.area_m / 2

@@ -19,7 +19,7 @@ import scipy.linalg
 from scipy.optimize import least_squares
 from scipy.spatial.distance import cdist
 
-from laeutils.reconstruct import Reconstructor
+from laeutils.reconstruction.api import PerSlotReconstructor
 
 
 def exponential_variogram(vparams, h):
@@ -47,6 +47,9 @@ def empirical_semivariogram(xy: np.ndarray, z: np.ndarray, n_lags: int = 15, max
 def fit_exponential_variogram(xy: np.ndarray, z: np.ndarray, max_range: float) -> np.ndarray:
     """[psill, range, nugget] by least squares weighted by √(pair count), bounded to ≥ 0 and range ≤ max_range."""
     lags, gamma, counts = empirical_semivariogram(xy, z)
+    if len(lags) == 0:  # compact layouts (a 2 x 2 cluster): no pair within half the largest distance
+        d_max = float(np.max(np.hypot(*(xy[:, None] - xy[None]).transpose(2, 0, 1))))
+        lags, gamma, counts = empirical_semivariogram(xy, z, max_lag=d_max * (1 + 1e-9))
     var = float(z.var()) or 1e-6
     w = np.sqrt(counts / counts.sum())
 
@@ -56,13 +59,6 @@ def fit_exponential_variogram(xy: np.ndarray, z: np.ndarray, max_range: float) -
     x0 = [var, min(max_range, lags.max()), 0.0]
     lo, hi = [1e-9, 1e-3 * max_range, 0.0], [10 * var + 1e-6, max_range, 10 * var + 1e-6]
     return least_squares(resid, np.clip(x0, lo, hi), bounds=(lo, hi)).x
-
-
-def cell_xy(shape: tuple[int, int], cell_m: float) -> np.ndarray:
-    """Centres of all H·W cells as [H·W, 2] (x = column, y = row) in m, row-major."""
-    h, w = shape
-    yy, xx = np.mgrid[0:h, 0:w]
-    return np.column_stack([(xx.ravel() + 0.5) * cell_m, (yy.ravel() + 0.5) * cell_m])
 
 
 def krige_slot(xy: np.ndarray, z: np.ndarray, xy_pred: np.ndarray, vparams, eps: float = 1e-10) -> np.ndarray:
@@ -81,49 +77,26 @@ def krige_slot(xy: np.ndarray, z: np.ndarray, xy_pred: np.ndarray, vparams, eps:
     return dual.T @ b
 
 
-class _PerSlot(Reconstructor):
-    """Shared loop: per slot (and per distinct mask within it), sensed coordinates and values."""
+class KrigingReconstructor(PerSlotReconstructor):
+    """Batched ordinary kriging; the variogram is fitted per slot, pooled over its frames.
 
-    def __init__(self, cell_m: float = 4.0):
-        self.cell_m = cell_m
-
-    def _reconstruct(self, observed, mask):
-        b, t, h, w = observed.shape
-        grid = cell_xy((h, w), self.cell_m)
-        out = np.empty((b, t, h * w), np.float64)
-        for s in range(b):
-            m = mask[s].reshape(t, -1)
-            for frames in _frames_by_mask(m):
-                idx = np.flatnonzero(m[frames[0]])
-                z = observed[s].reshape(t, -1)[frames][:, idx].astype(np.float64)
-                out[s, frames] = self._solve(grid[idx], z, grid)
-        return out.reshape(b, t, h, w)
-
-    def _solve(self, xy, z, grid):
-        raise NotImplementedError
-
-
-def _frames_by_mask(m: np.ndarray) -> list[np.ndarray]:
-    """Group frame indices that share the same mask (all of them, for the paper's static-in-a-slot masks)."""
-    if (m == m[:1]).all():
-        return [np.arange(len(m))]
-    _, inverse = np.unique(m, axis=0, return_inverse=True)
-    return [np.flatnonzero(inverse.ravel() == k) for k in range(inverse.max() + 1)]
-
-
-class KrigingReconstructor(_PerSlot):
-    """Batched ordinary kriging; the variogram is fitted per slot, pooled over its frames."""
+    max_range_m bounds the variogram range; None = twice the grid's side (512 m on our grid)."""
 
     name = "Kriging"
 
-    def __init__(self, cell_m: float = 4.0, max_range_m: float = 512.0):
+    def __init__(self, cell_m: float, max_range_m: float | None = None):
         super().__init__(cell_m)
         self.max_range_m = max_range_m
+
+    def _max_range(self, grid: np.ndarray) -> float:
+        if self.max_range_m is not None:
+            return float(self.max_range_m)
+        return 2.0 * float(np.ptp(grid[:, 0]) + self.cell_m)
 
     def _solve(self, xy, z, grid):
         if len(xy) < 3:  # too few sensors to fit a variogram: the mean of the readings
             return np.broadcast_to(z.mean(axis=1, keepdims=True), (len(z), len(grid)))
-        vp = fit_exponential_variogram(xy, z, self.max_range_m)
+        vp = fit_exponential_variogram(xy, z, self._max_range(grid))
         return krige_slot(xy, z, grid, vp)
 
 
@@ -131,13 +104,14 @@ class PyKrigeReconstructor(KrigingReconstructor):
     """Reference: pykrige OrdinaryKriging per frame, with the same fitted variogram parameters."""
 
     name = "Kriging (pykrige)"
+    SLUG = "pykrige"
 
     def _solve(self, xy, z, grid):
         from pykrige.ok import OrdinaryKriging
 
         if len(xy) < 3:
             return super()._solve(xy, z, grid)
-        vp = fit_exponential_variogram(xy, z, self.max_range_m)
+        vp = fit_exponential_variogram(xy, z, self._max_range(grid))
         gx, gy = np.unique(grid[:, 0]), np.unique(grid[:, 1])
         out = np.empty((len(z), len(grid)))
         for t, zt in enumerate(z):
@@ -155,7 +129,7 @@ class GenieKriging(KrigingReconstructor):
 
     name = "Genie (UE positions + model)"
 
-    def __init__(self, channel, slot_ue_xy: np.ndarray, cell_m: float = 4.0, max_range_m: float = 512.0):
+    def __init__(self, channel, slot_ue_xy: np.ndarray, cell_m: float, max_range_m: float | None = None):
         super().__init__(cell_m, max_range_m)
         self.channel, self.slot_ue_xy = channel, np.asarray(slot_ue_xy)
 

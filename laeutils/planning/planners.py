@@ -9,12 +9,14 @@ from __future__ import annotations
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
-from laeutils.env import CartographyVecEnv
-from laeutils.sensors import footprint_mask
+from laeutils.planning.env import CartographyVecEnv
+from laeutils.planning.sensors import footprint_mask
+from laeutils.progress import bar
 
 
 class Planner:
     name = "planner"
+    slug = "planner"  # short key for metrics files
 
     def reset(self, env: CartographyVecEnv, rng: np.random.Generator) -> None:
         pass
@@ -27,6 +29,7 @@ class StaticOnly(Planner):
     """UAVs never move: a floor."""
 
     name = "Static UAVs"
+    slug = "static"
 
     def act(self, env, obs, rng):
         return np.zeros(env.positions.shape)
@@ -36,6 +39,7 @@ class RandomMoves(Planner):
     """Uniform random actions in [−1, 1]² (the paper's Random baseline)."""
 
     name = "Random"
+    slug = "random"
 
     def act(self, env, obs, rng):
         return rng.uniform(-1.0, 1.0, env.positions.shape)
@@ -51,6 +55,7 @@ class Lawnmower(Planner):
     lanes `lane` cells apart (the footprint's width), at most max_move cells per axis per slot."""
 
     name = "Lawnmower"
+    slug = "lawnmower"
 
     def __init__(self, lane: int = 3):
         self.lane = lane
@@ -89,6 +94,7 @@ class GreedyInformative(Planner):
     spread out and do not pick the same cell. Ties go to the smallest move."""
 
     name = "Greedy (farthest from sensed)"
+    slug = "greedy"
 
     def act(self, env, obs, rng):
         h, w = env.shape
@@ -107,24 +113,35 @@ class GreedyInformative(Planner):
         return act
 
 
-def evaluate_planner(planner: Planner, env: CartographyVecEnv, episodes, repeats: int = 5, seed: int = 0) -> dict:
+def evaluate_planner(planner: Planner, env: CartographyVecEnv, episodes, repeats: int, seed: int = 0,
+                     progress: bool = True) -> dict:
     """Run `planner` on `episodes` (all stepped together), `repeats` times with seeds (seed, repeat).
 
     Returns per-slot errors [R, E, n_T] (dB²), cumulative MSE per episode [R, E], its mean over
     episodes and repeats, the std over repeats of the per-repeat mean, and trajectories [R, E, n_T, M, 2].
     """
+    if not isinstance(repeats, (int, np.integer)) or isinstance(repeats, bool) or repeats < 1:
+        raise ValueError(f"repeats={repeats!r} must be an integer >= 1")
     episodes = np.asarray(episodes)
     errors = np.zeros((repeats, len(episodes), env.n_slots))
     traj = np.zeros((repeats, len(episodes), env.n_slots, env.n_uavs, 2), np.int64)
+    steps = bar(desc=f"{planner.name}: slots ({reconstructor_name(env)} reward)", total=repeats * (env.n_slots - 1),
+                disable=not progress, leave=False)
     for r in range(repeats):
         rng = np.random.default_rng([seed, r])
         obs = env.reset(episodes)
         planner.reset(env, rng)
         while not env.done:
             obs, _, _ = env.step(planner.act(env, obs, rng))
+            steps.update()
         errors[r], traj[r] = env.errors, env.trajectory
+    steps.close()
     cum = errors.sum(axis=-1)
     per_repeat = cum.mean(axis=1)
     return {"planner": planner.name, "per_slot_mse": errors, "cumulative_mse": cum,
             "cumulative_mse_mean": float(per_repeat.mean()),
             "cumulative_mse_std": float(per_repeat.std(ddof=1)) if repeats > 1 else 0.0, "trajectories": traj}
+
+
+def reconstructor_name(env: CartographyVecEnv) -> str:
+    return getattr(env.rec, "name", type(env.rec).__name__)

@@ -3,15 +3,17 @@ thin-plate splines (scipy's RBFInterpolator). Sensors are fixed within a slot, s
 once per slot and evaluated for all frames at once."""
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from scipy.interpolate import RBFInterpolator
 from scipy.spatial import cKDTree
 from scipy.spatial.distance import cdist
 
-from laeutils.kriging import _PerSlot
+from laeutils.reconstruction.api import PerSlotReconstructor
 
 
-class NearestReconstructor(_PerSlot):
+class NearestReconstructor(PerSlotReconstructor):
     """Each cell takes the reading of its nearest sensor."""
 
     name = "Nearest"
@@ -21,12 +23,12 @@ class NearestReconstructor(_PerSlot):
         return z[:, nearest]
 
 
-class IDWReconstructor(_PerSlot):
+class IDWReconstructor(PerSlotReconstructor):
     """Inverse-distance weighting with weights d^−power over all sensors; exact at sensed cells."""
 
     name = "IDW"
 
-    def __init__(self, cell_m: float = 4.0, power: float = 2.0):
+    def __init__(self, cell_m: float, power: float = 2.0):
         super().__init__(cell_m)
         self.power = power
 
@@ -39,17 +41,25 @@ class IDWReconstructor(_PerSlot):
         return z @ w.T
 
 
-class TPSReconstructor(_PerSlot):
-    """Thin-plate spline (degree-1 polynomial, no smoothing): interpolates the readings exactly."""
+class TPSReconstructor(PerSlotReconstructor):
+    """Thin-plate spline (degree-1 polynomial, no smoothing): interpolates the readings exactly.
+
+    Fallbacks: fewer than 4 sensors -> the mean of the readings; collinear sensors (no plane fits) ->
+    a constant instead of the plane as the polynomial part."""
 
     name = "TPS"
 
-    def __init__(self, cell_m: float = 4.0, smoothing: float = 0.0):
+    def __init__(self, cell_m: float, smoothing: float = 0.0):
         super().__init__(cell_m)
         self.smoothing = smoothing
 
     def _solve(self, xy, z, grid):
         if len(xy) < 4:
             return np.broadcast_to(z.mean(axis=1, keepdims=True), (len(z), len(grid)))
-        f = RBFInterpolator(xy, z.T, kernel="thin_plate_spline", smoothing=self.smoothing)
+        try:
+            f = RBFInterpolator(xy, z.T, kernel="thin_plate_spline", smoothing=self.smoothing)
+        except np.linalg.LinAlgError:  # collinear sensors: the degree-1 polynomial is not identifiable
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", UserWarning)
+                f = RBFInterpolator(xy, z.T, kernel="thin_plate_spline", smoothing=self.smoothing, degree=0)
         return f(grid).T

@@ -1,0 +1,82 @@
+"""Which `laeutils` files a notebook runs, directly or through other modules: what its DVC stage must depend on.
+
+    python -m laeutils.deps notebooks/03_recmae_training.ipynb    # print the files, one per line
+
+The closure follows `import laeutils...` and `from laeutils... import ...` statements (also those inside
+functions), and counts each package's `__init__.py` on the way, as Python runs them.
+"""
+from __future__ import annotations
+
+import argparse
+import ast
+import json
+from pathlib import Path
+
+PACKAGE = "laeutils"
+
+
+def _module_file(root: Path, dotted: str) -> Path | None:
+    p = root.joinpath(*dotted.split("."))
+    if (p / "__init__.py").is_file():
+        return p / "__init__.py"
+    if p.with_suffix(".py").is_file():
+        return p.with_suffix(".py")
+    return None
+
+
+def _imports(tree: ast.AST, root: Path) -> set[str]:
+    """Dotted laeutils modules imported by a parsed source (`from laeutils.x import y` counts laeutils.x.y
+    if y is a module, else laeutils.x)."""
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names if a.name.split(".")[0] == PACKAGE}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0 and node.module.split(".")[0] == PACKAGE:
+            out.add(node.module)
+            out |= {f"{node.module}.{a.name}" for a in node.names if _module_file(root, f"{node.module}.{a.name}")}
+    return out
+
+
+def closure(sources: list[str], root: str | Path) -> list[str]:
+    """laeutils files (relative to `root`, sorted) that `sources` import, transitively, with package __init__s."""
+    root = Path(root)
+    todo, seen = set(), set()
+    for src in sources:
+        todo |= _imports(ast.parse(src), root)
+    while todo:
+        mod = todo.pop()
+        parts = mod.split(".")
+        for i in range(1, len(parts) + 1):  # importing a.b.c runs a/__init__, a/b/__init__, a/b/c
+            name = ".".join(parts[:i])
+            if name in seen:
+                continue
+            f = _module_file(root, name)
+            if f is None:
+                raise ModuleNotFoundError(f"{name} is imported but no such file exists under {root}")
+            seen.add(name)
+            todo |= _imports(ast.parse(f.read_text()), root) - seen
+    return sorted(str(_module_file(root, m).relative_to(root)) for m in seen)
+
+
+def notebook_sources(path: str | Path) -> list[str]:
+    """The code cells of a notebook (IPython magics and shell lines dropped)."""
+    nb = json.loads(Path(path).read_text())
+    cells = ["".join(c["source"]) for c in nb["cells"] if c["cell_type"] == "code"]
+    return ["\n".join(line for line in c.splitlines() if not line.lstrip().startswith(("%", "!"))) for c in cells]
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(prog="python -m laeutils.deps", description=__doc__.splitlines()[0])
+    ap.add_argument("files", nargs="+", help="notebooks (.ipynb) or Python files")
+    args = ap.parse_args(argv)
+    from laeutils.paths import project_root
+
+    root = project_root()
+    sources = []
+    for f in args.files:
+        sources += notebook_sources(f) if f.endswith(".ipynb") else [Path(f).read_text()]
+    print("\n".join(closure(sources, root)))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,201 @@
+"""A small, resumable training loop shared by the learned reconstructors (RecMAE, AE).
+
+AdamW, linear warm-up then cosine decay to 0 (per step), a seeded permutation and seeded masks
+per epoch (torch.Generator seeded by (seed, epoch), so a resumed run draws exactly what an
+uninterrupted one would), a progress bar, and atomic checkpoints every `checkpoint_every` epochs and
+at the end. Checkpoints hold only tensors and plain Python values (load with weights_only=True) and a
+sha256 digest of them, checked on load. Training stops with `NonFiniteError` at the first non-finite
+loss or gradient, naming the epoch and step.
+"""
+from __future__ import annotations
+
+import hashlib
+import math
+import time
+import warnings
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Callable
+
+import torch
+from laeutils.io import atomic_open
+from laeutils.progress import bar as progress_bar
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    epochs: int
+    batch_size: int
+    lr: float
+    weight_decay: float
+    warmup_epochs: int
+    checkpoint_every: int
+    seed: int
+
+    @classmethod
+    def from_section(cls, section: dict) -> "TrainConfig":
+        return cls(**{k: section[k] for k in cls.__dataclass_fields__})
+
+
+def lr_at(step: int, total_steps: int, warmup_steps: int, peak: float) -> float:
+    """Linear warm-up from peak/warmup to peak, then cosine decay to 0 at total_steps."""
+    if step < warmup_steps:
+        return peak * (step + 1) / warmup_steps
+    progress = (step - warmup_steps) / max(1, total_steps - warmup_steps)
+    return 0.5 * peak * (1 + math.cos(math.pi * min(1.0, progress)))
+
+
+def epoch_generator(seed: int, epoch: int) -> torch.Generator:
+    return torch.Generator().manual_seed(seed * 1_000_003 + epoch)
+
+
+class NonFiniteError(FloatingPointError):
+    """Training produced a non-finite loss or gradient."""
+
+
+class CheckpointError(ValueError):
+    """A checkpoint file is missing, corrupt, of another kind, or not the final epoch."""
+
+
+DIGEST_KEY = "sha256"
+
+
+def state_digest(state) -> str:
+    """sha256 over every tensor (name, dtype, shape, bytes) and plain value of a checkpoint, in order."""
+    h = hashlib.sha256()
+
+    def walk(obj, where: str):
+        if isinstance(obj, torch.Tensor):
+            t = obj.detach().cpu().contiguous()
+            h.update(f"{where}:{t.dtype}:{tuple(t.shape)}:".encode())
+            h.update(t.reshape(-1).view(torch.uint8).numpy().tobytes() if t.numel() else b"")
+        elif isinstance(obj, dict):
+            for k in obj:
+                if where or k != DIGEST_KEY:
+                    walk(obj[k], f"{where}/{k}")
+        elif isinstance(obj, (list, tuple)):
+            for i, v in enumerate(obj):
+                walk(v, f"{where}[{i}]")
+        else:
+            h.update(f"{where}={obj!r};".encode())
+
+    walk(state, "")
+    return h.hexdigest()
+
+
+def save_checkpoint(path: Path, state: dict) -> None:
+    """Write `state` with its digest, atomically (stale temporary files of earlier killed saves are removed)."""
+    with atomic_open(path, "wb") as f:
+        torch.save({**state, DIGEST_KEY: state_digest(state)}, f)
+
+
+def load_checkpoint(path: Path, model_keys: set[str] | None = None, model_name: str = "") -> dict:
+    """Load and verify a checkpoint; model_keys: the keys its meta["model"] must have (RecMAE's, the AE's).
+
+    A checkpoint written before digests existed loads with a warning (it cannot be verified)."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"checkpoint {path} does not exist: run the stage that trains it (dvc repro)")
+    if path.stat().st_size == 0:
+        raise CheckpointError(f"checkpoint {path} is empty (a killed write?): delete it and rerun the stage")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as e:  # unpickling errors come in many types
+        raise CheckpointError(f"{path} is not a readable checkpoint (corrupt or another file): {type(e).__name__}: {e}") from e
+    if not isinstance(state, dict) or not {"model", "meta", "config", "epoch"} <= set(state):
+        raise CheckpointError(f"{path} is not a training checkpoint of this project (keys: "
+                              f"{sorted(state) if isinstance(state, dict) else type(state).__name__})")
+    if DIGEST_KEY in state:
+        if state_digest(state) != state[DIGEST_KEY]:
+            raise CheckpointError(f"{path} is corrupt: its tensors do not match the stored sha256; delete it and rerun")
+    else:
+        warnings.warn(f"{path.name} has no checksum (written before checksums existed): loaded unverified", stacklevel=2)
+    if model_keys is not None and set(state["meta"].get("model", {})) != set(model_keys):
+        raise CheckpointError(f"{path} does not hold a {model_name or 'matching'} model "
+                              f"(its model config has keys {sorted(state['meta'].get('model', {}))})")
+    return state
+
+
+def check_complete(state: dict, path: Path, require_complete: bool) -> None:
+    """Refuse (or warn about) a checkpoint that has not reached its configured number of epochs."""
+    done, total = state["epoch"], state["config"]["epochs"]
+    if done < total:
+        msg = f"{path} holds epoch {done} of {total}: training is not finished"
+        if require_complete:
+            raise CheckpointError(msg + " (pass require_complete=False to use it anyway)")
+        warnings.warn(msg, stacklevel=3)
+
+
+LossFn = Callable[[torch.nn.Module, torch.Tensor, torch.Generator], tuple[torch.Tensor, dict]]
+
+
+def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig, checkpoint: Path,
+        meta: dict | None = None, progress: bool = True, stop_after_epochs: int | None = None,
+        on_mismatch: str = "raise", desc: str | None = None) -> list[dict]:
+    """Train `model` in place; resume from `checkpoint` if it exists. Returns the per-epoch history.
+
+    loss_fn(model, idx, generator) -> (loss, extra metrics) for the training samples `idx` [B].
+    `meta` (plain values: model config, normalisation...) is stored in the checkpoint; a checkpoint
+    with another TrainConfig or meta is never continued: on_mismatch="raise" stops with an error,
+    "restart" starts afresh (the pipeline's choice: a changed parameter means a new run).
+    `stop_after_epochs` ends the call early (as an interruption would), after checkpointing.
+    desc labels the progress bar (e.g. "RecMAE epochs").
+    """
+    checkpoint = Path(checkpoint)
+    meta = meta or {}
+    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    steps_per_epoch = math.ceil(n_train / cfg.batch_size)
+    total, warmup = cfg.epochs * steps_per_epoch, cfg.warmup_epochs * steps_per_epoch
+    start, history = 0, []
+    if on_mismatch not in ("raise", "restart"):
+        raise ValueError(f"on_mismatch={on_mismatch!r} must be 'raise' or 'restart'")
+    if n_train < 1:
+        raise ValueError(f"n_train={n_train}: there are no training samples")
+    state = load_checkpoint(checkpoint) if checkpoint.exists() else None
+    if state is not None and (state["config"] != asdict(cfg) or state["meta"] != meta):
+        if on_mismatch == "raise":
+            raise ValueError(f"{checkpoint} was written with another configuration: "
+                             f"{state['config']} / {state['meta']}; delete it to start afresh")
+        print(f"{checkpoint} holds another configuration: training from scratch")
+        state = None
+    if state is not None:
+        model.load_state_dict(state["model"])
+        opt.load_state_dict(state["optimizer"])
+        start, history = state["epoch"], state["history"]
+        if DIGEST_KEY not in state:  # a checkpoint from before digests: add one, the tensors are unchanged
+            save_checkpoint(checkpoint, {k: v for k, v in state.items()})
+    bar = progress_bar(range(start, cfg.epochs), desc=desc or f"{checkpoint.parent.name} epochs", disable=not progress,
+                       initial=start, total=cfg.epochs)
+    for epoch in bar:
+        model.train()
+        gen = epoch_generator(cfg.seed, epoch)
+        perm = torch.randperm(n_train, generator=gen)
+        t0, sums, count = time.perf_counter(), {}, 0
+        for b in range(steps_per_epoch):
+            lr = lr_at(epoch * steps_per_epoch + b, total, warmup, cfg.lr)
+            for g in opt.param_groups:
+                g["lr"] = lr
+            idx = perm[b * cfg.batch_size:(b + 1) * cfg.batch_size]
+            loss, extra = loss_fn(model, idx, gen)
+            if not torch.isfinite(loss):
+                raise NonFiniteError(f"non-finite training loss {loss.item()} at epoch {epoch + 1}, step {b + 1}: "
+                                     "check the data (verify the dataset) and the learning rate")
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            grads = [p.grad for p in model.parameters() if p.grad is not None]
+            if grads and not torch.isfinite(torch.nn.utils.get_total_norm(grads)):
+                raise NonFiniteError(f"non-finite gradient at epoch {epoch + 1}, step {b + 1}")
+            opt.step()
+            for k, v in {"loss": loss.item(), **extra}.items():
+                sums[k] = sums.get(k, 0.0) + v * len(idx)
+            count += len(idx)
+        row = {"epoch": epoch + 1, "lr": lr, "time_s": time.perf_counter() - t0, **{k: v / count for k, v in sums.items()}}
+        history.append(row)
+        bar.set_postfix(loss=f"{row['loss']:.4f}")
+        done = epoch + 1
+        if done % cfg.checkpoint_every == 0 or done == cfg.epochs or done == stop_after_epochs:
+            save_checkpoint(checkpoint, {"model": model.state_dict(), "optimizer": opt.state_dict(), "epoch": done,
+                                         "history": history, "config": asdict(cfg), "meta": meta})
+        if stop_after_epochs is not None and done >= stop_after_epochs:
+            break
+    return history

@@ -1,0 +1,141 @@
+"""Do the regenerated metrics match the committed ones? (`make verify`)
+
+    python -m laeutils.verify                          # results/metrics against git HEAD's copies
+    python -m laeutils.verify --committed DIR --results DIR
+
+A rebuild on another CPU differs from the committed files in the last digits (float32 SIMD sums),
+and training compounds that, so metrics are compared within tolerances by kind (`RULES`, first match
+wins); timings are listed but never compared. Prints metric, committed, regenerated, tolerance, ok;
+exits 1 on a mismatch, a missing metric or a missing file.
+"""
+from __future__ import annotations
+
+import argparse
+import fnmatch
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+# (pattern on "file:key/path", relative tolerance, absolute tolerance, why). None = not compared.
+RULES = [
+    ("*time*", None, None, "timing: depends on the machine"),
+    ("*:*generation_s", None, None, "timing: depends on the machine"),
+    ("*_std", 0.5, 0.05, "a spread over 3 seeds: noisy itself"),
+    ("*:*/std", 0.5, 0.05, "a spread over repeats: noisy itself"),
+    ("recmae.json:*", 0.10, 1e-3, "learned model: training compounds float32 differences across CPUs"),
+    ("reconstruction.json:recmae/*", 0.10, 1e-3, "learned model"),
+    ("reconstruction.json:ae/*", 0.10, 1e-3, "learned model (moved 5 % between two CPUs)"),
+    ("planning_reconstructor.json:*/recmae_*", 0.10, 1e-3, "learned model"),
+    ("planning.json:stage1/*", 0.10, 1e-3, "learned reward model"),
+    ("planning.json:tuned/*", 0.10, 1e-3, "learned reward model"),
+    ("*", 1e-4, 1e-6, "deterministic given the data: float32 rounding only"),
+]
+
+
+def flatten(obj, prefix: str = "") -> dict:
+    """{"a": {"b": 1}} -> {"a/b": 1}; lists of numbers become one entry per element."""
+    out = {}
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            out.update(flatten(v, f"{prefix}/{k}" if prefix else str(k)))
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            out.update(flatten(v, f"{prefix}[{i}]"))
+    else:
+        out[prefix] = obj
+    return out
+
+
+def rule_for(name: str):
+    for pattern, rel, abs_, why in RULES:
+        if fnmatch.fnmatchcase(name, pattern):
+            return rel, abs_, why
+    raise AssertionError(name)
+
+
+def compare(committed: dict[str, dict], regenerated: dict[str, dict]) -> list[dict]:
+    """Rows (metric, committed, regenerated, tolerance, ok) for every metric of every committed file."""
+    rows = []
+    for fname in sorted(committed):
+        old = flatten(committed[fname])
+        new = flatten(regenerated.get(fname, {})) if fname in regenerated else None
+        for key, a in old.items():
+            name = f"{fname}:{key}"
+            rel, abs_, why = rule_for(name)
+            if new is None or key not in new:
+                rows.append({"metric": name, "committed": a, "regenerated": "missing", "tolerance": "", "ok": False})
+                continue
+            b = new[key]
+            if rel is None:
+                rows.append({"metric": name, "committed": a, "regenerated": b, "tolerance": "not compared", "ok": True})
+                continue
+            if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+                ok = abs(b - a) <= abs_ + rel * abs(a)
+                tol = f"±({abs_:g} + {rel:g}·|x|)"
+            else:
+                ok, tol = a == b, "equal"
+            rows.append({"metric": name, "committed": a, "regenerated": b, "tolerance": tol, "ok": bool(ok)})
+        for key in sorted(set(new or {}) - set(old)):
+            rows.append({"metric": f"{fname}:{key}", "committed": "missing", "regenerated": new[key], "tolerance": "",
+                         "ok": False})
+    for fname in sorted(set(regenerated) - set(committed)):
+        rows.append({"metric": fname, "committed": "missing", "regenerated": "(new file)", "tolerance": "", "ok": False})
+    return rows
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return str(v)
+
+
+def render(rows: list[dict], width: int = 100) -> str:
+    """A table for a terminal of `width` columns (long metric names are shortened from the left)."""
+    cols = (44, 12, 12, 20, 4)
+    head = ["metric", "committed", "regenerated", "tolerance", "ok"]
+    lines = ["  ".join(h.ljust(c) for h, c in zip(head, cols)).rstrip()]
+    for r in rows:
+        m = r["metric"] if len(r["metric"]) <= cols[0] else "…" + r["metric"][-(cols[0] - 1):]
+        vals = [m, _fmt(r["committed"]), _fmt(r["regenerated"]), r["tolerance"], "ok" if r["ok"] else "FAIL"]
+        lines.append("  ".join(v[:c].ljust(c) for v, c in zip(vals, cols)).rstrip()[:width])
+    bad = sum(not r["ok"] for r in rows)
+    lines.append(f"{len(rows)} metrics, {bad} mismatched" + ("" if bad else ": all within tolerance"))
+    return "\n".join(lines)
+
+
+def load_dir(folder: Path) -> dict[str, dict]:
+    return {p.name: json.loads(p.read_text()) for p in sorted(Path(folder).glob("*.json"))}
+
+
+def load_git(ref: str, folder: str, root: Path) -> dict[str, dict]:
+    names = subprocess.run(["git", "ls-tree", "--name-only", f"{ref}:{folder}"], cwd=root, check=True,
+                           capture_output=True, text=True).stdout.split()
+    return {n: json.loads(subprocess.run(["git", "show", f"{ref}:{folder}/{n}"], cwd=root, check=True,
+                                         capture_output=True, text=True).stdout)
+            for n in names if n.endswith(".json")}
+
+
+def main(argv=None) -> int:
+    from laeutils.paths import project_root
+
+    ap = argparse.ArgumentParser(prog="python -m laeutils.verify", description=__doc__.splitlines()[0])
+    ap.add_argument("--committed", default="git:HEAD", help="git:<ref> (default git:HEAD) or a metrics folder")
+    ap.add_argument("--results", default=None, help="the regenerated metrics folder (default results/metrics)")
+    args = ap.parse_args(argv)
+    root = project_root()
+    new_dir = Path(args.results) if args.results else root / "results" / "metrics"
+    if args.committed.startswith("git:"):
+        committed = load_git(args.committed[4:], "results/metrics", root)
+    else:
+        committed = load_dir(Path(args.committed))
+    if not committed:
+        print(f"no committed metrics found in {args.committed}", file=sys.stderr)
+        return 1
+    rows = compare(committed, load_dir(new_dir))
+    print(render(rows))
+    return 0 if all(r["ok"] for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,36 @@
+"""The smoke-profile notebook chain the notebook tests share (fixture `smoke` in conftest.py)."""
+from pathlib import Path
+
+import papermill as pm
+
+from laeutils.paths import project_root
+
+ROOT = project_root(Path(__file__).parent)
+NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+
+
+class SmokeChain:
+    """Runs the notebooks in order into one workspace, each at most once."""
+
+    def __init__(self, workspace: Path):
+        self.workspace, self.done = workspace, []
+
+    @property
+    def results(self) -> Path:
+        return self.workspace / "results"
+
+    def run_through(self, stem: str) -> Path:
+        for nb in NOTEBOOKS:
+            if nb.stem not in self.done:
+                run_notebook(nb, self.workspace)
+                self.done.append(nb.stem)
+            if nb.stem == stem:
+                return self.workspace / nb.name
+        raise KeyError(stem)
+
+
+def run_notebook(nb: Path, workspace: Path, **parameters):
+    pm.execute_notebook(str(nb), str(workspace / nb.name), kernel_name="python3", cwd=str(ROOT),
+                        parameters={"profile": "smoke", "out_dir": str(workspace / "results"),
+                                    "data_dir": str(workspace / "data"), **parameters},
+                        progress_bar=False)

@@ -1,0 +1,101 @@
+"""The DVC pipeline tells the truth: every stage depends on exactly the code its notebook runs, and
+committed files carry no paths of the machine they were made on."""
+import re
+from pathlib import Path
+
+import pytest
+import yaml
+
+from laeutils.deps import closure, notebook_sources
+from laeutils.paths import project_root
+
+ROOT = project_root(Path(__file__).parent)
+DVC = yaml.safe_load((ROOT / "dvc.yaml").read_text())
+STAGES = DVC["stages"]
+
+
+def _notebook(stage: dict) -> Path | None:
+    nbs = [d for d in stage["deps"] if d.startswith("notebooks/") and d.endswith(".ipynb")]
+    return ROOT / nbs[0] if nbs else None
+
+
+def _code_deps(stage: dict) -> set[str]:
+    return {d for d in stage["deps"] if d.startswith("laeutils")}
+
+
+def _covered(module: str, deps: set[str]) -> bool:
+    return module in deps or any(module.startswith(d.rstrip("/") + "/") for d in deps)
+
+
+def test_every_notebook_has_a_stage_that_runs_it():
+    notebooks = sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+    run = sorted(str(_notebook(s).relative_to(ROOT)) for s in STAGES.values() if _notebook(s))
+    assert run == notebooks
+    for name, s in STAGES.items():
+        nb = _notebook(s)
+        if nb:
+            assert f"notebooks/{nb.name} results/notebooks/{nb.name}" in s["cmd"], name
+
+
+@pytest.mark.parametrize("name", sorted(STAGES))
+def test_stage_depends_on_every_module_its_notebook_imports(name):
+    stage = STAGES[name]
+    nb = _notebook(stage)
+    if nb is not None:
+        sources = notebook_sources(nb)
+    else:  # a python -m stage
+        module = re.search(r"python -m (\S+)", stage["cmd"]).group(1)
+        sources = [f"import {module}"]
+    needed = closure(sources, ROOT)
+    deps = _code_deps(stage)
+    missing = [m for m in needed if not _covered(m, deps)]
+    assert not missing, f"stage {name} runs {missing} but does not depend on them"
+    extra = sorted(d for d in deps if not any(m == d or m.startswith(d.rstrip("/") + "/") for m in needed))
+    assert not extra, f"stage {name} depends on {extra}, which its notebook never imports (deps must stay tight)"
+
+
+def test_the_closure_follows_imports_inside_modules(tmp_path):
+    pkg = tmp_path / "laeutils"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "sub" / "__init__.py").write_text("")
+    (pkg / "a.py").write_text("def f():\n    from laeutils.sub import b\n")
+    (pkg / "sub" / "b.py").write_text("import laeutils.c\n")
+    (pkg / "c.py").write_text("")
+    (pkg / "unused.py").write_text("")
+    got = closure(["from laeutils import a"], tmp_path)
+    assert got == ["laeutils/__init__.py", "laeutils/a.py", "laeutils/c.py", "laeutils/sub/__init__.py",
+                   "laeutils/sub/b.py"]
+
+
+def test_planning_code_does_not_rerun_the_reconstruction_stages():
+    for name in ("channel_model", "dataset", "recmae", "baselines"):
+        assert not any(d.startswith("laeutils/planning") for d in _code_deps(STAGES[name])), name
+
+
+def test_every_stage_records_its_wall_time():
+    for name, s in STAGES.items():
+        nb = _notebook(s)
+        if nb:
+            outs = [next(iter(o)) if isinstance(o, dict) else o for o in s["outs"]]
+            assert f"results/timings/{nb.stem}.json" in outs, name
+
+
+# an absolute path of some machine: /home/..., /root/..., /tmp/..., /work/..., /Users/..., C:\...
+ABSOLUTE = re.compile(r"(?<![\w.~-])(/(home|root|tmp|work|Users|private|var/folders|opt|mnt|srv)/[\w.-]+|[A-Z]:\\\\[\w])")
+
+
+@pytest.mark.parametrize("folder", ["results", "notebooks", "docs"])
+def test_committed_files_carry_no_machine_paths(folder):
+    bad = []
+    for p in sorted((ROOT / folder).rglob("*")):
+        if p.is_file() and p.suffix in (".ipynb", ".md", ".csv", ".json", ".tex", ".yaml", ".txt"):
+            for m in ABSOLUTE.finditer(p.read_text(errors="replace")):
+                bad.append(f"{p.relative_to(ROOT)}: {m.group(0)}")
+    assert not bad, "absolute machine paths in committed files:\n" + "\n".join(bad[:20])
+
+
+def test_the_path_scan_catches_what_it_should():
+    assert ABSOLUTE.search("PosixPath('/work/main/results/figures/x.png')")
+    assert ABSOLUTE.search("/root/.venv/lib/python3.11/site-packages/tqdm/auto.py:21: TqdmWarning")
+    assert not ABSOLUTE.search("results/figures/x.png and https://example.org/tmp/x and 10/5/3 %")

@@ -1,0 +1,49 @@
+"""The README's numbers cannot drift: its results block is generated from the committed metrics,
+and the rest quotes no result (only the paper's numbers, checked against docs/paper_reported.yaml)."""
+import re
+from pathlib import Path
+
+import yaml
+
+from laeutils import summary
+from laeutils.paths import project_root
+
+ROOT = project_root(Path(__file__).parent)
+README = (ROOT / "README.md").read_text()
+
+
+def test_the_summary_block_is_what_the_committed_metrics_give():
+    assert summary.readme_block(README) == summary.headline(ROOT / "results"), \
+        "README summary block is stale: run `.venv/bin/python -m laeutils.summary --readme`"
+    assert (ROOT / "results" / "summary.md").read_text() == summary.render(ROOT / "results"), \
+        "results/summary.md is stale: run `dvc repro summary`"
+
+
+def test_outside_the_block_the_findings_quote_only_the_papers_numbers():
+    outside = README.split(summary.START)[0] + README.split(summary.END)[1]
+    findings = outside.split("## What we find", 1)[1].split("\n## ", 1)[0]
+    assert "dB²" not in findings.replace("(dB²", "")
+    reported = yaml.safe_load((ROOT / "docs" / "paper_reported.yaml").read_text())
+    paper_numbers = {f"{v:.2f}" for v in _values(reported)}
+    for number in re.findall(r"\d+\.\d+", findings):
+        assert number in paper_numbers, f"README findings quote {number}, which no file backs"
+
+
+def _values(obj):
+    if isinstance(obj, dict):
+        for v in obj.values():
+            yield from _values(v)
+    elif isinstance(obj, list):
+        for v in obj:
+            yield from _values(v)
+    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        yield float(obj)
+
+
+def test_summary_renders_missing_metrics_as_dashes(tmp_path):
+    (tmp_path / "metrics").mkdir()
+    (tmp_path / "metrics" / "reconstruction.json").write_text(
+        '{"kriging": {"rho_10": {"mse_db2": 0.5, "mse_db2_std": 0.01}, "rho_3": {"mse_db2": 1.25, "mse_db2_std": 0.02}}}')
+    text = summary.headline(tmp_path)
+    assert "| Kriging | 0.500 ± 0.010 | 1.250 ± 0.020 |" in text
+    assert "RecMAE" not in text.split("\n\n")[1]  # no row for a method without metrics

@@ -1,0 +1,66 @@
+"""`make verify`: regenerated metrics against committed ones, within stated tolerances."""
+import json
+import shutil
+
+import pytest
+
+from laeutils import verify as V
+from tests.smoke import NOTEBOOKS, run_notebook
+
+
+def test_compare_by_hand():
+    committed = {"recmae.json": {"rho_10": {"mse_db2": 1.0, "mse_db2_std": 0.01, "time_s": 2.0}},
+                 "dataset.json": {"train": {"mean_dbm": -65.0, "samples": 1000}}}
+    regenerated = {"recmae.json": {"rho_10": {"mse_db2": 1.09, "mse_db2_std": 0.04, "time_s": 9.0}},
+                   "dataset.json": {"train": {"mean_dbm": -65.0 + 5e-3, "samples": 1000}}}
+    rows = {r["metric"]: r for r in V.compare(committed, regenerated)}
+    assert rows["recmae.json:rho_10/mse_db2"]["ok"]              # 9 % off: within 1e-3 + 10 % for a learned model
+    assert rows["recmae.json:rho_10/mse_db2_std"]["ok"]          # spreads: 0.05 + 50 %
+    assert rows["recmae.json:rho_10/time_s"]["tolerance"] == "not compared"
+    assert rows["dataset.json:train/mean_dbm"]["ok"]             # deterministic: 5e-3 <= 1e-6 + 1e-4·65
+    regenerated["dataset.json"]["train"]["mean_dbm"] = -65.0 + 7e-3  # 7e-3 > 1e-6 + 1e-4·65 = 6.501e-3
+    rows = {r["metric"]: r for r in V.compare(committed, regenerated)}
+    assert not rows["dataset.json:train/mean_dbm"]["ok"] and rows["dataset.json:train/samples"]["ok"]
+    regenerated["recmae.json"]["rho_10"]["mse_db2"] = 1.2
+    del regenerated["dataset.json"]["train"]["samples"]
+    rows = {r["metric"]: r for r in V.compare(committed, regenerated)}
+    assert not rows["recmae.json:rho_10/mse_db2"]["ok"] and rows["dataset.json:train/samples"]["regenerated"] == "missing"
+
+
+def test_render_fits_100_columns():
+    rows = V.compare({"reconstruction.json": {"genie": {"rho_10": {"mse_unobserved_db2": 0.123456789}}}},
+                     {"reconstruction.json": {"genie": {"rho_10": {"mse_unobserved_db2": 0.123456789}}}})
+    text = V.render(rows)
+    assert all(len(line) <= 100 for line in text.splitlines()) and "all within tolerance" in text
+
+
+def _write(folder, files):
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, obj in files.items():
+        (folder / name).write_text(json.dumps(obj))
+
+
+def test_cli_exit_codes(tmp_path, capsys):
+    _write(tmp_path / "a", {"planning.json": {"tps": {"random": {"cumulative_mse_db2": 30.0}}}})
+    _write(tmp_path / "b", {"planning.json": {"tps": {"random": {"cumulative_mse_db2": 30.0}}}})
+    assert V.main(["--committed", str(tmp_path / "a"), "--results", str(tmp_path / "b")]) == 0
+    _write(tmp_path / "b", {"planning.json": {"tps": {"random": {"cumulative_mse_db2": 31.0}}}})
+    assert V.main(["--committed", str(tmp_path / "a"), "--results", str(tmp_path / "b")]) == 1
+    assert "FAIL" in capsys.readouterr().out
+
+
+@pytest.mark.notebook
+def test_verify_passes_on_a_smoke_rebuild_and_catches_a_change(smoke, tmp_path):
+    """The smoke pipeline run twice (fresh data each time) gives metrics within the tolerances; a changed
+    metric is caught."""
+    smoke.run_through(NOTEBOOKS[-1].stem)
+    for nb in NOTEBOOKS:
+        run_notebook(nb, tmp_path)
+    committed, rebuilt = smoke.results / "metrics", tmp_path / "results" / "metrics"
+    assert V.main(["--committed", str(committed), "--results", str(rebuilt)]) == 0
+    changed = tmp_path / "changed"
+    shutil.copytree(rebuilt, changed)
+    d = json.loads((changed / "reconstruction.json").read_text())
+    d["kriging"]["rho_10"]["mse_db2"] *= 1.01
+    (changed / "reconstruction.json").write_text(json.dumps(d))
+    assert V.main(["--committed", str(committed), "--results", str(changed)]) == 1
