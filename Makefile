@@ -54,6 +54,7 @@ status: env  ## what dvc would rerun, and the headline numbers (results/summary.
 bench: env  ## time reconstruction and the planning environment (needs `make repro` first); writes results/benchmarks/
 	$(BIN)/python benchmarks/reconstruction.py
 	$(BIN)/python benchmarks/env_throughput.py
+	$(BIN)/python benchmarks/madp_throughput.py
 
 clean-env:  ## remove .venv
 	rm -rf $(VENV)

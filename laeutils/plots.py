@@ -9,6 +9,19 @@ ERR_CMAP = "magma"
 INLINE_DPI = 60  # figures shown in the notebooks (saved files use io.save_figure's dpi): keeps executed notebooks small
 
 
+def show_compact(fig, width_px: int = 1100, quality: int = 80) -> None:
+    """Show a large, dense figure in the notebook as a JPEG `width_px` wide and close it: its inline PNG
+    would weigh megabytes (the full-resolution PNG/PDF are saved by io.save_figure)."""
+    import io as _io
+
+    from IPython.display import Image, display
+
+    buf = _io.BytesIO()
+    fig.savefig(buf, format="jpg", dpi=width_px / fig.get_size_inches()[0], pil_kwargs={"quality": quality})
+    plt.close(fig)
+    display(Image(data=buf.getvalue(), format="jpeg"))
+
+
 def setup() -> None:
     """Matplotlib defaults for the notebooks: modest inline resolution, readable fonts."""
     plt.rcParams.update({"figure.dpi": INLINE_DPI, "savefig.dpi": 120, "font.size": 9})

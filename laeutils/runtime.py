@@ -79,8 +79,12 @@ def setup(namespace: dict, seed_section: str | None = None):
     return params, results, data
 
 
-def finish(results, stage: str) -> dict:
-    """The notebook's last cell: write its wall time (s, since `setup`) to results/timings/<stage>.json."""
+def finish(results, stage: str, training_s: float = 0.0, training_this_run_s: float = 0.0) -> dict:
+    """The notebook's last cell: write its wall time (s, since `setup`) to results/timings/<stage>.json.
+
+    training_s: the model's whole training time (the checkpoint's history); training_this_run_s: the part
+    spent in this run (less when training resumed from a checkpoint). from_scratch_s estimates the stage
+    without any checkpoint: wall_s − training_this_run_s + training_s."""
     from pathlib import Path
 
     from laeutils.io import save_json
@@ -88,8 +92,10 @@ def finish(results, stage: str) -> dict:
     if "start" not in _CLOCK:
         raise RuntimeError("runtime.finish() without runtime.setup() first")
     p = _CLOCK["params"]
-    out = {"stage": stage, "profile": p["profile"], "threads": p["run"]["threads"],
-           "wall_s": round(time.perf_counter() - _CLOCK["start"], 1)}
+    wall = time.perf_counter() - _CLOCK["start"]
+    out = {"stage": stage, "profile": p["profile"], "threads": p["run"]["threads"], "wall_s": round(wall, 1),
+           "training_s": round(training_s, 1), "training_this_run_s": round(training_this_run_s, 1),
+           "from_scratch_s": round(wall - training_this_run_s + training_s, 1)}
     save_json(Path(results) / "timings" / f"{stage}.json", out)
     return out
 

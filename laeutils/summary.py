@@ -60,13 +60,17 @@ def headline(results: str | Path) -> str:
             lines.append(f"| {name} | " + " | ".join(_fmt(_get(plan, k, slug, "cumulative_mse_db2"), ".2f") for k in kinds) + " |")
     times = {p.stem: load_json(p) for p in sorted((results / "timings").glob("*.json"))}
     if times:
-        total = sum(t["wall_s"] for t in times.values())
-        lines += ["", f"Wall time per stage on {next(iter(times.values()))['threads']} threads "
-                      "(`results/timings/`, the last run of each stage):", "", "| stage | wall time |", "|---|---|"]
+        wall = sum(t["wall_s"] for t in times.values())
+        scratch = sum(t.get("from_scratch_s", t["wall_s"]) for t in times.values())
+        lines += ["", f"Wall time per stage on {next(iter(times.values()))['threads']} CPU threads (`results/timings/`): "
+                      "in the run that wrote these results, and estimated for a run without checkpoints "
+                      "(training resumed from a persisted checkpoint is counted at the time its epochs took):", "",
+                  "| stage | this run | from scratch |", "|---|---|---|"]
         for nb, stage in STAGES:
             if nb in times:
-                lines.append(f"| `{stage}` | {_minutes(times[nb]['wall_s'])} |")
-        lines.append(f"| all stages | {_minutes(total)} |")
+                t = times[nb]
+                lines.append(f"| `{stage}` | {_minutes(t['wall_s'])} | {_minutes(t.get('from_scratch_s', t['wall_s']))} |")
+        lines.append(f"| all stages | {_minutes(wall)} | {_minutes(scratch)} |")
     return "\n".join(lines) + "\n"
 
 
