@@ -1,0 +1,121 @@
+"""The planners' networks: state encoders, actors (deterministic or diffusion head) and the centralised critic.
+
+Inputs are the environment's pooled observations (`pool`): per agent o [B, K, C, h, w] (K past slots),
+the global state s [B, K, C_s, h, w]. Agents share parameters and get their one-hot id [B, M].
+
+    SlotCNN                       one slot [B, C, h, w] -> [B, D]
+    LatestSlotEncoder             MADDPG-CNN (the paper's "CNN"): the latest slot only
+    TemporalAttentionEncoder      MADP / CNN-Attention: a CNN per slot, a temporal sin-cos position table
+                                  (Eq. sinusoid) and self-attention across the K slots (Eqs. attn, mha)
+    Actor(encoder, head)          head = "deterministic" (tanh MLP) or "diffusion" (DiffusionHead, T steps)
+    Critic                        Q_i(s, a_1..a_M): a CNN over the K stacked state slots, the joint action, id i
+"""
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from laeutils.planning.diffusion import DiffusionHead
+from laeutils.reconstruction.recmae import sincos_table
+
+# observation channels that are one-hot positions (max-pooled so a UAV never vanishes)
+POSITION_CHANNELS = (2, 3)
+
+
+def pool(x: np.ndarray, factor: int, position_channels=POSITION_CHANNELS) -> np.ndarray:
+    """Average-pool the last two axes by `factor` (max-pool the position channels, axis −3). float32."""
+    if factor == 1:
+        return np.asarray(x, np.float32)
+    *lead, c, h, w = x.shape
+    if h % factor or w % factor:
+        raise ValueError(f"pool factor {factor} must divide the grid {h} x {w}")
+    r = np.asarray(x, np.float32).reshape(*lead, c, h // factor, factor, w // factor, factor)
+    out = r.mean(axis=(-3, -1))
+    for ch in position_channels:
+        if ch < c:
+            out[..., ch, :, :] = r[..., ch, :, :, :, :].max(axis=(-3, -1))
+    return out
+
+
+class SlotCNN(nn.Module):
+    """[B, C, h, w] -> [B, D]: two stride-2 convs, global average pooling, a linear layer."""
+
+    def __init__(self, in_ch: int, width: int, dim: int):
+        super().__init__()
+        self.net = nn.Sequential(nn.Conv2d(in_ch, width, 3, stride=2, padding=1), nn.ReLU(),
+                                 nn.Conv2d(width, 2 * width, 3, stride=2, padding=1), nn.ReLU(),
+                                 nn.AdaptiveAvgPool2d(2), nn.Flatten(), nn.Linear(8 * width, dim), nn.ReLU())
+
+    def forward(self, x):
+        return self.net(x)
+
+
+class LatestSlotEncoder(nn.Module):
+    """o [B, K, C, h, w] -> [B, D] from the latest slot (index −1) only."""
+
+    def __init__(self, in_ch: int, width: int, dim: int, history: int):
+        super().__init__()
+        self.cnn, self.dim = SlotCNN(in_ch, width, dim), dim
+
+    def forward(self, o):
+        return self.cnn(o[:, -1])
+
+
+class TemporalAttentionEncoder(nn.Module):
+    """o [B, K, C, h, w] -> [B, D]: SlotCNN per slot + sin-cos temporal positions, one self-attention block
+    over the K slots; the latest slot's output token is the state feature."""
+
+    def __init__(self, in_ch: int, width: int, dim: int, history: int, heads: int = 2):
+        super().__init__()
+        self.cnn, self.dim = SlotCNN(in_ch, width, dim), dim
+        self.register_buffer("pos", sincos_table(history, dim)[None], persistent=False)
+        self.attn = nn.TransformerEncoderLayer(dim, heads, 2 * dim, dropout=0.0, batch_first=True, norm_first=True)
+
+    def forward(self, o):
+        b, k = o.shape[:2]
+        z = self.cnn(o.flatten(0, 1)).reshape(b, k, -1) + self.pos[:, :k]
+        return self.attn(z)[:, -1]
+
+
+ENCODERS = {"cnn": LatestSlotEncoder, "attention": TemporalAttentionEncoder}
+
+
+class Actor(nn.Module):
+    """π(o_i, i) -> a_i in [−1, 1]^A. head: "deterministic" or "diffusion" (kwargs: steps, hidden)."""
+
+    def __init__(self, encoder: nn.Module, n_agents: int, action_dim: int, head: str, hidden: int, steps: int = 6):
+        super().__init__()
+        self.encoder, self.n_agents, self.head_kind = encoder, n_agents, head
+        feat = encoder.dim + n_agents
+        if head == "deterministic":
+            self.head = nn.Sequential(nn.Linear(feat, hidden), nn.ReLU(), nn.Linear(hidden, action_dim), nn.Tanh())
+        elif head == "diffusion":
+            self.head = DiffusionHead(feature_dim=feat, action_dim=action_dim, steps=steps, hidden=hidden)
+        else:
+            raise ValueError(f"actor head {head!r} must be 'deterministic' or 'diffusion'")
+
+    def features(self, o: torch.Tensor, agent_id: torch.Tensor) -> torch.Tensor:
+        return torch.cat([self.encoder(o), agent_id], dim=1)
+
+    def forward(self, o: torch.Tensor, agent_id: torch.Tensor, differentiable: bool = True,
+                generator: torch.Generator | None = None) -> torch.Tensor:
+        """o [B, K, C, h, w], agent_id [B, M] one-hot -> actions [B, A]."""
+        h = self.features(o, agent_id)
+        if self.head_kind == "deterministic":
+            return self.head(h)
+        return self.head.sample(h, differentiable=differentiable, generator=generator)
+
+
+class Critic(nn.Module):
+    """Q_i(s, a_1..a_M): s [B, K, C_s, h, w], joint action [B, M, A], agent id [B, M] -> [B]."""
+
+    def __init__(self, state_ch: int, history: int, n_agents: int, action_dim: int, width: int, dim: int, hidden: int):
+        super().__init__()
+        self.cnn = SlotCNN(state_ch * history, width, dim)
+        self.mlp = nn.Sequential(nn.Linear(dim + n_agents * action_dim + n_agents, hidden), nn.ReLU(),
+                                 nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, 1))
+
+    def forward(self, s: torch.Tensor, joint_action: torch.Tensor, agent_id: torch.Tensor) -> torch.Tensor:
+        h = self.cnn(s.flatten(1, 2))
+        return self.mlp(torch.cat([h, joint_action.flatten(1), agent_id], dim=1)).squeeze(1)

@@ -1,0 +1,95 @@
+"""Yardsticks that use the ground truth (issue 10): not planners a UAV could run, but references that
+tell how much room the move limit leaves.
+
+    OneStepOracle      each UAV in turn takes, among its (2·max_move + 1)² moves, the one whose sensed map
+                       gives the lowest error against the truth of the next slot, given the choices of the
+                       UAVs before it (the later ones stay put while it chooses). Myopic: a far-sighted
+                       planner can beat it.
+    placement_floor    each slot, the footprints placed anywhere (no move limit), greedily: UAV 1 at the
+                       best cell of a candidate grid, then UAV 2 given UAV 1, ... Every trajectory the
+                       environment allows is one of these placements, so up to the greedy search it
+                       bounds every planner from below.
+
+Share of the room a planner captures: (Random − planner) / (Random − floor).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from laeutils.planning.env import CartographyVecEnv
+from laeutils.planning.planners import Planner
+from laeutils.progress import bar
+
+
+def _errors(env: CartographyVecEnv, positions: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """MSE (dB²) of the env's reconstructor for UAV positions [n, M, 2] against truth [n, T, H, W]. -> [n]."""
+    masks = env.sensing_mask(positions)
+    rec = env.rec.reconstruct(np.where(masks[:, None], truth, np.nan).astype(np.float32), masks)
+    return ((rec.astype(np.float64) - truth) ** 2).mean(axis=(1, 2, 3))
+
+
+def _greedy(env: CartographyVecEnv, start: np.ndarray, candidates_for, truth: np.ndarray,
+            stack_unplaced: bool = False) -> np.ndarray:
+    """UAV by UAV, the candidate cell with the lowest error given the others. start [n, M, 2]; ties -> first.
+    stack_unplaced: the UAVs not placed yet sit on the candidate too (they add no coverage), else at start."""
+    chosen = start.copy()
+    n = len(chosen)
+    for i in range(env.n_uavs):
+        cand = candidates_for(chosen[:, i])  # [n, C, 2]
+        c = cand.shape[1]
+        trial = np.repeat(chosen[:, None], c, axis=1)
+        if stack_unplaced:
+            trial[:, :, i:] = cand[:, :, None]
+        else:
+            trial[:, :, i] = cand
+        err = _errors(env, trial.reshape(n * c, env.n_uavs, 2), np.repeat(truth, c, axis=0)).reshape(n, c)
+        chosen[:, i] = cand[np.arange(n), err.argmin(axis=1)]
+    return chosen
+
+
+class OneStepOracle(Planner):
+    """Ground-truth one-step lookahead within the move limit (see the module docstring). Needs the env's truth."""
+
+    name = "One-step oracle (ground truth)"
+    slug = "oracle"
+
+    def act(self, env: CartographyVecEnv, obs, rng):
+        m, (h, w) = env.max_move, env.shape
+        moves = np.array([(dr, dc) for dr in range(-m, m + 1) for dc in range(-m, m + 1)])
+        moves = moves[np.argsort(np.abs(moves).sum(axis=1), kind="stable")]  # ties go to the smallest move
+
+        def candidates(pos):  # [n, 2] -> [n, C, 2]
+            return np.clip(pos[:, None] + moves[None], 0, [h - 1, w - 1])
+
+        truth = np.asarray(env.maps[env.episodes, env.t + 1], np.float64)
+        chosen = _greedy(env, env.positions, candidates, truth)
+        return (chosen - env.positions) / m
+
+
+def placement_floor(env: CartographyVecEnv, episodes, candidate_step: int, progress: bool = True) -> dict:
+    """Per-slot errors [E, n_T] (dB²) of greedy placements anywhere on a grid of cells every `candidate_step`
+    cells (offset step // 2), and their sum per episode. Costs n_T · M · (H / step)² reconstructions per episode."""
+    if not isinstance(candidate_step, (int, np.integer)) or candidate_step < 1:
+        raise ValueError(f"candidate_step={candidate_step!r} must be an integer >= 1 (cells)")
+    episodes = np.asarray(episodes)
+    h, w = env.shape
+    grid = np.stack(np.meshgrid(np.arange(candidate_step // 2, h, candidate_step),
+                                np.arange(candidate_step // 2, w, candidate_step), indexing="ij"), -1).reshape(-1, 2)
+    errors = np.zeros((len(episodes), env.n_slots))
+    placements = np.zeros((len(episodes), env.n_slots, env.n_uavs, 2), np.int64)
+    for t in bar(range(env.n_slots), desc=f"placement floor: slots ({len(grid)} candidate cells)", disable=not progress):
+        truth = np.asarray(env.maps[episodes, t], np.float64)
+        start = np.repeat(env.init[None], len(episodes), axis=0)
+        chosen = _greedy(env, start, lambda pos: np.broadcast_to(grid, (len(pos), *grid.shape)), truth,
+                         stack_unplaced=True)
+        errors[:, t], placements[:, t] = _errors(env, chosen, truth), chosen
+    return {"per_slot_mse": errors, "cumulative_mse": errors.sum(axis=1),
+            "cumulative_mse_mean": float(errors.sum(axis=1).mean()), "placements": placements,
+            "candidate_step": int(candidate_step)}
+
+
+def room_captured(random: float, planner: float, floor: float) -> float:
+    """(Random − planner) / (Random − floor): 0 = no better than random moves, 1 = the placement floor."""
+    if random - floor <= 0:
+        raise ValueError(f"no room: Random {random} is not above the floor {floor}")
+    return (random - planner) / (random - floor)
