@@ -129,12 +129,21 @@ def save_figure(fig, path: str | Path, pdf: bool = False) -> list[Path]:
     return written
 
 
-def save_table(df_rows: list[dict], path_stem: str | Path, floatfmt: str = ".3f", latex: bool = False) -> list[Path]:
-    """Write rows (list of dicts with the same keys) as CSV and Markdown (and LaTeX) atomically."""
+def save_table(df_rows: list[dict], path_stem: str | Path, floatfmt: str = ".3f", latex: bool = False,
+               allow_nonfinite: bool = False) -> list[Path]:
+    """Write rows (list of dicts with the same keys) as CSV and Markdown (and LaTeX) atomically.
+
+    A NaN or ±inf in a row raises NonFiniteResultError (naming row and column) unless allow_nonfinite,
+    so a notebook whose result is not finite fails instead of writing it."""
     import csv
     import io as _io
 
     stem = Path(path_stem)
+    if not allow_nonfinite:
+        try:
+            check_finite(df_rows)
+        except NonFiniteResultError as e:
+            raise NonFiniteResultError(f"refusing to write {stem.name}: {e}") from None
     cols = list(df_rows[0].keys()) if df_rows else []
     buf = _io.StringIO()
     w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")

@@ -92,7 +92,7 @@ def _fmt(v) -> str:
 
 def render(rows: list[dict], width: int = 100) -> str:
     """A table for a terminal of `width` columns (long metric names are shortened from the left)."""
-    cols = (44, 12, 12, 20, 4)
+    cols = (42, 12, 12, 22, 4)
     head = ["metric", "committed", "regenerated", "tolerance", "ok"]
     lines = ["  ".join(h.ljust(c) for h, c in zip(head, cols)).rstrip()]
     for r in rows:

@@ -102,6 +102,15 @@ def test_metrics_files_are_strict_json(tmp_path, value):
     assert not (tmp_path / "m.json").exists()
 
 
+def test_tables_refuse_non_finite_values_unless_allowed(tmp_path):
+    rows = [{"method": "TPS", "mse_db2": 0.5}, {"method": "AE", "mse_db2": float("nan")}]
+    with pytest.raises(io.NonFiniteResultError, match=r"\[1\]/mse_db2"):
+        io.save_table(rows, tmp_path / "t")
+    assert not (tmp_path / "t.csv").exists()
+    io.save_table(rows, tmp_path / "t", allow_nonfinite=True)
+    assert "nan" in (tmp_path / "t.csv").read_text()
+
+
 def test_atomic_writes_get_normal_permissions_and_clean_stale_temporaries(tmp_path):
     old = os.umask(0o022)
     try:
