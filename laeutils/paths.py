@@ -45,28 +45,30 @@ def resolve_dirs(out_dir: str | None = None, data_dir: str | None = None) -> tup
     return out, data
 
 
-def _pipeline_data() -> Path | None:
+def _pipeline_copy(data: Path, name: str) -> tuple[Path, Path | None]:
+    """(data/name, the pipeline's data/name if it exists and is another folder, else None)."""
+    own = Path(data) / name
     try:
-        return project_root() / "data"
+        pipe = project_root() / "data" / name
     except FileNotFoundError:
-        return None
+        return own, None
+    return own, (pipe if pipe.exists() and own.resolve() != pipe.resolve() else None)
 
 
 def input_dir(data: Path, name: str) -> Path:
     """An upstream stage's folder: `data/name` if it exists, else the pipeline's `data/name` (read only)."""
-    own = Path(data) / name
-    pipe = _pipeline_data()
-    if own.exists() or pipe is None or not (pipe / name).exists() or own.resolve() == (pipe / name).resolve():
+    own, pipe = _pipeline_copy(data, name)
+    if own.exists() or pipe is None:
         return own
-    print(f"reading {name} from the pipeline's {rel(pipe / name)} ({rel(own)} does not exist)")
-    return pipe / name
+    print(f"reading {name} from the pipeline's {rel(pipe)} ({rel(own)} does not exist)")
+    return pipe
 
 
 def seed_from_pipeline(data: Path, name: str) -> None:
     """Before a stage trains into `data/name`: copy the pipeline's `data/name` there if only it exists,
     so a run by hand resumes the pipeline's (complete) checkpoint instead of training from scratch."""
-    own, pipe = Path(data) / name, _pipeline_data()
-    if own.exists() or pipe is None or not (pipe / name).exists() or own.resolve() == (pipe / name).resolve():
+    own, pipe = _pipeline_copy(data, name)
+    if own.exists() or pipe is None:
         return
-    shutil.copytree(pipe / name, own)
-    print(f"copied the pipeline's {rel(pipe / name)} to {rel(own)}: training resumes from it")
+    shutil.copytree(pipe, own)
+    print(f"copied the pipeline's {rel(pipe)} to {rel(own)}: training resumes from it")

@@ -122,12 +122,15 @@ class CartographyVecEnv:
         err = self._sense()
         return self.observations(), self.reward_offset - err, self.done
 
+    def reconstruction_error(self, positions: np.ndarray, truth: np.ndarray):
+        """Sense `truth` [n, T, H, W] dBm at UAV cells [n, M, 2] (and the static sensors) and reconstruct it.
+        -> (E_t [n] dB², reconstruction [n, T, H, W] dBm, mask [n, H, W])."""
+        mask = self.sensing_mask(positions)
+        recon = self.rec.reconstruct(np.where(mask[:, None], truth, np.nan).astype(np.float32), mask)
+        return ((recon.astype(np.float64) - truth) ** 2).mean(axis=(1, 2, 3)), recon, mask
+
     def _sense(self) -> np.ndarray:
-        mask = self.sensing_mask(self.positions)
-        truth = self.maps[self.episodes, self.t]  # [n, T, H, W]
-        observed = np.where(mask[:, None], truth, np.nan).astype(np.float32)
-        recon = self.rec.reconstruct(observed, mask)
-        err = ((recon.astype(np.float64) - truth) ** 2).mean(axis=(1, 2, 3))
+        err, recon, mask = self.reconstruction_error(self.positions, self.maps[self.episodes, self.t])
         self.errors[:, self.t] = err
         self.trajectory[:, self.t] = self.positions
         self.last_recon, self.last_mask = recon, mask

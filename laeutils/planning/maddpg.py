@@ -17,7 +17,7 @@ the first `explore_fraction` of the episodes, the learning rate linearly to 0 fr
 from __future__ import annotations
 
 import copy
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -106,12 +106,12 @@ class ReplayBuffer:
         self.d = np.zeros(capacity, f)
 
     def add(self, o, s, a, r, o2, s2, done) -> None:
-        """Add a batch of n transitions (leading axis n)."""
-        for i in range(len(r)):
-            j = self.next
-            self.o[j], self.s[j], self.a[j], self.r[j] = o[i], s[i], a[i], r[i]
-            self.o2[j], self.s2[j], self.d[j] = o2[i], s2[i], float(done[i])
-            self.next, self.size = (j + 1) % self.capacity, min(self.size + 1, self.capacity)
+        """Add a batch of n transitions (leading axis n), overwriting the oldest when full."""
+        n = len(r)
+        j = (self.next + np.arange(n)) % self.capacity
+        self.o[j], self.s[j], self.a[j], self.r[j] = o, s, a, r
+        self.o2[j], self.s2[j], self.d[j] = o2, s2, done
+        self.next, self.size = (self.next + n) % self.capacity, min(self.size + n, self.capacity)
 
     def sample(self, rng: np.random.Generator, n: int) -> dict[str, torch.Tensor]:
         idx = rng.integers(0, self.size, n)
@@ -141,12 +141,14 @@ class MADDPG:
         ids = self.ids.repeat(b, 1)
         return actor(o.flatten(0, 1), ids, differentiable=differentiable, generator=generator).reshape(b, self.m, -1)
 
-    def _q_all(self, critic, s, joint) -> torch.Tensor:
-        """Q_i(s, joint) for every agent i: [B, M]."""
+    def _q_each(self, critic, s, joints) -> torch.Tensor:
+        """Q_i(s, joints[:, i]) for every agent i, in one critic call: joints [B, M, M, A] -> [B, M]."""
         b = s.shape[0]
-        s_rep = s.repeat_interleave(self.m, dim=0)
-        j_rep = joint.repeat_interleave(self.m, dim=0)
-        return critic(s_rep, j_rep, self.ids.repeat(b, 1)).reshape(b, self.m)
+        return critic(s.repeat_interleave(self.m, dim=0), joints.flatten(0, 1), self.ids.repeat(b, 1)).reshape(b, self.m)
+
+    def _q_all(self, critic, s, joint) -> torch.Tensor:
+        """Q_i(s, joint) for every agent i, the same joint action [B, M, A] for all: [B, M]."""
+        return self._q_each(critic, s, joint[:, None].expand(-1, self.m, -1, -1))
 
     def act(self, o: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
         """Pooled observations [n, M, K, C, h, w] -> actions [n, M, A] with N(0, σ²) exploration, clipped."""
@@ -177,12 +179,9 @@ class MADDPG:
 
         b = batch["s"].shape[0]
         new = self._actions(self.actor, batch["o"], differentiable=True)  # [B, M, A], graph through all T steps
-        q_pi = []
-        for i in range(self.m):  # agent i's action from the actor, the others' from the buffer
-            joint = batch["a"].clone()
-            joint[:, i] = new[:, i]
-            q_pi.append(self.critic(batch["s"], joint, self.ids[i].expand(b, -1)))
-        q_pi = torch.stack(q_pi, 1)
+        own = self.ids.bool()[None, :, :, None]  # joints[:, i]: agent i's action from the actor, the others' from the buffer
+        joints = torch.where(own, new[:, None], batch["a"][:, None])
+        q_pi = self._q_each(self.critic, batch["s"], joints)
         actor_loss = -q_pi.mean()
         if self.cfg.actor_head == "diffusion" and self.cfg.bc_weight > 0:  # Diffusion-QL: L_d − η Q / |Q|
             bc = self.actor.head.loss(self.actor.features(batch["o"].flatten(0, 1), self.ids.repeat(b, 1)),
@@ -210,22 +209,24 @@ def train(env, episodes_pool, cfg: MADDPGConfig, progress: bool = True, desc: st
     """Train on `env` (CartographyVecEnv-like: reset(episodes), step(actions), observations(), state(), done)
     with episodes drawn from `episodes_pool` (the training split's indices). -> (agent, per-iteration log)."""
     rng = np.random.default_rng(cfg.seed)
-    obs = pool(env.reset(rng.choice(episodes_pool, cfg.n_envs)), cfg.pool)
-    state = pool(env.state(), cfg.pool, position_channels=(2,))
+
+    def reset():
+        return pool(env.reset(rng.choice(episodes_pool, cfg.n_envs)), cfg.pool), pool(env.state(), cfg.pool)
+
+    obs, state = reset()  # the state's channels 2 (positions) and 3 (clock) pool as the observations' do
     agent = MADDPG(cfg, obs.shape[2:], state.shape[1:], obs.shape[1])
     buf = ReplayBuffer(cfg.buffer_size, obs.shape[2:], state.shape[1:], obs.shape[1], 2)
     log, done_episodes = [], 0
     iterations = -(-cfg.episodes // cfg.n_envs)
     for it in bar(range(iterations), desc=f"{desc}: training iterations ({cfg.n_envs} episodes each)", disable=not progress):
         if it:
-            obs = pool(env.reset(rng.choice(episodes_pool, cfg.n_envs)), cfg.pool)
-            state = pool(env.state(), cfg.pool, position_channels=(2,))
+            obs, state = reset()
         sigma, lr = schedules(cfg, done_episodes)
         ret, losses = np.zeros(cfg.n_envs), []
         while not env.done:
             a = agent.act(obs, sigma, rng)
             obs2, r, done = env.step(a)
-            obs2, state2 = pool(obs2, cfg.pool), pool(env.state(), cfg.pool, position_channels=(2,))
+            obs2, state2 = pool(obs2, cfg.pool), pool(env.state(), cfg.pool)
             buf.add(obs, state, a, cfg.reward_scale * r, obs2, state2, np.full(len(r), done))
             ret += r
             obs, state = obs2, state2
@@ -250,7 +251,3 @@ class LearnedPlanner(Planner):
 
     def act(self, env, obs, rng):
         return self.agent.act(pool(obs, self.agent.cfg.pool), 0.0, rng)
-
-
-def config_dict(cfg: MADDPGConfig) -> dict:
-    return asdict(cfg)

@@ -125,7 +125,7 @@ def evaluate_planner(planner: Planner, env: CartographyVecEnv, episodes, repeats
     episodes = np.asarray(episodes)
     errors = np.zeros((repeats, len(episodes), env.n_slots))
     traj = np.zeros((repeats, len(episodes), env.n_slots, env.n_uavs, 2), np.int64)
-    steps = bar(desc=f"{planner.name}: slots ({reconstructor_name(env)} reward)", total=repeats * (env.n_slots - 1),
+    steps = bar(desc=f"{planner.name}: slots ({env.rec.name} reward)", total=repeats * (env.n_slots - 1),
                 disable=not progress, leave=False)
     for r in range(repeats):
         rng = np.random.default_rng([seed, r])
@@ -141,7 +141,3 @@ def evaluate_planner(planner: Planner, env: CartographyVecEnv, episodes, repeats
     return {"planner": planner.name, "per_slot_mse": errors, "cumulative_mse": cum,
             "cumulative_mse_mean": float(per_repeat.mean()),
             "cumulative_mse_std": float(per_repeat.std(ddof=1)) if repeats > 1 else 0.0, "trajectories": traj}
-
-
-def reconstructor_name(env: CartographyVecEnv) -> str:
-    return getattr(env.rec, "name", type(env.rec).__name__)

@@ -12,16 +12,18 @@ from pathlib import Path
 
 import numpy as np
 
+from laeutils.paths import input_dir
 from laeutils.planning.env import CartographyVecEnv
 from laeutils.reconstruction.api import Reconstructor
 
 REWARD_RECONSTRUCTORS = ("stage1", "tuned", "tps", "kriging")
-CHECKPOINTS = {"stage1": "recmae/checkpoint.pt", "tuned": "planning_rec/checkpoint.pt"}
+CHECKPOINTS = {"stage1": "recmae", "tuned": "planning_rec"}  # the data/ folders holding their checkpoint.pt
 
 
 def reward_reconstructor(params: dict, kind: str, data_dir: str | Path,
                          batch_size: int | None = None) -> tuple[Reconstructor, tuple[float, float] | None]:
-    """(reconstructor, its training normalisation (mean dBm, std dB) or None for the classical ones)."""
+    """(reconstructor, its training normalisation (mean dBm, std dB) or None for the classical ones).
+    The checkpoint is `data_dir/<folder>/checkpoint.pt`, or the pipeline's when data_dir lacks it (a run by hand)."""
     from laeutils.reconstruction.interpolators import TPSReconstructor
     from laeutils.reconstruction.kriging import KrigingReconstructor
     from laeutils.reconstruction.recmae_fit import RecMAEReconstructor
@@ -29,7 +31,7 @@ def reward_reconstructor(params: dict, kind: str, data_dir: str | Path,
     if kind not in REWARD_RECONSTRUCTORS:
         raise ValueError(f"reward reconstructor {kind!r} is not one of {list(REWARD_RECONSTRUCTORS)}")
     if kind in CHECKPOINTS:
-        rec = RecMAEReconstructor.from_checkpoint(Path(data_dir) / CHECKPOINTS[kind],
+        rec = RecMAEReconstructor.from_checkpoint(input_dir(Path(data_dir), CHECKPOINTS[kind]) / "checkpoint.pt",
                                                   r_patch=params["recmae"]["r_patch_inference"],
                                                   batch_size=batch_size or params["evaluation"]["batch_size"])
         rec.name = f"RecMAE ({kind})"

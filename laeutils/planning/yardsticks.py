@@ -21,13 +21,6 @@ from laeutils.planning.planners import Planner
 from laeutils.progress import bar
 
 
-def _errors(env: CartographyVecEnv, positions: np.ndarray, truth: np.ndarray) -> np.ndarray:
-    """MSE (dB²) of the env's reconstructor for UAV positions [n, M, 2] against truth [n, T, H, W]. -> [n]."""
-    masks = env.sensing_mask(positions)
-    rec = env.rec.reconstruct(np.where(masks[:, None], truth, np.nan).astype(np.float32), masks)
-    return ((rec.astype(np.float64) - truth) ** 2).mean(axis=(1, 2, 3))
-
-
 def _greedy(env: CartographyVecEnv, start: np.ndarray, candidates_for, truth: np.ndarray,
             stack_unplaced: bool = False) -> np.ndarray:
     """UAV by UAV, the candidate cell with the lowest error given the others. start [n, M, 2]; ties -> first.
@@ -42,7 +35,7 @@ def _greedy(env: CartographyVecEnv, start: np.ndarray, candidates_for, truth: np
             trial[:, :, i:] = cand[:, :, None]
         else:
             trial[:, :, i] = cand
-        err = _errors(env, trial.reshape(n * c, env.n_uavs, 2), np.repeat(truth, c, axis=0)).reshape(n, c)
+        err = env.reconstruction_error(trial.reshape(n * c, env.n_uavs, 2), np.repeat(truth, c, axis=0))[0].reshape(n, c)
         chosen[:, i] = cand[np.arange(n), err.argmin(axis=1)]
     return chosen
 
@@ -82,7 +75,7 @@ def placement_floor(env: CartographyVecEnv, episodes, candidate_step: int, progr
         start = np.repeat(env.init[None], len(episodes), axis=0)
         chosen = _greedy(env, start, lambda pos: np.broadcast_to(grid, (len(pos), *grid.shape)), truth,
                          stack_unplaced=True)
-        errors[:, t], placements[:, t] = _errors(env, chosen, truth), chosen
+        errors[:, t], placements[:, t] = env.reconstruction_error(chosen, truth)[0], chosen
     return {"per_slot_mse": errors, "cumulative_mse": errors.sum(axis=1),
             "cumulative_mse_mean": float(errors.sum(axis=1).mean()), "placements": placements,
             "candidate_step": int(candidate_step)}

@@ -163,7 +163,7 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
         opt.load_state_dict(state["optimizer"])
         start, history = state["epoch"], state["history"]
         if DIGEST_KEY not in state:  # a checkpoint from before digests: add one, the tensors are unchanged
-            save_checkpoint(checkpoint, {k: v for k, v in state.items()})
+            save_checkpoint(checkpoint, state)
     bar = progress_bar(range(start, cfg.epochs), desc=desc or f"{checkpoint.parent.name} epochs", disable=not progress,
                        initial=start, total=cfg.epochs)
     for epoch in bar:
