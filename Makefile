@@ -55,6 +55,7 @@ bench: env  ## time reconstruction and the planning environment (needs `make rep
 	$(BIN)/python benchmarks/reconstruction.py
 	$(BIN)/python benchmarks/env_throughput.py
 	$(BIN)/python benchmarks/madp_throughput.py
+	$(BIN)/python benchmarks/planner_training.py
 
 clean-env:  ## remove .venv
 	rm -rf $(VENV)

@@ -198,7 +198,7 @@ stages:
       - results/figures/04_ae_training_curve.pdf: {cache: false}
       - results/figures/fig_ex1_reconstruction.png: {cache: false}
       - results/figures/fig_ex1_reconstruction.pdf: {cache: false}
-      - results/paper_comparison.md: {cache: false}
+      - results/comparison/reconstruction.md: {cache: false}
     metrics:
       - results/metrics/reconstruction.json: {cache: false}
 
@@ -262,7 +262,7 @@ stages:
     metrics:
       - results/metrics/planning_reconstructor.json: {cache: false}
 
-  planning:
+  planning:   # heuristics and ground-truth yardsticks (one-step oracle, placement floor) on the test episodes
     cmd: ${nb} notebooks/06_planning.ipynb results/notebooks/06_planning.ipynb
     deps:
       - notebooks/06_planning.ipynb
@@ -276,8 +276,10 @@ stages:
       - laeutils/planning/__init__.py
       - laeutils/planning/env.py
       - laeutils/planning/planners.py
+      - laeutils/planning/report.py
       - laeutils/planning/rewards.py
       - laeutils/planning/sensors.py
+      - laeutils/planning/yardsticks.py
       - laeutils/plots.py
       - laeutils/progress.py
       - laeutils/reconstruction/__init__.py
@@ -320,28 +322,157 @@ stages:
       - results/figures/06_planning_trajectory.png: {cache: false}
       - results/figures/06_planning_trajectory.pdf: {cache: false}
     metrics:
+      - results/metrics/planning_heuristics.json: {cache: false}
+
+  train_planner:   # one training run per entry of planner_runs (params.yaml): stage train_planner@<run>
+    foreach: ${planner_runs}
+    do:
+      cmd: mkdir -p results/notebooks/07_planner_training && ${nb} -p run ${key}
+        notebooks/07_planner_training.ipynb results/notebooks/07_planner_training/${key}.ipynb
+      deps:
+        - notebooks/07_planner_training.ipynb
+        - data/dataset
+        - data/recmae
+        - data/planning_rec
+        - laeutils/__init__.py
+        - laeutils/io.py
+        - laeutils/params.py
+        - laeutils/paths.py
+        - laeutils/planning/__init__.py
+        - laeutils/planning/diffusion.py
+        - laeutils/planning/env.py
+        - laeutils/planning/maddpg.py
+        - laeutils/planning/networks.py
+        - laeutils/planning/planners.py
+        - laeutils/planning/rewards.py
+        - laeutils/planning/runs.py
+        - laeutils/planning/sensors.py
+        - laeutils/plots.py
+        - laeutils/progress.py
+        - laeutils/reconstruction/__init__.py
+        - laeutils/reconstruction/api.py
+        - laeutils/reconstruction/interpolators.py
+        - laeutils/reconstruction/kriging.py
+        - laeutils/reconstruction/learned.py
+        - laeutils/reconstruction/masks.py
+        - laeutils/reconstruction/recmae.py
+        - laeutils/reconstruction/recmae_fit.py
+        - laeutils/reconstruction/training.py
+        - laeutils/runtime.py
+        - laeutils/world/__init__.py
+        - laeutils/world/channel.py
+        - laeutils/world/dataset.py
+        - laeutils/world/mobility.py
+        - laeutils/world/shadowing.py
+      params:
+        - run
+        - grid
+        - channel
+        - mobility
+        - dataset
+        - recmae.r_patch_inference
+        - planning.init_positions
+        - planning.max_move
+        - planning.uav_footprint
+        - planning.static_footprint
+        - planning.history
+        - planning.reward_offset
+        - planning.repeats
+        - planning.seed
+        - evaluation.batch_size
+        - planner_training
+        - planner_runs.${key}
+      outs:
+        - data/planners/${key}:   # policy.pt: actor, critic, training log; a finished one with the same settings is
+            persist: true         # reused on rerun (delete the folder to retrain); an interrupted run resumes
+        - results/notebooks/07_planner_training/${key}.ipynb: {cache: false}
+        - results/timings/07_planner_${key}.json: {cache: false}
+        - results/planners/${key}/curve.csv: {cache: false}
+        - results/planners/${key}/curve.md: {cache: false}
+      metrics:
+        - results/planners/${key}/metrics.json: {cache: false}
+
+  planning_comparison:   # every run of train_planner beside the heuristics: Fig. ex2_1, Fig. ex2, the planning claims
+    cmd: ${nb} notebooks/08_planning_comparison.ipynb results/notebooks/08_planning_comparison.ipynb
+    deps:
+      - notebooks/08_planning_comparison.ipynb
+      - data/dataset
+      - data/recmae
+      - data/planners              # every run's policy (Fig. ex2 replays MADP's)
+      - results/planners           # every run's metrics.json and learning curve
+      - results/metrics/planning_heuristics.json
+      - docs/paper_reported.yaml
+      - laeutils/__init__.py
+      - laeutils/comparison.py
+      - laeutils/io.py
+      - laeutils/params.py
+      - laeutils/paths.py
+      - laeutils/planning/__init__.py
+      - laeutils/planning/diffusion.py
+      - laeutils/planning/env.py
+      - laeutils/planning/figures.py
+      - laeutils/planning/maddpg.py
+      - laeutils/planning/networks.py
+      - laeutils/planning/planners.py
+      - laeutils/planning/report.py
+      - laeutils/planning/rewards.py
+      - laeutils/planning/runs.py
+      - laeutils/planning/sensors.py
+      - laeutils/planning/yardsticks.py
+      - laeutils/plots.py
+      - laeutils/progress.py
+      - laeutils/reconstruction/__init__.py
+      - laeutils/reconstruction/api.py
+      - laeutils/reconstruction/interpolators.py
+      - laeutils/reconstruction/kriging.py
+      - laeutils/reconstruction/learned.py
+      - laeutils/reconstruction/masks.py
+      - laeutils/reconstruction/recmae.py
+      - laeutils/reconstruction/recmae_fit.py
+      - laeutils/reconstruction/training.py
+      - laeutils/runtime.py
+      - laeutils/world/__init__.py
+      - laeutils/world/channel.py
+      - laeutils/world/dataset.py
+      - laeutils/world/mobility.py
+      - laeutils/world/shadowing.py
+    params:
+      - run
+      - grid
+      - channel
+      - mobility
+      - dataset
+      - recmae.r_patch_inference
+      - planning
+      - planner_training
+      - planner_runs
+      - evaluation.batch_size
+    outs:
+      - results/notebooks/08_planning_comparison.ipynb: {cache: false}
+      - results/timings/08_planning_comparison.json: {cache: false}
+      - results/tables/08_planning_comparison.csv: {cache: false}
+      - results/tables/08_planning_comparison.md: {cache: false}
+      - results/figures/fig_ex2_1_planning.png: {cache: false}
+      - results/figures/fig_ex2_1_planning.pdf: {cache: false}
+      - results/figures/fig_ex2_trajectories.png: {cache: false}
+      - results/figures/fig_ex2_trajectories.pdf: {cache: false}
+      - results/comparison/planning.md: {cache: false}
+    metrics:
       - results/metrics/planning.json: {cache: false}
 
-  summary:   # results/summary.md: the headline numbers the README quotes, from the metrics
+  summary:   # results/summary.md (the headline numbers the README quotes) and results/paper_comparison.md (the parts joined)
     cmd: python -m laeutils.summary
     deps:
       - laeutils/__init__.py
       - laeutils/io.py
       - laeutils/paths.py
       - laeutils/summary.py
-      - results/timings/01_channel_model.json
-      - results/timings/02_dataset.json
-      - results/timings/03_recmae_training.json
-      - results/timings/04_baselines.json
-      - results/timings/05_planning_reconstructor.json
-      - results/timings/06_planning.json
-      - results/metrics/dataset.json
-      - results/metrics/recmae.json
-      - results/metrics/reconstruction.json
-      - results/metrics/planning_reconstructor.json
-      - results/metrics/planning.json
+      - results/timings       # every stage's wall time (one file per stage and per training run)
+      - results/metrics
+      - results/comparison    # reconstruction.md (notebook 04), planning.md (notebook 08)
     outs:
       - results/summary.md: {cache: false}
+      - results/paper_comparison.md: {cache: false}
 
 # `dvc plots show` / `dvc plots diff`: training curves, Table II, the planners, and the key figures.
 plots:
@@ -365,18 +496,25 @@ plots:
       x: rho
       y:
         results/tables/table_II_mse_by_rho.csv: [recmae, ae, kriging, tps, idw, nearest, genie]
-  - planners, cumulative MSE (dB²) by reward reconstructor:
+  - heuristics, cumulative MSE (dB²) by reward reconstructor:
       template: bar_horizontal
       x: stage1
       y:
         results/tables/06_planning_cumulative_mse.csv: planner
+  - every planner, cumulative MSE (dB²), stage1 reward:
+      template: bar_horizontal
+      x: stage1_db2
+      y:
+        results/tables/08_planning_comparison.csv: planner
   - planners, error per slot (dB²):
       template: linear
       x: slot
       y:
-        results/tables/06_planning_per_slot_wide.csv: [tuned/random, tuned/lawnmower, tuned/greedy, tuned/static,
-          stage1/random, stage1/greedy, tps/random, tps/greedy]
+        results/tables/06_planning_per_slot_wide.csv: [stage1/random, stage1/lawnmower, stage1/greedy, stage1/static,
+          stage1/oracle, tuned/random, tuned/greedy, tuned/oracle, tps/random, tps/greedy]
   - results/figures/fig_ex1_reconstruction.png
   - results/figures/03_recmae_training_curve.png
   - results/figures/06_planning_per_slot_mse.png
   - results/figures/06_planning_trajectory.png
+  - results/figures/fig_ex2_1_planning.png
+  - results/figures/fig_ex2_trajectories.png

@@ -69,7 +69,7 @@ planning_rec:
 planning:
   n_uavs: 4
   static_spacing: 16
-  init_positions: null
+  init_positions: quadrants
   max_move: 2
   uav_footprint: 3
   static_footprint: 1
@@ -78,6 +78,91 @@ planning:
   reward_reconstructor: tuned
   repeats: 5
   seed: 0
+  floor_candidate_step: 16
+planner_training:
+  episodes: 2000
+  n_envs: 8
+  gamma: 0.95
+  tau: 0.01
+  lr_actor: 0.0003
+  lr_critic: 0.001
+  lr_decay_from: 0.65
+  explore_sigma: 0.3
+  explore_fraction: 0.25
+  explore_sigma_min: 0.02
+  batch_size: 64
+  buffer_size: 10000
+  updates_per_step: 1
+  learning_starts: 256
+  reward_scale: 0.1
+  pool: 4
+  width: 16
+  dim: 64
+  hidden: 128
+  diffusion_steps: 6
+  bc_weight: 0.0
+  checkpoint_every: 25
+planner_runs:
+  madp-stage1-s0:
+    planner: madp
+    reward: stage1
+    seed: 0
+    static_spacing: 16
+    n_uavs: 4
+  madp-stage1-s1:
+    planner: madp
+    reward: stage1
+    seed: 1
+    static_spacing: 16
+    n_uavs: 4
+  madp-stage1-s2:
+    planner: madp
+    reward: stage1
+    seed: 2
+    static_spacing: 16
+    n_uavs: 4
+  cnn_attention-stage1-s0:
+    planner: cnn_attention
+    reward: stage1
+    seed: 0
+    static_spacing: 16
+    n_uavs: 4
+  cnn_attention-stage1-s1:
+    planner: cnn_attention
+    reward: stage1
+    seed: 1
+    static_spacing: 16
+    n_uavs: 4
+  cnn_attention-stage1-s2:
+    planner: cnn_attention
+    reward: stage1
+    seed: 2
+    static_spacing: 16
+    n_uavs: 4
+  cnn-stage1-s0:
+    planner: cnn
+    reward: stage1
+    seed: 0
+    static_spacing: 16
+    n_uavs: 4
+  cnn-stage1-s1:
+    planner: cnn
+    reward: stage1
+    seed: 1
+    static_spacing: 16
+    n_uavs: 4
+  cnn-stage1-s2:
+    planner: cnn
+    reward: stage1
+    seed: 2
+    static_spacing: 16
+    n_uavs: 4
+  madp-tuned-s0:
+    planner: madp
+    reward: tuned
+    seed: 0
+    static_spacing: 16
+    n_uavs: 4
 evaluation:
   sensing_ratios: [0.1, 0.05, 0.03]
   mask_seeds: [0, 1, 2]

@@ -72,7 +72,8 @@ paper:
   planning:                    # Section V-B
     n_uavs: 4                  # M_d
     static_spacing: 16         # cells between static sensors (null = none)
-    init_positions: null       # null: the 2 x 2 formation around the centre, 4 cells apart
+    init_positions: quadrants  # the UAVs start at the quadrant centres (16, 16), (48, 48), (16, 48), (48, 16) (not stated
+                               # in the paper; from here Random under stage1 is closest to its 361.55); or centre, corners, a list
     max_move: 2                # cells per axis per slot
     uav_footprint: 3           # a UAV senses 3 x 3 cells
     static_footprint: 1        # a static sensor senses its own cell
@@ -81,6 +82,41 @@ paper:
     reward_reconstructor: tuned  # the reward's reconstructor: stage1 (Table II RecMAE, the paper's), tuned, tps, kriging
     repeats: 5                 # repeats for the cumulative MSE
     seed: 0
+    floor_candidate_step: 4    # placement floor: candidate footprint centres every 4 cells (ours; a yardstick, not in the paper)
+  planner_training:            # MADP and the MADDPG baselines (laeutils.planning.maddpg.MADDPGConfig); "ours" = not in the paper
+    episodes: 2000             # training episodes (the paper: 2000 epochs)
+    n_envs: 8                  # episodes stepped together, one batched reconstruction per slot (ours)
+    gamma: 0.95                # discount (ours)
+    tau: 0.01                  # soft target update rate (ours)
+    lr_actor: 3.0e-4           # AdamW (ours)
+    lr_critic: 1.0e-3          # (ours)
+    lr_decay_from: 0.65        # learning rates decay linearly to 0 from here (the paper: epoch 1300 of 2000)
+    explore_sigma: 0.3         # Gaussian exploration std on actions in [-1, 1] (ours)
+    explore_fraction: 0.25     # exploration decays over this share of the episodes (the paper: 500 of 2000)
+    explore_sigma_min: 0.02    # (ours)
+    batch_size: 64             # transitions per update (ours)
+    buffer_size: 10000         # replay capacity in transitions (ours; 2000 episodes give 18000)
+    updates_per_step: 1        # gradient updates per step of n_envs episodes (ours)
+    learning_starts: 256       # transitions before the first update (ours)
+    reward_scale: 0.1          # rewards 30 - E_t are scaled by this for learning (ours)
+    pool: 4                    # observations average-pooled 64 x 64 -> 16 x 16 cells (ours)
+    width: 16                  # conv channels (ours)
+    dim: 64                    # state feature width D (ours)
+    hidden: 128                # MLP width (ours)
+    diffusion_steps: 6         # T denoising steps (the paper: 6)
+    bc_weight: 0.0             # η of Diffusion-QL's behaviour-cloning term; 0 = the paper's actor loss (Eq. actor_loss)
+    checkpoint_every: 25       # training iterations between resume checkpoints
+  planner_runs:                # one training run each (notebook 07, DVC stage train_planner@<name>)
+    madp-stage1-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4}
+    madp-stage1-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 4}
+    madp-stage1-s2: {planner: madp, reward: stage1, seed: 2, static_spacing: 16, n_uavs: 4}
+    cnn_attention-stage1-s0: {planner: cnn_attention, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4}
+    cnn_attention-stage1-s1: {planner: cnn_attention, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 4}
+    cnn_attention-stage1-s2: {planner: cnn_attention, reward: stage1, seed: 2, static_spacing: 16, n_uavs: 4}
+    cnn-stage1-s0: {planner: cnn, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4}
+    cnn-stage1-s1: {planner: cnn, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 4}
+    cnn-stage1-s2: {planner: cnn, reward: stage1, seed: 2, static_spacing: 16, n_uavs: 4}
+    madp-tuned-s0: {planner: madp, reward: tuned, seed: 0, static_spacing: 16, n_uavs: 4}
   evaluation:
     sensing_ratios: [0.10, 0.05, 0.03]   # ρ of Table II
     mask_seeds: [0, 1, 2]      # every method sees the same random sensor positions per seed
@@ -109,6 +145,8 @@ cpu:
     lr: 5.0e-4
     warmup_epochs: 1
     checkpoint_every: 1
+  planning:
+    floor_candidate_step: 16   # 16 candidate cells per UAV: ~2 min per reward on 2 cores (step 8: ~8 min)
 
 smoke:
   dataset:
@@ -128,6 +166,17 @@ smoke:
     checkpoint_every: 1
   planning:
     repeats: 2
+    floor_candidate_step: 32
+  planner_training:
+    episodes: 8
+    n_envs: 4
+    batch_size: 8
+    buffer_size: 64
+    learning_starts: 8
+    width: 4
+    dim: 8
+    hidden: 16
+    checkpoint_every: 1
   recmae:
     embed_dim: 32
     encoder_layers: 1

@@ -20,10 +20,8 @@ from laeutils import io, params as P, runtime
 from laeutils.paths import project_root
 from laeutils.planning.maddpg import MADDPGConfig, train
 from laeutils.planning.rewards import REWARD_RECONSTRUCTORS, make_env
+from laeutils.planning.runs import PLANNERS
 from laeutils.world import dataset as D
-
-VARIANTS = {"madp": ("attention", "diffusion"), "cnn_attention": ("attention", "deterministic"),
-            "cnn": ("cnn", "deterministic")}
 
 
 def main(argv=None):
@@ -39,7 +37,7 @@ def main(argv=None):
     env = make_env(params, maps, args.reward, root / "data", batch_size=args.n_envs)
     out = {"reward": args.reward, "threads": params["run"]["threads"], "torch_threads": torch.get_num_threads(),
            "n_envs": args.n_envs, "n_uavs": params["planning"]["n_uavs"], "slots_per_episode": env.n_slots}
-    for name, (encoder, head) in VARIANTS.items():
+    for name, (_, encoder, head) in PLANNERS.items():
         episodes = args.iterations * args.n_envs
         cfg = MADDPGConfig(encoder=encoder, actor_head=head, episodes=episodes, n_envs=args.n_envs,
                            learning_starts=args.n_envs * (env.n_slots - 1), seed=0)

@@ -25,6 +25,8 @@ from laeutils.io import atomic_write_text
 from laeutils.paths import project_root
 
 PROFILES = ("smoke", "cpu", "paper")
+FORMATION_NAMES = ("quadrants", "centre", "corners")  # laeutils.planning.env.FORMATIONS (kept import-free here)
+PLANNERS = ("madp", "cnn_attention", "cnn")          # laeutils.planning.maddpg.PLANNERS
 
 
 class ParamError(ValueError):
@@ -131,7 +133,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
     "planning": {
         "n_uavs": Spec("int", _pos, "an integer >= 1 (M_d)"),
         "static_spacing": Spec("opt_int", lambda v: v is None or v >= 1, "an integer >= 1 (cells), or null for none"),
-        "init_positions": Spec("opt_pairs", allowed="null (a formation at the centre) or a list of n_uavs [row, col] cells"),
+        "init_positions": Spec("formation", allowed="'quadrants', 'centre', 'corners' (laeutils.planning.env.FORMATIONS) "
+                               "or a list of n_uavs [row, col] cells"),
         "max_move": Spec("int", _pos, "an integer >= 1 (cells per axis per slot)"),
         "uav_footprint": Spec("int", lambda v: v >= 1 and v % 2 == 1, "an odd integer >= 1 (cells)"),
         "static_footprint": Spec("int", lambda v: v >= 1 and v % 2 == 1, "an odd integer >= 1 (cells)"),
@@ -141,6 +144,31 @@ SCHEMA: dict[str, dict[str, Spec]] = {
                                      "one of 'stage1' (the Table II RecMAE), 'tuned', 'tps', 'kriging'"),
         "repeats": Spec("int", _pos, "an integer >= 1"),
         "seed": Spec("int", _nonneg, "an integer >= 0"),
+        "floor_candidate_step": Spec("int", _pos, "an integer >= 1 (cells between the placement floor's candidates)"),
+    },
+    "planner_training": {  # laeutils.planning.maddpg.MADDPGConfig (the run's planner and seed come from planner_runs)
+        "episodes": Spec("int", _pos, "an integer >= 1 (training episodes)"),
+        "n_envs": Spec("int", _pos, "an integer >= 1 (episodes stepped together)"),
+        "gamma": Spec("float", _unit_open_closed, "a discount in (0, 1]"),
+        "tau": Spec("float", _unit_open_closed, "a soft-update rate in (0, 1]"),
+        "lr_actor": Spec("float", _pos, "a positive learning rate"),
+        "lr_critic": Spec("float", _pos, "a positive learning rate"),
+        "lr_decay_from": Spec("float", _unit_open, "a fraction of the episodes in [0, 1)"),
+        "explore_sigma": Spec("float", _nonneg, "a standard deviation >= 0 (actions in [-1, 1])"),
+        "explore_fraction": Spec("float", _unit_open_closed, "a fraction of the episodes in (0, 1]"),
+        "explore_sigma_min": Spec("float", _nonneg, "a standard deviation >= 0"),
+        "batch_size": Spec("int", _pos, "an integer >= 1 (transitions per update)"),
+        "buffer_size": Spec("int", _pos, "an integer >= 1 (transitions)"),
+        "updates_per_step": Spec("int", _pos, "an integer >= 1"),
+        "learning_starts": Spec("int", _nonneg, "an integer >= 0 (transitions), at most buffer_size"),
+        "reward_scale": Spec("float", _pos, "a positive factor"),
+        "pool": Spec("int", _pos, "an integer >= 1 dividing the grid (cells)"),
+        "width": Spec("int", _pos, "an integer >= 1 (channels)"),
+        "dim": Spec("int", lambda v: v >= 2 and v % 2 == 0, "an even integer >= 2 (state feature width D)"),
+        "hidden": Spec("int", _pos, "an integer >= 1"),
+        "diffusion_steps": Spec("int", _pos, "an integer >= 1 (T)"),
+        "bc_weight": Spec("float", _nonneg, "a weight >= 0 (η; 0 = the paper's actor loss)"),
+        "checkpoint_every": Spec("int", _pos, "an integer >= 1 (training iterations between resume checkpoints)"),
     },
     "evaluation": {
         "sensing_ratios": Spec("list_float", lambda v: len(v) >= 1 and all(0 < r <= 1 for r in v),
@@ -152,6 +180,16 @@ SCHEMA: dict[str, dict[str, Spec]] = {
     },
 }
 
+
+# one entry of `planner_runs` (a DVC foreach stage runs notebook 07 once per entry)
+RUN_SPEC: dict[str, Spec] = {
+    "planner": Spec("str", lambda v: v in PLANNERS, f"one of {list(PLANNERS)}"),
+    "reward": Spec("str", lambda v: v in ("stage1", "tuned", "tps", "kriging"),
+                   "the reward reconstructor: one of 'stage1', 'tuned', 'tps', 'kriging'"),
+    "seed": Spec("int", _nonneg, "an integer >= 0"),
+    "static_spacing": Spec("opt_int", lambda v: v is None or v >= 1, "an integer >= 1 (cells), or null for none"),
+    "n_uavs": Spec("int", _pos, "an integer >= 1"),
+}
 
 def _type_ok(kind: str, v: Any) -> bool:
     is_int = isinstance(v, int) and not isinstance(v, bool)
@@ -168,8 +206,8 @@ def _type_ok(kind: str, v: Any) -> bool:
         return v is None or (isinstance(v, int) and not isinstance(v, bool))
     if kind == "list_opt_int":
         return isinstance(v, list) and all(x is None or (isinstance(x, int) and not isinstance(x, bool)) for x in v)
-    if kind == "opt_pairs":
-        return v is None or (isinstance(v, list) and all(
+    if kind == "formation":
+        return v in FORMATION_NAMES or (isinstance(v, list) and all(
             isinstance(q, list) and len(q) == 2 and all(isinstance(x, int) and not isinstance(x, bool) for x in q) for q in v))
     if kind in ("range_int", "list_int"):
         ok = isinstance(v, list) and all(isinstance(x, int) and not isinstance(x, bool) for x in v)
@@ -183,7 +221,7 @@ def _type_ok(kind: str, v: Any) -> bool:
 _KIND_WORDS = {"int": "an integer", "float": "a number", "bool": "true or false", "str": "a string",
                "range_int": "a list of two integers", "range_float": "a list of two numbers",
                "list_int": "a list of integers", "list_float": "a list of numbers", "opt_int": "an integer or null",
-               "list_opt_int": "a list of integers or nulls", "opt_pairs": "null or a list of [row, col] pairs"}
+               "list_opt_int": "a list of integers or nulls", "formation": "a formation name or a list of [row, col] pairs"}
 
 
 def _fail(key: str, value: Any, allowed: str) -> None:
@@ -202,8 +240,11 @@ def validate(params: dict) -> dict:
             if value not in PROFILES:
                 _fail("profile", value, f"one of {list(PROFILES)}")
             continue
+        if section == "planner_runs":
+            _validate_runs(value)
+            continue
         if section not in SCHEMA:
-            _fail(section, value, f"a known section: {sorted(SCHEMA) + ['profile']}")
+            _fail(section, value, f"a known section: {sorted(SCHEMA) + ['planner_runs', 'profile']}")
         if not isinstance(value, dict):
             _fail(section, value, "a mapping of parameters")
         for key, v in value.items():
@@ -215,6 +256,8 @@ def validate(params: dict) -> dict:
                 _fail(full, v, f"{_KIND_WORDS[spec.kind]}, {spec.allowed}")
             if not spec.check(v):
                 _fail(full, v, spec.allowed)
+    if "planner_runs" not in params:
+        raise ParamError("parameter section 'planner_runs' is missing")
     for section, keys in SCHEMA.items():
         for key in keys:
             if key not in params.get(section, {}):
@@ -239,12 +282,17 @@ def _check_cross(p: dict) -> None:
     if rm["embed_dim"] % rm["heads"] or rm["embed_dim"] % 2:
         _fail("recmae.embed_dim", rm["embed_dim"], f"an even width divisible by recmae.heads = {rm['heads']}")
     pl = p["planning"]
-    if pl["init_positions"] is not None:
-        pos = pl["init_positions"]
-        if len(pos) != pl["n_uavs"] or any(not (0 <= r < h and 0 <= c < w) for r, c in pos):
-            _fail("planning.init_positions", pos, f"{pl['n_uavs']} [row, col] cells inside the {h} x {w} grid")
-    elif pl["n_uavs"] > 16:
-        _fail("planning.n_uavs", pl["n_uavs"], "at most 16 with the default formation (set planning.init_positions)")
+    _check_formation("planning.init_positions", pl["init_positions"], pl["n_uavs"], h, w)
+    for name, run in p["planner_runs"].items():
+        _check_formation(f"planner_runs.{name}.n_uavs", pl["init_positions"], run["n_uavs"], h, w)
+        if run["static_spacing"] is not None and run["static_spacing"] > h:
+            _fail(f"planner_runs.{name}.static_spacing", run["static_spacing"], f"at most {h} cells")
+    pt_ = p["planner_training"]
+    if pt_["learning_starts"] > pt_["buffer_size"]:
+        _fail("planner_training.learning_starts", pt_["learning_starts"],
+              f"at most planner_training.buffer_size = {pt_['buffer_size']} transitions")
+    if h % pt_["pool"] or w % pt_["pool"]:
+        _fail("planner_training.pool", pt_["pool"], f"a factor dividing the {h} x {w} grid")
     n_tokens = (t // pt) * (h // ph) * (w // pw)
     for key in ("r_patch", "r_patch_inference"):
         if n_tokens - int(round(rm[key] * n_tokens)) < 1:
@@ -266,6 +314,37 @@ def _check_cross(p: dict) -> None:
             _fail(f"{sec}.warmup_epochs", p[sec]["warmup_epochs"], f"fewer than {sec}.epochs = {p[sec]['epochs']}")
     if h % 8 or w % 8:
         _fail("grid.cell_m", g["cell_m"], f"a grid of H = W divisible by 8 (the AE pools three times), got {h}")
+
+
+def _check_formation(key: str, spec, n_uavs: int, h: int, w: int) -> None:
+    if isinstance(spec, str):
+        if spec == "centre" and n_uavs > 16:
+            _fail(key, n_uavs, "at most 16 UAVs with planning.init_positions = 'centre'")
+        if spec in ("quadrants", "corners") and n_uavs > 4:
+            _fail(key, n_uavs, f"at most 4 UAVs with planning.init_positions = {spec!r} (or give the cells as a list)")
+    elif len(spec) != n_uavs or any(not (0 <= r < h and 0 <= c < w) for r, c in spec):
+        _fail("planning.init_positions", spec, f"{n_uavs} [row, col] cells inside the {h} x {w} grid (for {key})")
+
+
+def _validate_runs(runs) -> None:
+    """planner_runs: run name -> {planner, reward, seed, static_spacing, n_uavs}; names are DVC stage keys."""
+    if not isinstance(runs, dict) or not runs:
+        _fail("planner_runs", runs, "a non-empty mapping of run name -> {planner, reward, seed, static_spacing, n_uavs}")
+    keys = set(RUN_SPEC)
+    for name, run in runs.items():
+        if not isinstance(name, str) or not name.replace("-", "").replace("_", "").isalnum():
+            _fail("planner_runs", name, "run names of letters, digits, '-' and '_' (they name DVC stages and folders)")
+        if not isinstance(run, dict) or set(run) != keys:
+            _fail(f"planner_runs.{name}", run, f"a mapping with exactly the keys {sorted(keys)}")
+        for key, spec in RUN_SPEC.items():
+            if not _type_ok(spec.kind, run[key]) or not spec.check(run[key]):
+                _fail(f"planner_runs.{name}.{key}", run[key], f"{_KIND_WORDS[spec.kind]}, {spec.allowed}")
+    seen = {}
+    for name, run in runs.items():
+        sig = tuple(run[k] for k in sorted(keys))
+        if sig in seen:
+            _fail(f"planner_runs.{name}", run, f"a configuration not already run as planner_runs.{seen[sig]}")
+        seen[sig] = name
 
 
 def deep_merge(base: dict, override: dict, where: str = "") -> dict:

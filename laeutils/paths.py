@@ -45,11 +45,11 @@ def resolve_dirs(out_dir: str | None = None, data_dir: str | None = None) -> tup
     return out, data
 
 
-def _pipeline_copy(data: Path, name: str) -> tuple[Path, Path | None]:
-    """(data/name, the pipeline's data/name if it exists and is another folder, else None)."""
+def _pipeline_copy(data: Path, name: str, top: str = "data") -> tuple[Path, Path | None]:
+    """(data/name, the pipeline's <top>/name if it exists and is another folder, else None)."""
     own = Path(data) / name
     try:
-        pipe = project_root() / "data" / name
+        pipe = project_root() / top / name
     except FileNotFoundError:
         return own, None
     return own, (pipe if pipe.exists() and own.resolve() != pipe.resolve() else None)
@@ -58,6 +58,15 @@ def _pipeline_copy(data: Path, name: str) -> tuple[Path, Path | None]:
 def input_dir(data: Path, name: str) -> Path:
     """An upstream stage's folder: `data/name` if it exists, else the pipeline's `data/name` (read only)."""
     own, pipe = _pipeline_copy(data, name)
+    if own.exists() or pipe is None:
+        return own
+    print(f"reading {name} from the pipeline's {rel(pipe)} ({rel(own)} does not exist)")
+    return pipe
+
+
+def results_input(results: Path, name: str) -> Path:
+    """An upstream notebook's output `results/name` (file or folder), else the pipeline's `results/name`."""
+    own, pipe = _pipeline_copy(results, name, top="results")
     if own.exists() or pipe is None:
         return own
     print(f"reading {name} from the pipeline's {rel(pipe)} ({rel(own)} does not exist)")

@@ -192,11 +192,12 @@ def trajectory_panel(truth, recons, trajectory, errors, static_cells, area_m: fl
 
 def per_slot_errors(runs: dict, kinds, planners, n_slots: int):
     """E_t per slot (mean over episodes and repeats) per planner, one panel per reward reconstructor,
-    on one y-axis from 0, so small differences look small. runs[(kind, planner)] = evaluate_planner's dict."""
+    on one y-axis from 0, so small differences look small. runs[(kind, planner)] = evaluate_planner's dict
+    (a planner missing under a reconstructor is left out of that panel)."""
     fig, axes = plt.subplots(1, len(kinds), figsize=(4.6 * len(kinds), 3.4), squeeze=False, sharey=True,
                              constrained_layout=True)
     for ax, kind in zip(axes.flat, kinds):
-        for planner in planners:
+        for planner in (p for p in planners if (kind, p) in runs):
             err = runs[(kind, planner)]["per_slot_mse"].mean(axis=(0, 1))
             ax.plot(np.arange(1, n_slots + 1), err, "o-", ms=3, label=planner)
         ax.set(xlabel="slot", title=f"reward reconstructor: {kind}", ylim=(0, None))
@@ -204,3 +205,29 @@ def per_slot_errors(runs: dict, kinds, planners, n_slots: int):
     axes[0, 0].set_ylabel("reconstruction error $E_t$ (dB²)")
     axes[0, -1].legend(fontsize=7)
     return fig
+
+
+def planner_curves(curves: dict, explore_fraction: float, lr_decay_from: float, episodes: int, ax=None,
+                   key: str = "charts/episodic_return", window: int = 5):
+    """Team reward per training episode: {label: [log rows of one or more seeds]} -> mean line and min–max band
+    over the seeds (a running mean over `window` iterations), the exploration and learning-rate phases shaded."""
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5.6, 3.4), constrained_layout=True)
+    ax.axvspan(0, explore_fraction * episodes, color="0.92", lw=0)
+    ax.axvspan(lr_decay_from * episodes, episodes, color="0.85", lw=0)
+    for label, seeds in curves.items():
+        x = np.array([r["episodes"] for r in seeds[0]])
+        y = np.array([[r[key] for r in log] for log in seeds])
+        k = np.ones(min(window, y.shape[1])) / min(window, y.shape[1])
+        y = np.array([np.convolve(v, k, mode="valid") for v in y])
+        x = x[len(x) - y.shape[1]:]
+        (line,) = ax.plot(x, y.mean(axis=0), lw=1.2, label=f"{label} ({len(seeds)} seed{'s' * (len(seeds) > 1)})")
+        if len(seeds) > 1:
+            ax.fill_between(x, y.min(axis=0), y.max(axis=0), color=line.get_color(), alpha=0.2, lw=0)
+    ymin, ymax = ax.get_ylim()
+    ax.text(explore_fraction * episodes / 2, ymin + 0.02 * (ymax - ymin), "exploration\ndecays", ha="center", va="bottom", fontsize=7)
+    ax.text((lr_decay_from + 1) * episodes / 2, ymin + 0.02 * (ymax - ymin), "learning rate\ndecays", ha="center", va="bottom",
+            fontsize=7)
+    ax.set(xlabel="training episode", ylabel="team reward per episode (dB²)\nΣ over the moves of 30 − E_t")
+    ax.legend(fontsize=7)
+    return ax

@@ -59,15 +59,16 @@ def check_parameters(namespace: dict, known=NOTEBOOK_PARAMETERS) -> dict:
     return {k: namespace.get(k) for k in known}
 
 
-def setup(namespace: dict, seed_section: str | None = None):
+def setup(namespace: dict, seed_section: str | None = None, extra: tuple[str, ...] = ()):
     """The notebooks' preamble: check the papermill parameters, load and validate the parameters, set
     threads and seeds (from `seed_section`'s `seed`, or dataset.seed), and resolve the output folders.
+    extra: the notebook's own parameters besides NOTEBOOK_PARAMETERS (notebook 07: `run`).
 
     -> (params, results dir, data dir)."""
     from laeutils import params as P, plots
     from laeutils.paths import resolve_dirs
 
-    p = check_parameters(namespace)
+    p = check_parameters(namespace, NOTEBOOK_PARAMETERS + tuple(extra))
     _relative_warnings()
     _CLOCK["start"] = time.perf_counter()
     params = P.load(p["params_path"], p["profile"])

@@ -27,8 +27,15 @@ RULES = [
     ("reconstruction.json:recmae/*", 0.10, 1e-3, "learned model"),
     ("reconstruction.json:ae/*", 0.10, 1e-3, "learned model (moved 5 % between two CPUs)"),
     ("planning_reconstructor.json:*/recmae_*", 0.10, 1e-3, "learned model"),
+    ("*:*train_s", None, None, "timing: depends on the machine"),
+    ("planning.json:*/room_captured", 0.25, 0.10, "a ratio of differences: amplifies the noise of both"),
+    ("planning.json:*/madp*", 0.25, 1e-3, "RL training: float differences change the episodes it sees; compare the seed std"),
+    ("planning.json:*/cnn*", 0.25, 1e-3, "RL training: float differences change the episodes it sees; compare the seed std"),
+    ("planning.json:*/seeds", 0.0, 0.0, "a count"),
     ("planning.json:stage1/*", 0.10, 1e-3, "learned reward model"),
     ("planning.json:tuned/*", 0.10, 1e-3, "learned reward model"),
+    ("planning_heuristics.json:*/stage1/*", 0.10, 1e-3, "learned reward model"),
+    ("planning_heuristics.json:*/tuned/*", 0.10, 1e-3, "learned reward model"),
     ("*", 1e-4, 1e-6, "deterministic given the data: float32 rounding only"),
 ]
 

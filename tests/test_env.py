@@ -202,3 +202,23 @@ def test_bad_parameters():
         env.reset([0])
         env.step(np.zeros((1, 3, 2)))
     assert default_init_positions(4, (64, 64)).tolist() == [[30, 30], [30, 34], [34, 30], [34, 34]]
+
+
+def test_named_formations():
+    from laeutils.planning.env import formation, init_positions_from
+
+    assert formation("quadrants", 4, (64, 64)).tolist() == [[16, 16], [48, 48], [16, 48], [48, 16]]
+    assert formation("quadrants", 2, (64, 64)).tolist() == [[16, 16], [48, 48]]  # the first M: a diagonal pair
+    assert formation("corners", 4, (64, 64)).tolist() == [[1, 1], [62, 62], [1, 62], [62, 1]]
+    assert formation("centre", 4, (64, 64)).tolist() == default_init_positions(4, (64, 64)).tolist()
+    assert init_positions_from([[3, 4]], 1, (16, 16)).tolist() == [[3, 4]]
+    with pytest.raises(ValueError, match="has 4 places, got n_uavs=5"):
+        formation("quadrants", 5, (64, 64))
+    with pytest.raises(ValueError, match="not one of"):
+        formation("ring", 4, (64, 64))
+    kw = dict(n_uavs=2, static_spacing=None, max_move=2, uav_footprint=3, static_footprint=1, history=3,
+              reward_offset=30.0, norm=(-70.0, 5.0))
+    env = CartographyVecEnv(scenarios(), MeanOfSensed(), init_positions="quadrants", **kw)
+    assert env.init.tolist() == [[4, 4], [12, 12]]  # 16 × 16 grid, 2 UAVs
+    with pytest.raises(ValueError, match="init_positions=None"):
+        CartographyVecEnv(scenarios(), MeanOfSensed(), init_positions=None, **kw)

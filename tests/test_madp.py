@@ -221,3 +221,86 @@ def test_one_step_oracle_takes_the_best_move_and_the_floor_is_below_it():
     rnd = evaluate_planner(RandomMoves(), env, [0, 1], repeats=3, progress=False)["cumulative_mse_mean"]
     assert room_captured(rnd, rnd, floor["cumulative_mse_mean"]) == 0.0
     assert room_captured(rnd, floor["cumulative_mse_mean"], floor["cumulative_mse_mean"]) == 1.0
+
+
+# --- the replay buffer and resumable training ------------------------------------------------------
+def _cartography_env(n_uavs=2):
+    from laeutils.planning.env import CartographyVecEnv
+    from tests.test_env import MeanOfSensed, scenarios
+
+    maps = scenarios(e=3, n_t=4, t=2, size=16, seed=2)
+    return CartographyVecEnv(maps, MeanOfSensed(), n_uavs=n_uavs, static_spacing=8, init_positions="quadrants",
+                             max_move=2, uav_footprint=3, static_footprint=1, history=2, reward_offset=30.0,
+                             norm=(-70.0, 5.0))
+
+
+def test_the_compact_buffer_returns_exactly_what_was_added():
+    from laeutils.planning.maddpg import ReplayBuffer
+
+    env = _cartography_env(n_uavs=3)
+    rng = np.random.default_rng(0)
+    o, s = pool(env.reset([0, 1, 2]), 4), pool(env.state(), 4)
+    env.positions[:] = [[4, 4], [4, 4], [5, 5]]  # two UAVs in one cell and a third in the same pooled block
+    o2, _, _ = env.step(np.zeros((3, 3, 2)))
+    o2, s2 = pool(o2, 4), pool(env.state(), 4)
+    buf = ReplayBuffer(8, o.shape[2:], s.shape[1:], 3, 2)
+    a = rng.uniform(-1, 1, (3, 3, 2)).astype(np.float32)
+    buf.add(o, s, a, np.arange(3.0), o2, s2, np.ones(3))
+    got = buf.sample(np.random.default_rng(1), 16)
+    idx = np.random.default_rng(1).integers(0, 3, 16)
+    for key, want in (("o", o), ("s", s), ("o2", o2), ("s2", s2), ("a", a)):
+        np.testing.assert_array_equal(got[key].numpy(), want[idx], err_msg=key)
+    assert got["o2"][..., 3, :, :].max() >= 1  # the others' counts survive the uint8 storage
+    buf.add(o, s, a, np.arange(3.0), o2, s2, np.ones(3))
+    buf.add(o, s, a, np.arange(3.0), o2, s2, np.ones(3))
+    assert buf.size == 8 and buf.next == 1  # 9 transitions in 8 places: the oldest overwritten
+    with pytest.raises(ValueError, match="small non-negative integers"):
+        buf.add(o + 0.5, s, a, np.arange(3.0), o2, s2, np.ones(3))
+
+
+def _small_cfg(**kw):
+    base = dict(encoder="attention", actor_head="diffusion", diffusion_steps=2, episodes=12, n_envs=2, pool=4,
+                width=4, dim=8, hidden=16, batch_size=4, learning_starts=4, buffer_size=64, seed=3)
+    return MADDPGConfig(**{**base, **kw})
+
+
+@pytest.mark.parametrize("head", ["diffusion", "deterministic"])
+def test_an_interrupted_run_resumes_bit_identically(tmp_path, head):
+    from laeutils.planning.maddpg import Trainer
+
+    cfg = _small_cfg(actor_head=head)
+    straight = Trainer(_cartography_env(), np.arange(3), cfg).train(progress=False)
+    ckpt = tmp_path / "resume.pt"
+    first = Trainer(_cartography_env(), np.arange(3), cfg).train(ckpt, checkpoint_every=2, progress=False, stop_after=3)
+    assert first.iteration == 3 and ckpt.is_file()
+    torch.manual_seed(1234)  # a resumed process starts with other random state: the checkpoint must restore it
+    resumed = Trainer(_cartography_env(), np.arange(3), cfg).train(ckpt, checkpoint_every=2, progress=False)
+    assert resumed.iteration == straight.iteration == 6
+    assert [r["charts/episodic_return"] for r in resumed.log] == [r["charts/episodic_return"] for r in straight.log]
+    assert [r.get("losses/qf_loss") for r in resumed.log] == [r.get("losses/qf_loss") for r in straight.log]
+    for a, b in zip(straight.agent.actor.state_dict().values(), resumed.agent.actor.state_dict().values()):
+        assert torch.equal(a, b)
+    for a, b in zip(straight.agent.critic_t.state_dict().values(), resumed.agent.critic_t.state_dict().values()):
+        assert torch.equal(a, b)
+
+
+def test_a_resume_checkpoint_of_other_settings_or_corrupt_is_refused(tmp_path):
+    from laeutils.planning.maddpg import Trainer
+    from laeutils.reconstruction.training import CheckpointError
+
+    ckpt = tmp_path / "resume.pt"
+    Trainer(_cartography_env(), np.arange(3), _small_cfg()).train(ckpt, checkpoint_every=1, progress=False, stop_after=1)
+    with pytest.raises(CheckpointError, match="other settings.*gamma"):
+        Trainer(_cartography_env(), np.arange(3), _small_cfg(gamma=0.5)).train(ckpt, progress=False)
+    ckpt.write_bytes(ckpt.read_bytes()[:-100])
+    with pytest.raises(CheckpointError, match="not a readable checkpoint|corrupt"):
+        Trainer(_cartography_env(), np.arange(3), _small_cfg()).train(ckpt, progress=False)
+
+
+def test_curve_rows_have_every_column_even_before_the_first_update():
+    from laeutils.planning.runs import curve_rows
+
+    log = [{"iteration": 1, "charts/episodic_return": 5.0},
+           {"iteration": 2, "charts/episodic_return": 6.0, "losses/qf_loss": 0.5}]
+    assert curve_rows(log) == [{"iteration": 1, "charts_episodic_return": 5.0, "losses_qf_loss": None},
+                               {"iteration": 2, "charts_episodic_return": 6.0, "losses_qf_loss": 0.5}]

@@ -11,6 +11,7 @@ import math
 import papermill as pm
 import pytest
 
+from laeutils import params as P
 from tests.smoke import NOTEBOOKS, run_notebook
 
 EXPECTED = {  # files each notebook must write under results/
@@ -23,12 +24,18 @@ EXPECTED = {  # files each notebook must write under results/
                            "figures/03_recmae_example.png", "metrics/recmae.json"],
     "04_baselines": ["tables/04_ae_training_curve.csv", "tables/04_kriging_check.csv", "tables/table_II.md",
                      "tables/table_II.tex", "tables/table_II_reconstruction.csv", "tables/table_II_mse_by_rho.csv",
-                     "figures/fig_ex1_reconstruction.png", "paper_comparison.md", "metrics/reconstruction.json"],
+                     "figures/fig_ex1_reconstruction.png", "comparison/reconstruction.md", "metrics/reconstruction.json"],
     "05_planning_reconstructor": ["tables/05_planning_reconstructor.md", "figures/05_planning_rec_training_curve.png",
                                   "figures/05_planning_rec_example.png", "metrics/planning_reconstructor.json"],
     "06_planning": ["tables/06_planning_heuristics.md", "tables/06_planning_per_slot.csv",
-                    "figures/06_planning_per_slot_mse.png", "figures/06_planning_trajectory.png", "metrics/planning.json"],
+                    "figures/06_planning_per_slot_mse.png", "figures/06_planning_trajectory.png",
+                    "metrics/planning_heuristics.json"],
+    "07_planner_training": [f"planners/{run}/{f}" for run in P.resolve_profile("smoke")["planner_runs"]
+                            for f in ("curve.csv", "metrics.json")],
+    "08_planning_comparison": ["tables/08_planning_comparison.md", "figures/fig_ex2_1_planning.png",
+                               "figures/fig_ex2_trajectories.png", "comparison/planning.md", "metrics/planning.json"],
 }
+TIMINGS = {"07_planner_training": [f"07_planner_{run}" for run in P.resolve_profile("smoke")["planner_runs"]]}
 
 
 def test_every_notebook_is_covered():
@@ -46,7 +53,8 @@ def _numbers(obj, where=""):
 # plausible ranges for the smoke profile's metrics (dB², dBm, seconds), by key name
 PLAUSIBLE = {"mse_db2": (0.0, 500.0), "mse_unobserved_db2": (0.0, 500.0), "cumulative_mse_db2": (0.0, 5000.0),
              "min_dbm": (-200.0, -30.0), "max_dbm": (-100.0, -30.0), "mean_dbm": (-120.0, -40.0),
-             "above_p_max_frac": (0.0, 1.0), "sensed_fraction": (0.0, 1.0)}
+             "above_p_max_frac": (0.0, 1.0), "sensed_fraction": (0.0, 1.0),
+             "room_captured": (-100.0, 100.0), "std": (0.0, 1000.0)}
 
 
 @pytest.mark.notebook
@@ -55,8 +63,9 @@ def test_notebook_runs_with_smoke_profile(nb, smoke):
     smoke.run_through(nb.stem)
     missing = [f for f in EXPECTED[nb.stem] if not (smoke.results / f).is_file()]
     assert not missing, f"{nb.name} did not write {missing}"
-    timing = json.loads((smoke.results / "timings" / f"{nb.stem}.json").read_text())
-    assert timing["profile"] == "smoke" and timing["wall_s"] > 0
+    for stem in TIMINGS.get(nb.stem, [nb.stem]):
+        timing = json.loads((smoke.results / "timings" / f"{stem}.json").read_text())
+        assert timing["profile"] == "smoke" and timing["wall_s"] > 0
     for f in EXPECTED[nb.stem]:
         if f.startswith("metrics/"):
             for key, v in _numbers(json.loads((smoke.results / f).read_text())):

@@ -82,6 +82,13 @@ def _bad(params, section, key, value):
     ("planning", "max_move", 64, "at most 63"),
     ("planning", "uav_footprint", 65, "at most 64"),
     ("planning", "history", 11, "at most 10"),
+    ("planning", "init_positions", "spiral", "'quadrants', 'centre', 'corners'"),   # an unknown formation
+    ("planning", "init_positions", None, "a formation name"),                      # null is no longer a formation
+    ("planning", "floor_candidate_step", 0, "integer >= 1"),
+    ("planner_training", "dim", 7, "even integer"),
+    ("planner_training", "lr_decay_from", 1.0, "[0, 1)"),
+    ("planner_training", "learning_starts", 10**6, "at most planner_training.buffer_size"),
+    ("planner_training", "pool", 3, "dividing the 64 x 64 grid"),
 ])
 def test_bad_values_name_the_key(smoke_params, section, key, value, words):
     with pytest.raises(P.ParamError) as e:
@@ -140,3 +147,35 @@ def test_every_key_is_documented():
         assert f"## `{section}`" in doc
         for key in keys:
             assert f"`{key}`" in doc, f"{section}.{key} is missing from docs/parameters.md"
+
+
+@pytest.mark.parametrize("field, value, words", [
+    ("planner", "ppo", "one of ['madp', 'cnn_attention', 'cnn']"),
+    ("reward", "oracle", "the reward reconstructor"),
+    ("seed", -1, "integer >= 0"),
+    ("n_uavs", 5, "at most 4 UAVs with planning.init_positions = 'quadrants'"),
+    ("static_spacing", 0, "integer >= 1"),
+])
+def test_bad_planner_runs_name_the_run_and_field(smoke_params, field, value, words):
+    p = copy.deepcopy(smoke_params)
+    name = next(iter(p["planner_runs"]))
+    p["planner_runs"][name][field] = value
+    with pytest.raises(P.ParamError) as e:
+        P.validate(p)
+    assert f"planner_runs.{name}" in str(e.value) and words in str(e.value)
+
+
+def test_planner_runs_are_complete_unique_and_well_named(smoke_params):
+    p = copy.deepcopy(smoke_params)
+    first, second = list(p["planner_runs"])[:2]
+    p["planner_runs"][second] = dict(p["planner_runs"][first])
+    with pytest.raises(P.ParamError, match=f"not already run as planner_runs.{first}"):
+        P.validate(p)
+    p = copy.deepcopy(smoke_params)
+    del p["planner_runs"][first]["seed"]
+    with pytest.raises(P.ParamError, match="exactly the keys"):
+        P.validate(p)
+    p = copy.deepcopy(smoke_params)
+    p["planner_runs"]["a b"] = p["planner_runs"].pop(first)
+    with pytest.raises(P.ParamError, match="run names of letters"):
+        P.validate(p)

@@ -11,7 +11,20 @@ from laeutils.paths import project_root
 
 ROOT = project_root(Path(__file__).parent)
 DVC = yaml.safe_load((ROOT / "dvc.yaml").read_text())
-STAGES = DVC["stages"]
+
+
+def _expand(stages: dict) -> dict:
+    """foreach stages as one instance with the key `KEY` (their `do` block), the others as they are."""
+    out = {}
+    for name, s in stages.items():
+        if "foreach" in s:
+            out[f"{name}@KEY"] = yaml.safe_load(yaml.safe_dump(s["do"]).replace("${key}", "KEY"))
+        else:
+            out[name] = s
+    return out
+
+
+STAGES = _expand(DVC["stages"])
 
 
 def _notebook(stage: dict) -> Path | None:
@@ -34,7 +47,8 @@ def test_every_notebook_has_a_stage_that_runs_it():
     for name, s in STAGES.items():
         nb = _notebook(s)
         if nb:
-            assert f"notebooks/{nb.name} results/notebooks/{nb.name}" in s["cmd"], name
+            out = f"results/notebooks/{nb.stem}/KEY.ipynb" if name.endswith("@KEY") else f"results/notebooks/{nb.name}"
+            assert f"notebooks/{nb.name} {out}" in s["cmd"], name
 
 
 @pytest.mark.parametrize("name", sorted(STAGES))
@@ -68,6 +82,16 @@ def test_the_closure_follows_imports_inside_modules(tmp_path):
                    "laeutils/sub/b.py"]
 
 
+def test_every_planner_run_is_a_stage_and_every_stage_a_run():
+    from laeutils import params as P
+
+    foreach = DVC["stages"]["train_planner"]["foreach"]
+    assert foreach == "${planner_runs}"
+    for profile in P.PROFILES:
+        runs = P.resolve_profile(profile)["planner_runs"]
+        assert all(r["planner"] in P.PLANNERS for r in runs.values())
+
+
 def test_planning_code_does_not_rerun_the_reconstruction_stages():
     for name in ("channel_model", "dataset", "recmae", "baselines"):
         assert not any(d.startswith("laeutils/planning") for d in _code_deps(STAGES[name])), name
@@ -78,7 +102,8 @@ def test_every_stage_records_its_wall_time():
         nb = _notebook(s)
         if nb:
             outs = [next(iter(o)) if isinstance(o, dict) else o for o in s["outs"]]
-            assert f"results/timings/{nb.stem}.json" in outs, name
+            stem = "07_planner_KEY" if name.endswith("@KEY") else nb.stem
+            assert f"results/timings/{stem}.json" in outs, name
 
 
 # an absolute path of some machine: /home/..., /root/..., /tmp/..., /work/..., /Users/..., C:\...

@@ -47,3 +47,17 @@ def test_summary_renders_missing_metrics_as_dashes(tmp_path):
     text = summary.headline(tmp_path)
     assert "| Kriging | 0.500 ± 0.010 | 1.250 ± 0.020 |" in text
     assert "RecMAE" not in text.split("\n\n")[1]  # no row for a method without metrics
+
+
+def test_paper_comparison_joins_the_parts_in_order_and_says_what_is_missing(tmp_path):
+    (tmp_path / "comparison").mkdir()
+    (tmp_path / "comparison" / "planning.md").write_text("# planning\n")
+    text = summary.paper_comparison(tmp_path)
+    assert "# planning" in text and "Missing parts: reconstruction.md" in text
+    (tmp_path / "comparison" / "reconstruction.md").write_text("# Table II\n\n")
+    text = summary.paper_comparison(tmp_path)
+    assert text.index("# Table II") < text.index("# planning") and "Missing" not in text
+
+
+def test_committed_paper_comparison_is_the_join_of_its_parts():
+    assert (ROOT / "results" / "paper_comparison.md").read_text() == summary.paper_comparison(ROOT / "results")

@@ -54,11 +54,11 @@ class CartographyVecEnv:
                 raise ValueError(f"{name}={v!r} must be an integer >= {lo}")
         if len(norm) != 2 or not np.isfinite(norm).all() or norm[1] <= 0:
             raise ValueError(f"norm={norm!r} must be (mean dBm, std dB > 0)")
-        if init_positions is not None:
-            arr = np.asarray(init_positions)
-            if not np.issubdtype(arr.dtype, np.integer):
-                raise ValueError(f"init_positions must be integer (row, col) cells, got {np.asarray(init_positions).tolist()}")
-        init = np.asarray(init_positions if init_positions is not None else default_init_positions(n_uavs, self.shape))
+        if init_positions is None:
+            raise ValueError(f"init_positions=None: give a formation name {list(FORMATIONS)} or n_uavs (row, col) cells")
+        init = init_positions_from(init_positions, n_uavs, self.shape)
+        if not np.issubdtype(init.dtype, np.integer):
+            raise ValueError(f"init_positions must be integer (row, col) cells, got {init.tolist()}")
         if init.shape != (n_uavs, 2) or (init < 0).any() or (init >= np.array(self.shape)).any():
             raise ValueError(f"init_positions must be {n_uavs} (row, col) cells inside {self.shape}, got {init.tolist()}")
         self.n_uavs, self.init, self.max_move, self.uav_fp = n_uavs, init.astype(np.int64), max_move, uav_footprint
@@ -187,6 +187,35 @@ def default_init_positions(n_uavs: int, shape: tuple[int, int]) -> np.ndarray:
     if n_uavs > len(offsets):
         raise ValueError(f"default_init_positions supports up to {len(offsets)} UAVs, got {n_uavs}")
     return c + offsets[:n_uavs]
+
+
+FORMATIONS = {
+    "centre": "a 2-wide cluster 4 cells apart around the centre ((30, 30), (30, 34), (34, 30), (34, 34) on 64 × 64)",
+    "quadrants": "the centres of the four quadrants, (H/4, W/4), (3H/4, 3W/4), (H/4, 3W/4), (3H/4, W/4) in that order "
+                 "(the first M of them; on 64 × 64: (16, 16), (48, 48), (16, 48), (48, 16))",
+    "corners": "one cell in from the four corners, in the order of `quadrants` ((1, 1), (62, 62), (1, 62), (62, 1))",
+}
+
+
+def formation(name: str, n_uavs: int, shape: tuple[int, int]) -> np.ndarray:
+    """Initial UAV cells [M, 2] (row, col) of a named formation (see FORMATIONS)."""
+    h, w = shape
+    if name == "centre":
+        return default_init_positions(n_uavs, shape)
+    if name not in FORMATIONS:
+        raise ValueError(f"formation {name!r} is not one of {list(FORMATIONS)}")
+    lo_r, hi_r, lo_c, hi_c = ((h // 4, 3 * h // 4, w // 4, 3 * w // 4) if name == "quadrants" else (1, h - 2, 1, w - 2))
+    cells = np.array([[lo_r, lo_c], [hi_r, hi_c], [lo_r, hi_c], [hi_r, lo_c]])
+    if n_uavs > len(cells):
+        raise ValueError(f"formation {name!r} has {len(cells)} places, got n_uavs={n_uavs}: give the cells as a list")
+    return cells[:n_uavs]
+
+
+def init_positions_from(spec, n_uavs: int, shape: tuple[int, int]) -> np.ndarray:
+    """`planning.init_positions`: a formation name (FORMATIONS) or a list of n_uavs [row, col] cells -> [M, 2]."""
+    if isinstance(spec, str):
+        return formation(spec, n_uavs, shape)
+    return np.asarray(spec)
 
 
 try:

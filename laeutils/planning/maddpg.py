@@ -17,7 +17,9 @@ the first `explore_fraction` of the episodes, the learning rate linearly to 0 fr
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -25,7 +27,9 @@ import torch.nn.functional as F
 
 from laeutils.planning.networks import ENCODERS, Actor, Critic, pool
 from laeutils.planning.planners import Planner
+from laeutils.paths import rel
 from laeutils.progress import bar
+from laeutils.reconstruction.training import DIGEST_KEY, CheckpointError, save_checkpoint, state_digest
 
 
 @dataclass(frozen=True)
@@ -92,30 +96,77 @@ class MADDPGConfig:
 
 
 class ReplayBuffer:
-    """Transitions (o, s, a, r, o', s', done) of all agents, pooled, in preallocated float arrays."""
+    """Transitions (o, s, a, r, o', s', done) of all agents, pooled, in preallocated arrays, stored compactly.
+
+    The agents' observations [M, K, 5, h, w] share their channels 0, 1, 4 (reconstruction, sensed cells,
+    clock) with each other and with the state; only the position channels differ, and those are small
+    integers (max-pooled counts). So a transition keeps the shared channels once (float32 [K, 3, h, w]),
+    the agents' position channels (uint8 [M, K, 2, h, w]) and the state's (uint8 [K, h, w]): 43 kB instead
+    of 197 kB per transition at M = 4, K = 4, 16 × 16 cells, rebuilt exactly by `sample` (tests/test_madp.py)."""
+
+    SHARED = (0, 1, 4)  # observation channels common to all agents: reconstruction, sensed, clock
 
     def __init__(self, capacity: int, obs_shape, state_shape, n_agents: int, action_dim: int):
-        self.capacity, self.size, self.next = capacity, 0, 0
-        f = np.float32
-        self.o = np.zeros((capacity, n_agents, *obs_shape), f)
-        self.o2 = np.zeros_like(self.o)
-        self.s = np.zeros((capacity, *state_shape), f)
-        self.s2 = np.zeros_like(self.s)
-        self.a = np.zeros((capacity, n_agents, action_dim), f)
-        self.r = np.zeros(capacity, f)
-        self.d = np.zeros(capacity, f)
+        k, c, h, w = obs_shape
+        if c != 5 or tuple(state_shape) != (k, 4, h, w):
+            raise ValueError(f"ReplayBuffer expects observations [K, 5, h, w] and state [K, 4, h, w], got "
+                             f"{tuple(obs_shape)} and {tuple(state_shape)}")
+        self.capacity, self.size, self.next, self.m = capacity, 0, 0, n_agents
+        self.arrays = {}
+        for tag in ("", "2"):
+            self.arrays["shared" + tag] = np.zeros((capacity, k, 3, h, w), np.float32)
+            self.arrays["opos" + tag] = np.zeros((capacity, n_agents, k, 2, h, w), np.uint8)
+            self.arrays["spos" + tag] = np.zeros((capacity, k, h, w), np.uint8)
+        self.arrays["a"] = np.zeros((capacity, n_agents, action_dim), np.float32)
+        self.arrays["r"] = np.zeros(capacity, np.float32)
+        self.arrays["d"] = np.zeros(capacity, np.float32)
+
+    @staticmethod
+    def _counts(x: np.ndarray, what: str) -> np.ndarray:
+        q = np.rint(x)
+        if np.abs(q - x).max(initial=0) > 0 or q.min(initial=0) < 0 or q.max(initial=0) > 255:
+            raise ValueError(f"{what} must hold small non-negative integers (max-pooled position counts)")
+        return q.astype(np.uint8)
+
+    def _split(self, o: np.ndarray, s: np.ndarray):
+        return (o[:, 0][:, :, self.SHARED], self._counts(o[:, :, :, 2:4], "observation channels 2-3"),
+                self._counts(s[:, :, 2], "state channel 2"))
 
     def add(self, o, s, a, r, o2, s2, done) -> None:
         """Add a batch of n transitions (leading axis n), overwriting the oldest when full."""
         n = len(r)
         j = (self.next + np.arange(n)) % self.capacity
-        self.o[j], self.s[j], self.a[j], self.r[j] = o, s, a, r
-        self.o2[j], self.s2[j], self.d[j] = o2, s2, done
+        for tag, (oo, ss) in (("", (o, s)), ("2", (o2, s2))):
+            shared, opos, spos = self._split(np.asarray(oo, np.float32), np.asarray(ss, np.float32))
+            self.arrays["shared" + tag][j], self.arrays["opos" + tag][j], self.arrays["spos" + tag][j] = shared, opos, spos
+        self.arrays["a"][j], self.arrays["r"][j], self.arrays["d"][j] = a, r, done
         self.next, self.size = (self.next + n) % self.capacity, min(self.size + n, self.capacity)
+
+    def _rebuild(self, idx: np.ndarray, tag: str) -> tuple[np.ndarray, np.ndarray]:
+        shared, opos = self.arrays["shared" + tag][idx], self.arrays["opos" + tag][idx].astype(np.float32)
+        b, k, _, h, w = shared.shape
+        common = np.broadcast_to(shared[:, None], (b, self.m, k, 3, h, w))
+        o = np.concatenate([common[:, :, :, :2], opos, common[:, :, :, 2:]], axis=3)
+        spos = self.arrays["spos" + tag][idx].astype(np.float32)[:, :, None]
+        s = np.concatenate([shared[:, :, :2], spos, shared[:, :, 2:]], axis=2)
+        return o, s
 
     def sample(self, rng: np.random.Generator, n: int) -> dict[str, torch.Tensor]:
         idx = rng.integers(0, self.size, n)
-        return {k: torch.from_numpy(getattr(self, k)[idx]) for k in ("o", "s", "a", "r", "o2", "s2", "d")}
+        (o, s), (o2, s2) = self._rebuild(idx, ""), self._rebuild(idx, "2")
+        out = {"o": o, "s": s, "o2": o2, "s2": s2, **{k: self.arrays[k][idx] for k in ("a", "r", "d")}}
+        return {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in out.items()}
+
+    def state_dict(self) -> dict:
+        return {"size": self.size, "next": self.next,
+                "arrays": {k: torch.from_numpy(v[: self.size].copy()) for k, v in self.arrays.items()}}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.size, self.next = int(state["size"]), int(state["next"])
+        for k, v in state["arrays"].items():
+            if k not in self.arrays or tuple(v.shape[1:]) != self.arrays[k].shape[1:] or len(v) > self.capacity:
+                raise ValueError(f"replay buffer array {k!r} of shape {tuple(v.shape)} does not fit this buffer")
+            self.arrays[k][: len(v)] = v.numpy()
 
 
 class MADDPG:
@@ -205,42 +256,128 @@ def schedules(cfg: MADDPGConfig, episode: int) -> tuple[float, float]:
     return sigma, lr
 
 
-def train(env, episodes_pool, cfg: MADDPGConfig, progress: bool = True, desc: str = "MADDPG") -> tuple[MADDPG, list[dict]]:
-    """Train on `env` (CartographyVecEnv-like: reset(episodes), step(actions), observations(), state(), done)
-    with episodes drawn from `episodes_pool` (the training split's indices). -> (agent, per-iteration log)."""
-    rng = np.random.default_rng(cfg.seed)
+class Trainer:
+    """One resumable training run on `env` (CartographyVecEnv-like: reset(episodes), step(actions),
+    observations(), state(), done, cumulative_mse()) with episodes drawn from `episodes_pool` (the
+    training split's indices).
 
-    def reset():
-        return pool(env.reset(rng.choice(episodes_pool, cfg.n_envs)), cfg.pool), pool(env.state(), cfg.pool)
+    An iteration draws `n_envs` episodes, steps them to their n_T-th slot (one update per step once the
+    buffer holds `learning_starts` transitions) and logs a row. Every random draw comes from the run's
+    numpy generator and torch's global generator, and both are in `state_dict`, so a run interrupted and
+    resumed from a checkpoint (written between iterations) is bit-identical to an uninterrupted one."""
 
-    obs, state = reset()  # the state's channels 2 (positions) and 3 (clock) pool as the observations' do
-    agent = MADDPG(cfg, obs.shape[2:], state.shape[1:], obs.shape[1])
-    buf = ReplayBuffer(cfg.buffer_size, obs.shape[2:], state.shape[1:], obs.shape[1], 2)
-    log, done_episodes = [], 0
-    iterations = -(-cfg.episodes // cfg.n_envs)
-    for it in bar(range(iterations), desc=f"{desc}: training iterations ({cfg.n_envs} episodes each)", disable=not progress):
-        if it:
-            obs, state = reset()
-        sigma, lr = schedules(cfg, done_episodes)
-        ret, losses = np.zeros(cfg.n_envs), []
+    def __init__(self, env, episodes_pool, cfg: MADDPGConfig):
+        self.env, self.cfg = env, cfg
+        self.pool_ids = np.asarray(episodes_pool)
+        if self.pool_ids.ndim != 1 or len(self.pool_ids) == 0:
+            raise ValueError(f"episodes_pool must be a non-empty 1-D list of training episodes, got {self.pool_ids.tolist()}")
+        self.rng = np.random.default_rng(cfg.seed)
+        obs = pool(env.reset(self.pool_ids[:1]), cfg.pool)  # a probe for the shapes (draws nothing)
+        state = pool(env.state(), cfg.pool)
+        self.obs_shape, self.state_shape, self.n_agents = obs.shape[2:], state.shape[1:], obs.shape[1]
+        self.agent = MADDPG(cfg, self.obs_shape, self.state_shape, self.n_agents)
+        self.buffer = ReplayBuffer(cfg.buffer_size, self.obs_shape, self.state_shape, self.n_agents, 2)
+        self.log: list[dict] = []
+        self.iteration, self.episodes_done, self.train_s = 0, 0, 0.0
+        self.iterations = -(-cfg.episodes // cfg.n_envs)
+
+    @property
+    def finished(self) -> bool:
+        return self.iteration >= self.iterations
+
+    def run_iteration(self) -> dict:
+        """Train on one batch of n_envs episodes; -> its log row (CleanRL-style keys)."""
+        cfg, env, t0 = self.cfg, self.env, time.perf_counter()
+        obs = pool(env.reset(self.rng.choice(self.pool_ids, cfg.n_envs)), cfg.pool)
+        state = pool(env.state(), cfg.pool)  # the state's channels 2 (positions) and 3 (clock) pool as the observations' do
+        sigma, lr = schedules(cfg, self.episodes_done)
+        ret, losses, steps = np.zeros(cfg.n_envs), [], 0
         while not env.done:
-            a = agent.act(obs, sigma, rng)
+            a = self.agent.act(obs, sigma, self.rng)
             obs2, r, done = env.step(a)
             obs2, state2 = pool(obs2, cfg.pool), pool(env.state(), cfg.pool)
-            buf.add(obs, state, a, cfg.reward_scale * r, obs2, state2, np.full(len(r), done))
-            ret += r
-            obs, state = obs2, state2
-            if buf.size >= cfg.learning_starts:
+            self.buffer.add(obs, state, a, cfg.reward_scale * r, obs2, state2, np.full(len(r), done))
+            ret, obs, state, steps = ret + r, obs2, state2, steps + 1
+            if self.buffer.size >= max(cfg.learning_starts, 1):
                 for _ in range(cfg.updates_per_step):
-                    losses.append(agent.update(buf.sample(rng, cfg.batch_size), lr))
-        done_episodes += cfg.n_envs
-        row = {"iteration": it + 1, "episodes": done_episodes, "charts/episodic_return": float(ret.mean()),
+                    losses.append(self.agent.update(self.buffer.sample(self.rng, cfg.batch_size), lr))
+        self.iteration += 1
+        self.episodes_done += cfg.n_envs
+        dt = time.perf_counter() - t0
+        self.train_s += dt
+        row = {"iteration": self.iteration, "episodes": self.episodes_done, "charts/episodic_return": float(ret.mean()),
                "charts/cumulative_mse_db2": float(env.cumulative_mse().mean()), "charts/explore_sigma": sigma,
-               "charts/lr_factor": lr}
+               "charts/lr_factor": lr, "charts/slot_steps_per_s": steps * cfg.n_envs / dt,
+               "charts/updates_per_s": len(losses) / dt}
         for k in losses[0] if losses else ():
             row[k] = float(np.mean([x[k] for x in losses]))
-        log.append(row)
-    return agent, log
+        self.log.append(row)
+        return row
+
+    def train(self, checkpoint: Path | None = None, checkpoint_every: int = 25, progress: bool = True,
+              desc: str = "MADDPG", stop_after: int | None = None) -> "Trainer":
+        """Run the remaining iterations (resuming from `checkpoint` if it exists), writing `checkpoint`
+        every `checkpoint_every` iterations and at the end. stop_after: stop after that many iterations
+        of this call (to test an interruption)."""
+        if checkpoint is not None and Path(checkpoint).is_file():
+            self.load_state_dict(load_run_checkpoint(checkpoint))
+        resumed_s = self.train_s
+        todo = range(self.iteration, self.iterations)
+        if stop_after is not None:
+            todo = todo[:stop_after]
+        for _ in bar(todo, desc=f"{desc}: training iterations ({self.cfg.n_envs} episodes each)", disable=not progress,
+                     initial=self.iteration, total=self.iterations):
+            self.run_iteration()
+            if checkpoint is not None and (self.iteration % checkpoint_every == 0 or self.finished):
+                save_checkpoint(Path(checkpoint), self.state_dict())
+        self.train_s_this_call = self.train_s - resumed_s
+        return self
+
+    def state_dict(self) -> dict:
+        a = self.agent
+        return {"kind": "maddpg-trainer", "config": asdict(self.cfg), "iteration": self.iteration,
+                "episodes_done": self.episodes_done, "train_s": self.train_s, "log": self.log,
+                "nets": {k: getattr(a, k).state_dict() for k in ("actor", "critic", "actor_t", "critic_t")},
+                "opts": {"actor": a.opt_actor.state_dict(), "critic": a.opt_critic.state_dict()},
+                "rng": {"numpy": self.rng.bit_generator.state, "torch": torch.get_rng_state()},
+                "buffer": self.buffer.state_dict()}
+
+    def load_state_dict(self, state: dict) -> None:
+        if state["config"] != asdict(self.cfg):
+            diff = {k: (v, asdict(self.cfg).get(k)) for k, v in state["config"].items() if asdict(self.cfg).get(k) != v}
+            raise CheckpointError(f"the resume checkpoint was written with other settings (saved, now): {diff}; "
+                                  "delete it to train from scratch")
+        a = self.agent
+        for k, sd in state["nets"].items():
+            getattr(a, k).load_state_dict(sd)
+        a.opt_actor.load_state_dict(state["opts"]["actor"])
+        a.opt_critic.load_state_dict(state["opts"]["critic"])
+        self.rng.bit_generator.state = state["rng"]["numpy"]
+        torch.set_rng_state(state["rng"]["torch"])
+        self.buffer.load_state_dict(state["buffer"])
+        self.iteration, self.episodes_done = int(state["iteration"]), int(state["episodes_done"])
+        self.train_s, self.log = float(state["train_s"]), list(state["log"])
+
+
+def load_run_checkpoint(path: Path) -> dict:
+    """A verified Trainer checkpoint (sha256 of every tensor and value, as the reconstructors' checkpoints)."""
+    path = Path(path)
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as e:  # unpickling errors come in many types
+        raise CheckpointError(f"{rel(path)} is not a readable checkpoint (corrupt?): {type(e).__name__}: {e}; "
+                              "delete it and rerun") from e
+    if not isinstance(state, dict) or state.get("kind") != "maddpg-trainer":
+        raise CheckpointError(f"{rel(path)} is not a planner training checkpoint")
+    if state.get(DIGEST_KEY) != state_digest(state):
+        raise CheckpointError(f"{rel(path)} is corrupt: its contents do not match the stored sha256; delete it and rerun")
+    return state
+
+
+def train(env, episodes_pool, cfg: MADDPGConfig, progress: bool = True, desc: str = "MADDPG") -> tuple[MADDPG, list[dict]]:
+    """Train from scratch without checkpoints. -> (agent, per-iteration log)."""
+    t = Trainer(env, episodes_pool, cfg).train(progress=progress, desc=desc)
+    return t.agent, t.log
 
 
 class LearnedPlanner(Planner):

@@ -141,3 +141,16 @@ def evaluate_planner(planner: Planner, env: CartographyVecEnv, episodes, repeats
     return {"planner": planner.name, "per_slot_mse": errors, "cumulative_mse": cum,
             "cumulative_mse_mean": float(per_repeat.mean()),
             "cumulative_mse_std": float(per_repeat.std(ddof=1)) if repeats > 1 else 0.0, "trajectories": traj}
+
+
+def replay(env: CartographyVecEnv, episode: int, trajectory: np.ndarray) -> np.ndarray:
+    """Re-run one episode along a recorded trajectory [n_T, M, 2] (cells) -> its reconstructions [n_T, H, W] dBm
+    (first frame of each slot), for figures."""
+    env.reset([episode])
+    if not (env.positions[0] == trajectory[0]).all():
+        raise ValueError(f"the trajectory starts at {trajectory[0].tolist()}, the environment at {env.positions[0].tolist()}")
+    out = [env.last_recon[0, 0]]
+    for t in range(1, env.n_slots):
+        env.step(((trajectory[t] - env.positions[0]) / env.max_move)[None])
+        out.append(env.last_recon[0, 0])
+    return np.stack(out)

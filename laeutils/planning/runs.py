@@ -1,0 +1,153 @@
+"""Training runs of the learned planners (notebook 07, one DVC stage `train_planner@<run>` per entry of
+`planner_runs`), their saved policies, and the collection of all runs (notebook 08).
+
+    PLANNERS                      slug -> (paper name, encoder, actor head)
+    run_params(params, run)       the parameters of one run: `planning` with its reward, spacing, UAVs
+    config_for(params, run)       its MADDPGConfig (`planner_training` + the planner's encoder/head + seed)
+    save_policy / load_policy     the trained actor and critic with their settings (sha256-checked)
+    train_run(params, name, data) train one run (resuming an interrupted one), save its policy
+    evaluate_run(...)             its cumulative MSE on the test episodes under each reward reconstructor
+    curve_rows(log)               the training log as table rows (results/planners/<run>/curve.csv)
+    collect(runs_dir, names)      every run's metrics.json, in `planner_runs` order
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from laeutils.io import atomic_open, load_json
+from laeutils.paths import rel
+from laeutils.paths import input_dir, seed_from_pipeline
+from laeutils.planning.maddpg import MADDPG, LearnedPlanner, MADDPGConfig, Trainer
+from laeutils.planning.planners import evaluate_planner
+from laeutils.planning.rewards import make_env
+from laeutils.reconstruction.training import DIGEST_KEY, CheckpointError, state_digest
+
+PLANNERS = {  # slug: (the paper's name, state encoder, actor head)
+    "madp": ("MADP", "attention", "diffusion"),
+    "cnn_attention": ("MADDPG-CNN-Attention", "attention", "deterministic"),
+    "cnn": ("MADDPG-CNN", "cnn", "deterministic"),
+}
+
+
+def run_params(params: dict, run: dict) -> dict:
+    """`params` with the run's reward reconstructor, static spacing and UAV count in its `planning` section."""
+    out = copy.deepcopy(params)
+    out["planning"].update(reward_reconstructor=run["reward"], static_spacing=run["static_spacing"], n_uavs=run["n_uavs"])
+    return out
+
+
+def config_for(params: dict, run: dict) -> MADDPGConfig:
+    """The MADDPGConfig of one run: every `planner_training` value, the planner's encoder and head, the run's seed."""
+    if run["planner"] not in PLANNERS:
+        raise ValueError(f"planner {run['planner']!r} is not one of {list(PLANNERS)}")
+    _, encoder, head = PLANNERS[run["planner"]]
+    kw = {k: v for k, v in params["planner_training"].items() if k != "checkpoint_every"}
+    return MADDPGConfig(encoder=encoder, actor_head=head, seed=run["seed"], **kw)
+
+
+def save_policy(path: Path, trainer: Trainer, run: dict) -> None:
+    """The trained networks (actor, critic), the training log and what rebuilds them, atomically, with a sha256."""
+    state = {"kind": "maddpg-policy", "run": dict(run), "config": asdict(trainer.cfg),
+             "shapes": {"obs": list(trainer.obs_shape), "state": list(trainer.state_shape), "n_agents": trainer.n_agents},
+             "actor": trainer.agent.actor.state_dict(), "critic": trainer.agent.critic.state_dict(),
+             "episodes_done": trainer.episodes_done, "finished": trainer.finished, "train_s": trainer.train_s,
+             "log": trainer.log}
+    with atomic_open(path, "wb") as f:
+        torch.save({**state, DIGEST_KEY: state_digest(state)}, f)
+
+
+def _load_policy_state(path: Path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"policy {rel(path)} does not exist: run its training stage (dvc repro train_planner)")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as e:  # unpickling errors come in many types
+        raise CheckpointError(f"{rel(path)} is not a readable policy: {type(e).__name__}: {e}") from e
+    if not isinstance(state, dict) or state.get("kind") != "maddpg-policy":
+        raise CheckpointError(f"{rel(path)} is not a saved planner policy")
+    if state.get(DIGEST_KEY) != state_digest(state):
+        raise CheckpointError(f"{rel(path)} is corrupt: its contents do not match the stored sha256")
+    return state
+
+
+def _planner_from(state: dict) -> LearnedPlanner:
+    cfg, sh = MADDPGConfig(**state["config"]), state["shapes"]
+    agent = MADDPG(cfg, tuple(sh["obs"]), tuple(sh["state"]), sh["n_agents"])
+    agent.actor.load_state_dict(state["actor"])
+    agent.critic.load_state_dict(state["critic"])
+    return LearnedPlanner(agent, PLANNERS[state["run"]["planner"]][0], state["run"]["planner"])
+
+
+def load_policy(path: Path) -> LearnedPlanner:
+    """A saved policy behind the Planner API (name and slug from PLANNERS)."""
+    return _planner_from(_load_policy_state(path))
+
+
+def train_run(params: dict, name: str, data: Path, progress: bool = True) -> dict:
+    """Train `planner_runs[name]` on the training split and save its policy to data/planners/<name>/policy.pt.
+
+    A finished policy there with the same run and settings is reused (no retraining: like the reconstructors'
+    persisted checkpoints; delete the folder to retrain); a run by hand (data = scratch/data) starts from a copy
+    of the pipeline's. An interrupted run resumes from
+    data/planner_checkpoints/<name>/resume.pt, which is dropped once the policy is saved (it holds the
+    replay buffer: hundreds of MB). -> {"planner", "log", "train_s", "train_s_this_run", "episodes", "reused"}."""
+    from laeutils.world import dataset as D
+
+    run, cfg = params["planner_runs"][name], config_for(params, params["planner_runs"][name])
+    seed_from_pipeline(Path(data), f"planners/{name}")  # a run by hand reuses the pipeline's finished policy
+    policy = Path(data) / "planners" / name / "policy.pt"
+    if policy.is_file():
+        state = _load_policy_state(policy)
+        if state["run"] == dict(run) and state["config"] == asdict(cfg) and state.get("finished"):
+            return {"planner": _planner_from(state), "log": state["log"], "train_s": state["train_s"],
+                    "train_s_this_run": 0.0, "episodes": state["episodes_done"], "reused": True}
+    train = D.load_split(input_dir(Path(data), "dataset"), "train", params)
+    maps = np.asarray(train.maps)
+    env = make_env(run_params(params, run), maps, run["reward"], data)
+    trainer = Trainer(env, np.arange(len(maps)), cfg)
+    resume = Path(data) / "planner_checkpoints" / name / "resume.pt"
+    label = f"{PLANNERS[run['planner']][0]} seed {run['seed']} ({run['reward']} reward)"
+    trainer.train(resume, params["planner_training"]["checkpoint_every"], progress=progress, desc=label)
+    save_policy(policy, trainer, run)
+    resume.unlink(missing_ok=True)
+    if resume.parent.is_dir() and not any(resume.parent.iterdir()):
+        resume.parent.rmdir()
+    return {"planner": load_policy(policy), "log": trainer.log, "train_s": trainer.train_s,
+            "train_s_this_run": trainer.train_s_this_call, "episodes": trainer.episodes_done, "reused": False}
+
+
+def evaluate_run(params: dict, run: dict, planner, maps: np.ndarray, data: Path, rewards=("stage1", "tuned"),
+                 progress: bool = True) -> dict:
+    """{reward: evaluate_planner(...)} of `planner` on the test `maps` with the run's spacing and UAVs,
+    `planning.repeats` repeats, under each reward reconstructor."""
+    out = {}
+    for kind in rewards:
+        rp = run_params(params, {**run, "reward": kind})
+        env = make_env(rp, maps, kind, data)
+        out[kind] = evaluate_planner(planner, env, np.arange(len(maps)), rp["planning"]["repeats"],
+                                     rp["planning"]["seed"], progress=progress)
+    return out
+
+
+def curve_rows(log: list[dict]) -> list[dict]:
+    """The training log as table rows: every row with every key (None before the first update has losses to log),
+    '/' in the CleanRL-style keys replaced by '_' (CSV column names)."""
+    keys = list(dict.fromkeys(k for row in log for k in row))
+    return [{k.replace("/", "_"): row.get(k) for k in keys} for row in log]
+
+
+def collect(runs_dir: Path, names) -> dict:
+    """{run name: its metrics.json} for the given runs (results/planners/<run>/metrics.json); a missing one is an error."""
+    out = {}
+    for name in names:
+        f = Path(runs_dir) / name / "metrics.json"
+        if not f.is_file():
+            raise FileNotFoundError(f"{rel(f)} is missing: run `dvc repro train_planner@{name}`")
+        out[name] = load_json(f)
+    return out
