@@ -5,7 +5,7 @@ import shutil
 import pytest
 
 from laeutils import verify as V
-from tests.smoke import NOTEBOOKS, run_notebook
+from tests.smoke import NOTEBOOKS, SmokeChain
 
 
 def test_compare_by_hand():
@@ -54,8 +54,7 @@ def test_verify_passes_on_a_smoke_rebuild_and_catches_a_change(smoke, tmp_path):
     """The smoke pipeline run twice (fresh data each time) gives metrics within the tolerances; a changed
     metric is caught."""
     smoke.run_through(NOTEBOOKS[-1].stem)
-    for nb in NOTEBOOKS:
-        run_notebook(nb, tmp_path)
+    SmokeChain(tmp_path).run_through(NOTEBOOKS[-1].stem)  # the same chain again, into a fresh workspace
     committed, rebuilt = smoke.results / "metrics", tmp_path / "results" / "metrics"
     assert V.main(["--committed", str(committed), "--results", str(rebuilt)]) == 0
     changed = tmp_path / "changed"
