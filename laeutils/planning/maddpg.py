@@ -359,19 +359,27 @@ class Trainer:
         self.train_s, self.log = float(state["train_s"]), list(state["log"])
 
 
-def load_run_checkpoint(path: Path) -> dict:
-    """A verified Trainer checkpoint (sha256 of every tensor and value, as the reconstructors' checkpoints)."""
+def load_verified(path: Path, kind: str, what: str) -> dict:
+    """A checkpoint of this module's `kind` ("maddpg-trainer", "maddpg-policy"), its sha256 checked (as the
+    reconstructors' checkpoints). what: the words for errors ("checkpoint", "policy")."""
     path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{what} {rel(path)} does not exist: run its training stage (dvc repro train_planner)")
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as e:  # unpickling errors come in many types
-        raise CheckpointError(f"{rel(path)} is not a readable checkpoint (corrupt?): {type(e).__name__}: {e}; "
+        raise CheckpointError(f"{rel(path)} is not a readable {what} (corrupt?): {type(e).__name__}: {e}; "
                               "delete it and rerun") from e
-    if not isinstance(state, dict) or state.get("kind") != "maddpg-trainer":
-        raise CheckpointError(f"{rel(path)} is not a planner training checkpoint")
+    if not isinstance(state, dict) or state.get("kind") != kind:
+        raise CheckpointError(f"{rel(path)} is not a planner {what} ({kind})")
     if state.get(DIGEST_KEY) != state_digest(state):
         raise CheckpointError(f"{rel(path)} is corrupt: its contents do not match the stored sha256; delete it and rerun")
     return state
+
+
+def load_run_checkpoint(path: Path) -> dict:
+    """A verified Trainer checkpoint."""
+    return load_verified(path, "maddpg-trainer", "checkpoint")
 
 
 def train(env, episodes_pool, cfg: MADDPGConfig, progress: bool = True, desc: str = "MADDPG") -> tuple[MADDPG, list[dict]]:

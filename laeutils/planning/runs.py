@@ -17,15 +17,13 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
-import torch
 
-from laeutils.io import atomic_open, load_json
-from laeutils.paths import rel
-from laeutils.paths import input_dir, seed_from_pipeline
-from laeutils.planning.maddpg import MADDPG, LearnedPlanner, MADDPGConfig, Trainer
+from laeutils.io import load_json
+from laeutils.paths import input_dir, rel, seed_from_pipeline
+from laeutils.planning.maddpg import MADDPG, LearnedPlanner, MADDPGConfig, Trainer, load_verified
 from laeutils.planning.planners import evaluate_planner
 from laeutils.planning.rewards import make_env
-from laeutils.reconstruction.training import DIGEST_KEY, CheckpointError, state_digest
+from laeutils.reconstruction.training import save_checkpoint
 
 PLANNERS = {  # slug: (the paper's name, state encoder, actor head)
     "madp": ("MADP", "attention", "diffusion"),
@@ -57,23 +55,11 @@ def save_policy(path: Path, trainer: Trainer, run: dict) -> None:
              "actor": trainer.agent.actor.state_dict(), "critic": trainer.agent.critic.state_dict(),
              "episodes_done": trainer.episodes_done, "finished": trainer.finished, "train_s": trainer.train_s,
              "log": trainer.log}
-    with atomic_open(path, "wb") as f:
-        torch.save({**state, DIGEST_KEY: state_digest(state)}, f)
+    save_checkpoint(Path(path), state)
 
 
 def _load_policy_state(path: Path) -> dict:
-    path = Path(path)
-    if not path.is_file():
-        raise CheckpointError(f"policy {rel(path)} does not exist: run its training stage (dvc repro train_planner)")
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as e:  # unpickling errors come in many types
-        raise CheckpointError(f"{rel(path)} is not a readable policy: {type(e).__name__}: {e}") from e
-    if not isinstance(state, dict) or state.get("kind") != "maddpg-policy":
-        raise CheckpointError(f"{rel(path)} is not a saved planner policy")
-    if state.get(DIGEST_KEY) != state_digest(state):
-        raise CheckpointError(f"{rel(path)} is corrupt: its contents do not match the stored sha256")
-    return state
+    return load_verified(path, "maddpg-policy", "policy")
 
 
 def _planner_from(state: dict) -> LearnedPlanner:
