@@ -103,66 +103,36 @@ planner_training:
   bc_weight: 0.0
   checkpoint_every: 25
 planner_runs:
-  madp-stage1-s0:
-    planner: madp
-    reward: stage1
-    seed: 0
-    static_spacing: 16
-    n_uavs: 4
-  madp-stage1-s1:
-    planner: madp
-    reward: stage1
-    seed: 1
-    static_spacing: 16
-    n_uavs: 4
-  madp-stage1-s2:
-    planner: madp
-    reward: stage1
-    seed: 2
-    static_spacing: 16
-    n_uavs: 4
-  cnn_attention-stage1-s0:
-    planner: cnn_attention
-    reward: stage1
-    seed: 0
-    static_spacing: 16
-    n_uavs: 4
-  cnn_attention-stage1-s1:
-    planner: cnn_attention
-    reward: stage1
-    seed: 1
-    static_spacing: 16
-    n_uavs: 4
-  cnn_attention-stage1-s2:
-    planner: cnn_attention
-    reward: stage1
-    seed: 2
-    static_spacing: 16
-    n_uavs: 4
-  cnn-stage1-s0:
-    planner: cnn
-    reward: stage1
-    seed: 0
-    static_spacing: 16
-    n_uavs: 4
-  cnn-stage1-s1:
-    planner: cnn
-    reward: stage1
-    seed: 1
-    static_spacing: 16
-    n_uavs: 4
-  cnn-stage1-s2:
-    planner: cnn
-    reward: stage1
-    seed: 2
-    static_spacing: 16
-    n_uavs: 4
-  madp-tuned-s0:
-    planner: madp
-    reward: tuned
-    seed: 0
-    static_spacing: 16
-    n_uavs: 4
+  madp-stage1-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4}
+  madp-stage1-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 4}
+  madp-stage1-s2: {planner: madp, reward: stage1, seed: 2, static_spacing: 16, n_uavs: 4}
+  cnn_attention-stage1-s0: {planner: cnn_attention, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4}
+  cnn_attention-stage1-s1: {planner: cnn_attention, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 4}
+  cnn_attention-stage1-s2: {planner: cnn_attention, reward: stage1, seed: 2, static_spacing: 16, n_uavs: 4}
+  cnn-stage1-s0: {planner: cnn, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4}
+  cnn-stage1-s1: {planner: cnn, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 4}
+  cnn-stage1-s2: {planner: cnn, reward: stage1, seed: 2, static_spacing: 16, n_uavs: 4}
+  madp-tuned-s0: {planner: madp, reward: tuned, seed: 0, static_spacing: 16, n_uavs: 4}
+  madp-sp4-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 4, n_uavs: 4, episodes: 1000}
+  madp-sp8-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 8, n_uavs: 4, episodes: 1000}
+  madp-nostatic-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: null, n_uavs: 4, episodes: 1000}
+  madp-u1-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 1, episodes: 1000}
+  madp-u2-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 2, episodes: 1000}
+  madp-u3-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 3, episodes: 1000}
+  madp-sp16-u4-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4, episodes: 1000}
+ablations:
+  planner: madp
+  reward: stage1
+  episodes: 1000
+  spacing_sweep_uavs: 4
+  uav_sweep_spacing: 16
+  test_episodes: 10
+planning_settings:
+  formations: [centre, quadrants, corners]
+  max_moves: [2, 4, 8]
+  uav_footprints: [3, 5]
+  oracle_moves_per_axis: 5
+  test_episodes: 10
 evaluation:
   sensing_ratios: [0.1, 0.05, 0.03]
   mask_seeds: [0, 1, 2]

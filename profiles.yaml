@@ -117,6 +117,27 @@ paper:
     cnn-stage1-s1: {planner: cnn, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 4}
     cnn-stage1-s2: {planner: cnn, reward: stage1, seed: 2, static_spacing: 16, n_uavs: 4}
     madp-tuned-s0: {planner: madp, reward: tuned, seed: 0, static_spacing: 16, n_uavs: 4}
+    # the ablations (notebook 10): MADP on the stage1 reward per static spacing (4 UAVs) and per UAV count
+    # (spacing 16); the shared configuration is madp-stage1-s<seed> here. One line per configuration and seed.
+    madp-sp4-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 4, n_uavs: 4}
+    madp-sp8-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 8, n_uavs: 4}
+    madp-nostatic-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: null, n_uavs: 4}
+    madp-u1-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 1}
+    madp-u2-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 2}
+    madp-u3-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 3}
+  ablations:                   # Figs. ex2_2 / ex2_3 (notebook 10); its runs: the planner_runs entries of this
+    planner: madp              # planner, training reward and episodes; the spacing sweep = those with
+    reward: stage1             # spacing_sweep_uavs UAVs, the UAV sweep = those with spacing uav_sweep_spacing
+    episodes: null             # training episodes of the ablation runs (null: planner_training.episodes)
+    spacing_sweep_uavs: 4      # the paper: spacing 4, 8, 16, none with 4 UAVs
+    uav_sweep_spacing: 16      # the paper: 1, 2, 3, 4 UAVs with spacing 16
+    test_episodes: null        # yardsticks and planners on the first N test episodes (null: all)
+  planning_settings:           # where planning matters (notebook 09, no training; ours, not in the paper):
+    formations: [centre, quadrants, corners]   # one setting varied at a time around the `planning` section
+    max_moves: [2, 4, 8]       # cells per axis per slot
+    uav_footprints: [3, 5]     # cells
+    oracle_moves_per_axis: 5   # the one-step oracle tries 5 x 5 moves spread over ±max_move (all 25 at max_move 2)
+    test_episodes: null        # the first N test episodes (null: all)
   evaluation:
     sensing_ratios: [0.10, 0.05, 0.03]   # ρ of Table II
     mask_seeds: [0, 1, 2]      # every method sees the same random sensor positions per seed
@@ -147,6 +168,19 @@ cpu:
     checkpoint_every: 1
   planning:
     floor_candidate_step: 16   # 16 candidate cells per UAV: ~2 min per reward on 2 cores (step 8: ~8 min)
+  planner_runs:               # the ablation runs at half the episodes, one seed (budget: ~3.3 min each on 2 cores)
+    madp-sp4-s0: {episodes: 1000}
+    madp-sp8-s0: {episodes: 1000}
+    madp-nostatic-s0: {episodes: 1000}
+    madp-u1-s0: {episodes: 1000}
+    madp-u2-s0: {episodes: 1000}
+    madp-u3-s0: {episodes: 1000}
+    madp-sp16-u4-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4, episodes: 1000}
+  ablations:
+    episodes: 1000
+    test_episodes: 10          # the oracle costs ~80 s per reward and 4 UAVs on 10 episodes (2 cores)
+  planning_settings:
+    test_episodes: 10
 
 smoke:
   dataset:
@@ -167,6 +201,10 @@ smoke:
   planning:
     repeats: 2
     floor_candidate_step: 32
+  ablations:
+    test_episodes: 2
+  planning_settings:
+    test_episodes: 2
   planner_training:
     episodes: 8
     n_envs: 4

@@ -170,6 +170,31 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "bc_weight": Spec("float", _nonneg, "a weight >= 0 (η; 0 = the paper's actor loss)"),
         "checkpoint_every": Spec("int", _pos, "an integer >= 1 (training iterations between resume checkpoints)"),
     },
+    "ablations": {  # notebook 10: MADP vs static spacing and UAV count (runs: planner_runs entries, see run_episodes)
+        "planner": Spec("str", lambda v: v in PLANNERS, f"one of {list(PLANNERS)} (the planner the ablation trains)"),
+        "reward": Spec("str", lambda v: v in ("stage1", "tuned", "tps", "kriging"),
+                       "the training reward reconstructor of the ablation runs: 'stage1', 'tuned', 'tps' or 'kriging'"),
+        "episodes": Spec("opt_int", lambda v: v is None or v >= 1,
+                         "an integer >= 1 (training episodes of the ablation runs), or null for planner_training.episodes"),
+        "spacing_sweep_uavs": Spec("int", _pos, "an integer >= 1 (the UAV count the spacing sweep holds)"),
+        "uav_sweep_spacing": Spec("opt_int", lambda v: v is None or v >= 1,
+                                  "an integer >= 1 (cells: the static spacing the UAV-count sweep holds), or null"),
+        "test_episodes": Spec("opt_int", lambda v: v is None or v >= 1,
+                              "an integer >= 1 (the first N test episodes), or null for all"),
+    },
+    "planning_settings": {  # notebook 09: where planning matters (no training), one setting varied at a time
+        "formations": Spec("list_str", lambda v: len(v) >= 1 and all(x in FORMATION_NAMES for x in v),
+                           f"a non-empty list of formation names from {list(FORMATION_NAMES)}"),
+        "max_moves": Spec("list_int", lambda v: len(v) >= 1 and all(x >= 1 for x in v),
+                          "a non-empty list of integers >= 1 (cells per axis per slot)"),
+        "uav_footprints": Spec("list_int", lambda v: len(v) >= 1 and all(x >= 1 and x % 2 == 1 for x in v),
+                               "a non-empty list of odd integers >= 1 (cells)"),
+        "oracle_moves_per_axis": Spec("int", lambda v: v >= 2,
+                                      "an integer >= 2 (the one-step oracle's candidate moves per axis, spread evenly "
+                                      "over ±max_move; all moves when max_move is small enough)"),
+        "test_episodes": Spec("opt_int", lambda v: v is None or v >= 1,
+                              "an integer >= 1 (the first N test episodes), or null for all"),
+    },
     "evaluation": {
         "sensing_ratios": Spec("list_float", lambda v: len(v) >= 1 and all(0 < r <= 1 for r in v),
                                "a non-empty list of ratios in (0, 1]"),
@@ -189,7 +214,10 @@ RUN_SPEC: dict[str, Spec] = {
     "seed": Spec("int", _nonneg, "an integer >= 0"),
     "static_spacing": Spec("opt_int", lambda v: v is None or v >= 1, "an integer >= 1 (cells), or null for none"),
     "n_uavs": Spec("int", _pos, "an integer >= 1"),
+    "episodes": Spec("opt_int", lambda v: v is None or v >= 1,
+                     "an integer >= 1 (training episodes of this run), or null / absent for planner_training.episodes"),
 }
+RUN_OPTIONAL = ("episodes",)
 
 def _type_ok(kind: str, v: Any) -> bool:
     is_int = isinstance(v, int) and not isinstance(v, bool)
@@ -204,6 +232,8 @@ def _type_ok(kind: str, v: Any) -> bool:
         return isinstance(v, str)
     if kind == "opt_int":
         return v is None or (isinstance(v, int) and not isinstance(v, bool))
+    if kind == "list_str":
+        return isinstance(v, list) and all(isinstance(x, str) for x in v)
     if kind == "list_opt_int":
         return isinstance(v, list) and all(x is None or (isinstance(x, int) and not isinstance(x, bool)) for x in v)
     if kind == "formation":
@@ -221,7 +251,7 @@ def _type_ok(kind: str, v: Any) -> bool:
 _KIND_WORDS = {"int": "an integer", "float": "a number", "bool": "true or false", "str": "a string",
                "range_int": "a list of two integers", "range_float": "a list of two numbers",
                "list_int": "a list of integers", "list_float": "a list of numbers", "opt_int": "an integer or null",
-               "list_opt_int": "a list of integers or nulls", "formation": "a formation name or a list of [row, col] pairs"}
+               "list_opt_int": "a list of integers or nulls", "list_str": "a list of strings", "formation": "a formation name or a list of [row, col] pairs"}
 
 
 def _fail(key: str, value: Any, allowed: str) -> None:
@@ -287,6 +317,23 @@ def _check_cross(p: dict) -> None:
         _check_formation(f"planner_runs.{name}.n_uavs", pl["init_positions"], run["n_uavs"], h, w)
         if run["static_spacing"] is not None and run["static_spacing"] > h:
             _fail(f"planner_runs.{name}.static_spacing", run["static_spacing"], f"at most {h} cells")
+    _check_runs_distinct(p)
+    ps = p["planning_settings"]
+    for key in ("formations", "max_moves", "uav_footprints"):
+        if len(set(ps[key])) != len(ps[key]):
+            _fail(f"planning_settings.{key}", ps[key], "a list without repeated values")
+    for v in ps["max_moves"]:
+        if v > h - 1:
+            _fail("planning_settings.max_moves", ps["max_moves"], f"moves of at most {h - 1} cells")
+    for f in ps["formations"]:
+        _check_formation("planning_settings.formations", f, pl["n_uavs"], h, w)
+    ab = p["ablations"]
+    _check_formation("ablations.spacing_sweep_uavs", pl["init_positions"], ab["spacing_sweep_uavs"], h, w)
+    for key in ("test_episodes",):
+        for sec in ("ablations", "planning_settings"):
+            v = p[sec][key]
+            if v is not None and v > p["dataset"]["test_episodes"]:
+                _fail(f"{sec}.{key}", v, f"at most dataset.test_episodes = {p['dataset']['test_episodes']}")
     pt_ = p["planner_training"]
     if pt_["learning_starts"] > pt_["buffer_size"]:
         _fail("planner_training.learning_starts", pt_["learning_starts"],
@@ -327,34 +374,44 @@ def _check_formation(key: str, spec, n_uavs: int, h: int, w: int) -> None:
 
 
 def _validate_runs(runs) -> None:
-    """planner_runs: run name -> {planner, reward, seed, static_spacing, n_uavs}; names are DVC stage keys."""
+    """planner_runs: run name -> {planner, reward, seed, static_spacing, n_uavs[, episodes]}; names are DVC stage keys."""
     if not isinstance(runs, dict) or not runs:
         _fail("planner_runs", runs, "a non-empty mapping of run name -> {planner, reward, seed, static_spacing, n_uavs}")
-    keys = set(RUN_SPEC)
+    required = set(RUN_SPEC) - set(RUN_OPTIONAL)
     for name, run in runs.items():
         if not isinstance(name, str) or not name.replace("-", "").replace("_", "").isalnum():
             _fail("planner_runs", name, "run names of letters, digits, '-' and '_' (they name DVC stages and folders)")
-        if not isinstance(run, dict) or set(run) != keys:
-            _fail(f"planner_runs.{name}", run, f"a mapping with exactly the keys {sorted(keys)}")
+        if not isinstance(run, dict) or not required <= set(run) <= set(RUN_SPEC):
+            _fail(f"planner_runs.{name}", run, f"a mapping with the keys {sorted(required)} and optionally "
+                  f"{list(RUN_OPTIONAL)}")
         for key, spec in RUN_SPEC.items():
-            if not _type_ok(spec.kind, run[key]) or not spec.check(run[key]):
+            if key in run and (not _type_ok(spec.kind, run[key]) or not spec.check(run[key])):
                 _fail(f"planner_runs.{name}.{key}", run[key], f"{_KIND_WORDS[spec.kind]}, {spec.allowed}")
+
+
+def run_episodes(params: dict, run: dict) -> int:
+    """Training episodes of a `planner_runs` entry: its own `episodes`, else planner_training.episodes."""
+    return run.get("episodes") or params["planner_training"]["episodes"]
+
+
+def _check_runs_distinct(p: dict) -> None:
     seen = {}
-    for name, run in runs.items():
-        sig = tuple(run[k] for k in sorted(keys))
+    for name, run in p["planner_runs"].items():
+        sig = tuple(sorted({**run, "episodes": run_episodes(p, run)}.items(), key=lambda kv: kv[0]))
         if sig in seen:
             _fail(f"planner_runs.{name}", run, f"a configuration not already run as planner_runs.{seen[sig]}")
         seen[sig] = name
 
 
 def deep_merge(base: dict, override: dict, where: str = "") -> dict:
-    """Return `base` updated recursively by `override`; an override key absent from base is an error."""
+    """Return `base` updated recursively by `override`; an override key absent from base is an error, except
+    under planner_runs (a profile may add runs, or an optional key such as `episodes` to one; RUN_SPEC checks them)."""
     out = copy.deepcopy(base)
     for k, v in override.items():
         key = f"{where}{k}"
-        if k not in out:
+        if k not in out and not where.startswith("planner_runs."):
             _fail(key, v, "a key that exists in the paper base profile")
-        if isinstance(v, dict) and isinstance(out[k], dict):
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
             out[k] = deep_merge(out[k], v, key + ".")
         else:
             out[k] = copy.deepcopy(v)
@@ -416,14 +473,21 @@ def dump(params: dict) -> str:
     header = ("# Resolved parameters of the active profile; generated by `python -m laeutils.params use "
               f"{params['profile']}` from profiles.yaml.\n# Edit profiles.yaml for lasting changes; "
               "`dvc exp run -S section.key=value` for experiments.\n")
-    return header + yaml.dump(params, Dumper=_Dumper, sort_keys=False, width=100)
+    out = {**params, "planner_runs": {k: _FlowDict(v) for k, v in params["planner_runs"].items()}} \
+        if "planner_runs" in params else params
+    return header + yaml.dump(out, Dumper=_Dumper, sort_keys=False, width=120)
 
 
 class _Dumper(yaml.SafeDumper):
-    """Block style for sections, flow style for lists ([P_t, P_h, P_w])."""
+    """Block style for sections, flow style for lists ([P_t, P_h, P_w]) and planner_runs entries."""
+
+
+class _FlowDict(dict):
+    """A planner_runs entry: one line in params.yaml (adding a run or a seed is one line)."""
 
 
 _Dumper.add_representer(list, lambda d, v: d.represent_sequence("tag:yaml.org,2002:seq", v, flow_style=True))
+_Dumper.add_representer(_FlowDict, lambda d, v: d.represent_mapping("tag:yaml.org,2002:map", v, flow_style=True))
 
 
 def main(argv=None) -> None:

@@ -39,6 +39,17 @@ def configure(threads: int, seed: int | None = None) -> dict:
     return info
 
 
+def threads_for(params: dict) -> int:
+    """run.threads, or the LAE_THREADS environment variable where set: an execution setting, not a parameter
+    (parallel workers on one machine, e.g. `LAE_THREADS=1 dvc queue start -j 2`, without rerunning the stages)."""
+    env = os.environ.get("LAE_THREADS")
+    if env is None:
+        return params["run"]["threads"]
+    if not env.isdigit() or int(env) < 1:
+        raise ValueError(f"LAE_THREADS={env!r} must be an integer >= 1 (threads per notebook), or unset for run.threads")
+    return int(env)
+
+
 _CLOCK: dict = {}
 NOTEBOOK_PARAMETERS = ("profile", "params_path", "out_dir", "data_dir")
 _IPYTHON_NAMES = {"In", "Out", "get_ipython", "exit", "quit", "open"}
@@ -73,7 +84,7 @@ def setup(namespace: dict, seed_section: str | None = None, extra: tuple[str, ..
     _CLOCK["start"] = time.perf_counter()
     params = P.load(p["params_path"], p["profile"])
     seed = params[seed_section]["seed"] if seed_section else params["dataset"]["seed"]
-    configure(params["run"]["threads"], seed=seed)
+    configure(threads_for(params), seed=seed)
     plots.setup()
     results, data = resolve_dirs(p["out_dir"], p["data_dir"])
     _CLOCK["params"] = params
@@ -94,7 +105,7 @@ def finish(results, stage: str, training_s: float = 0.0, training_this_run_s: fl
         raise RuntimeError("runtime.finish() without runtime.setup() first")
     p = _CLOCK["params"]
     wall = time.perf_counter() - _CLOCK["start"]
-    out = {"stage": stage, "profile": p["profile"], "threads": p["run"]["threads"], "wall_s": round(wall, 1),
+    out = {"stage": stage, "profile": p["profile"], "threads": threads_for(p), "wall_s": round(wall, 1),
            "training_s": round(training_s, 1), "training_this_run_s": round(training_this_run_s, 1),
            "from_scratch_s": round(wall - training_this_run_s + training_s, 1)}
     save_json(Path(results) / "timings" / f"{stage}.json", out)

@@ -173,9 +173,66 @@ def test_planner_runs_are_complete_unique_and_well_named(smoke_params):
         P.validate(p)
     p = copy.deepcopy(smoke_params)
     del p["planner_runs"][first]["seed"]
-    with pytest.raises(P.ParamError, match="exactly the keys"):
+    with pytest.raises(P.ParamError, match="a mapping with the keys"):
+        P.validate(p)
+    p = copy.deepcopy(smoke_params)
+    p["planner_runs"][first]["lr"] = 0.1
+    with pytest.raises(P.ParamError, match="optionally"):
         P.validate(p)
     p = copy.deepcopy(smoke_params)
     p["planner_runs"]["a b"] = p["planner_runs"].pop(first)
     with pytest.raises(P.ParamError, match="run names of letters"):
         P.validate(p)
+
+
+def test_a_run_of_its_own_episodes_is_another_configuration_but_not_when_they_equal_the_default(smoke_params):
+    p = copy.deepcopy(smoke_params)
+    first = next(iter(p["planner_runs"]))
+    default = p["planner_training"]["episodes"]
+    p["planner_runs"]["longer"] = {**p["planner_runs"][first], "episodes": default + 1}
+    P.validate(p)  # same settings, other episodes: a run of its own
+    assert P.run_episodes(p, p["planner_runs"]["longer"]) == default + 1
+    assert P.run_episodes(p, p["planner_runs"][first]) == default
+    p["planner_runs"]["same"] = {**p["planner_runs"][first], "episodes": default}
+    with pytest.raises(P.ParamError, match=f"not already run as planner_runs.{first}"):
+        P.validate(p)
+    p = copy.deepcopy(smoke_params)
+    p["planner_runs"][first]["episodes"] = 0
+    with pytest.raises(P.ParamError, match=f"planner_runs.{first}.episodes"):
+        P.validate(p)
+
+
+def test_params_yaml_writes_one_line_per_planner_run():
+    text = P.dump(P.resolve_profile("cpu"))
+    runs = text.split("planner_runs:\n")[1].split("\nablations:")[0].splitlines()
+    assert len(runs) == len(P.resolve_profile("cpu")["planner_runs"])
+    assert all(line.startswith("  ") and line.rstrip().endswith("}") for line in runs)
+    import yaml
+    assert yaml.safe_load(text)["planner_runs"] == P.resolve_profile("cpu")["planner_runs"]  # the round trip
+
+
+def test_settings_and_ablation_parameters_are_checked(smoke_params):
+    for section, key, value, words in (("planning_settings", "formations", ["centre", "centre"], "without repeated"),
+                                       ("planning_settings", "formations", ["ring"], "formation names"),
+                                       ("planning_settings", "uav_footprints", [4], "odd integers"),
+                                       ("planning_settings", "max_moves", [64], "at most 63"),
+                                       ("ablations", "test_episodes", 999, "at most dataset.test_episodes"),
+                                       ("ablations", "planner", "ppo", "one of")):
+        p = copy.deepcopy(smoke_params)
+        p[section][key] = value
+        with pytest.raises(P.ParamError, match=words) as e:
+            P.validate(p)
+        assert f"{section}.{key}" in str(e.value)
+
+
+def test_lae_threads_overrides_run_threads_and_a_bad_value_is_named(smoke_params, monkeypatch):
+    from laeutils.runtime import threads_for
+
+    monkeypatch.delenv("LAE_THREADS", raising=False)
+    assert threads_for(smoke_params) == smoke_params["run"]["threads"]
+    monkeypatch.setenv("LAE_THREADS", "1")
+    assert threads_for(smoke_params) == 1
+    for bad in ("0", "two", "-1"):
+        monkeypatch.setenv("LAE_THREADS", bad)
+        with pytest.raises(ValueError, match=f"LAE_THREADS='{bad}'"):
+            threads_for(smoke_params)

@@ -7,17 +7,18 @@ from laeutils.planning import report
 REPORTED = {"fig_ex2_1_cumulative_mse": {"MADP": 50.0, "CNN-Attention": 95.04, "CNN": 153.91, "Random": 361.55}}
 
 
-def _run(planner, name, reward, seed, stage1, tuned, n_uavs=4, spacing=16):
+def _run(planner, name, reward, seed, stage1, tuned, n_uavs=4, spacing=16, episodes=2000):
     return {"run": {"planner": planner, "planner_name": name, "reward": reward, "seed": seed, "n_uavs": n_uavs,
                     "static_spacing": spacing},
-            "training": {"train_s": 100.0 + seed},
+            "training": {"train_s": 100.0 + seed, "episodes": episodes},
             "test": {"stage1": {"cumulative_mse_db2": stage1}, "tuned": {"cumulative_mse_db2": tuned}}}
 
 
 RUNS = {"madp-s0": _run("madp", "MADP", "stage1", 0, 300.0, 50.0), "madp-s1": _run("madp", "MADP", "stage1", 1, 310.0, 52.0),
         "att-s0": _run("cnn_attention", "MADDPG-CNN-Attention", "stage1", 0, 320.0, 53.0),
         "cnn-s0": _run("cnn", "MADDPG-CNN", "stage1", 0, 330.0, 54.0),
-        "madp-1uav": _run("madp", "MADP", "stage1", 0, 900.0, 90.0, n_uavs=1)}
+        "madp-1uav": _run("madp", "MADP", "stage1", 0, 900.0, 90.0, n_uavs=1),
+        "madp-short": _run("madp", "MADP", "stage1", 0, 800.0, 80.0, episodes=1000)}
 HEUR = {"quadrants": {k: {"random": {"cumulative_mse_db2": 345.0, "std": 1.0},
                           "greedy": {"cumulative_mse_db2": 320.0, "std": 0.0},
                           "oracle": {"cumulative_mse_db2": 290.0, "std": 0.0}} for k in ("stage1", "tuned")},
@@ -25,14 +26,15 @@ HEUR = {"quadrants": {k: {"random": {"cumulative_mse_db2": 345.0, "std": 1.0},
 
 
 def test_runs_are_grouped_over_seeds_of_one_configuration():
-    g = report.learned_by_planner(RUNS, n_uavs=4, static_spacing=16)
-    assert set(g) == {("madp", "stage1"), ("cnn_attention", "stage1"), ("cnn", "stage1")}  # the 1-UAV run is left out
+    g = report.learned_by_planner(RUNS, n_uavs=4, static_spacing=16, episodes=2000)
+    # the 1-UAV run and the run of 1000 episodes (another configuration) are left out
+    assert set(g) == {("madp", "stage1"), ("cnn_attention", "stage1"), ("cnn", "stage1")}
     assert g[("madp", "stage1")]["runs"] == ["madp-s0", "madp-s1"]
     assert g[("madp", "stage1")]["test"]["stage1"] == [300.0, 310.0]
 
 
 def test_rows_and_metrics_mean_over_seeds_and_the_room_to_the_floor():
-    g = report.learned_by_planner(RUNS, 4, 16)
+    g = report.learned_by_planner(RUNS, 4, 16, 2000)
     rows = {r["planner"]: r for r in report.comparison_rows(g, HEUR, "quadrants", ["stage1", "tuned"])}
     madp = rows["MADP (trained on stage1)"]
     assert madp["seeds"] == 2 and madp["stage1_db2"] == pytest.approx(305.0)
@@ -47,7 +49,7 @@ def test_rows_and_metrics_mean_over_seeds_and_the_room_to_the_floor():
 
 
 def test_the_claims_say_holds_only_when_the_numbers_do():
-    g = report.learned_by_planner(RUNS, 4, 16)
+    g = report.learned_by_planner(RUNS, 4, 16, 2000)
     claims = report.planning_claims(g, HEUR, "quadrants", REPORTED)
     assert claims[0].startswith("- MADP < CNN-Attention < CNN < Random") and "— holds" in claims[0]  # 305 < 320 < 330 < 345
     # reduction vs CNN: (330 − 305) / 330 = 7.58 % < the paper's 67.51 %
@@ -56,7 +58,7 @@ def test_the_claims_say_holds_only_when_the_numbers_do():
     assert "does not hold" in claims[4]  # MADP 305 is not below the oracle's 290
     assert "below our placement floor" in claims[5]  # the paper's 50.00 < our floor 145
     worse = dict(RUNS, **{"cnn-s0": _run("cnn", "MADDPG-CNN", "stage1", 0, 310.0, 54.0)})
-    assert "does not hold" in report.planning_claims(report.learned_by_planner(worse, 4, 16), HEUR, "quadrants",
+    assert "does not hold" in report.planning_claims(report.learned_by_planner(worse, 4, 16, 2000), HEUR, "quadrants",
                                                      REPORTED)[0]
 
 
@@ -72,3 +74,14 @@ def test_every_heuristic_but_random_is_deterministic_so_one_repeat_suffices():
         res = evaluate_planner(planner, env, [0, 1], repeats=2, seed=0, progress=False)
         same = (res["trajectories"][0] == res["trajectories"][1]).all()
         assert same == (planner.slug != "random"), planner.slug
+
+
+def test_runs_of_picks_one_configuration_with_its_resolved_episodes():
+    params = {"planner_training": {"episodes": 2000}, "planner_runs": {
+        "a": {"planner": "madp", "reward": "stage1", "seed": 0, "static_spacing": 16, "n_uavs": 4},
+        "b": {"planner": "madp", "reward": "stage1", "seed": 0, "static_spacing": 16, "n_uavs": 4, "episodes": 1000},
+        "c": {"planner": "madp", "reward": "stage1", "seed": 1, "static_spacing": 16, "n_uavs": 4, "episodes": 2000},
+        "d": {"planner": "cnn", "reward": "stage1", "seed": 0, "static_spacing": 16, "n_uavs": 4}}}
+    assert report.runs_of(params, "madp", "stage1", 4, 16, 2000) == ["a", "c"]
+    assert report.runs_of(params, "madp", "stage1", 4, 16, 1000) == ["b"]
+    assert report.runs_of(params, "madp", "stage1", 4, None, 2000) == []

@@ -92,13 +92,13 @@ def heuristic_metrics(results: dict, floors: dict) -> dict:
 
 
 # --- notebook 08: the learned planners beside the heuristics ----------------------------------------
-def learned_by_planner(run_metrics: dict, n_uavs: int, static_spacing) -> dict:
-    """Runs of one configuration grouped by (planner slug, training reward):
+def learned_by_planner(run_metrics: dict, n_uavs: int, static_spacing, episodes: int) -> dict:
+    """Runs of one configuration (UAVs, static spacing, training episodes) grouped by (planner slug, training reward):
     {(slug, train_reward): {"name", "runs": [names], "test": {reward: [cumulative MSE per seed]}, "train_s": [...]}}."""
     out: dict = {}
     for name, m in run_metrics.items():
         r = m["run"]
-        if r["n_uavs"] != n_uavs or r["static_spacing"] != static_spacing:
+        if r["n_uavs"] != n_uavs or r["static_spacing"] != static_spacing or m["training"]["episodes"] != episodes:
             continue
         g = out.setdefault((r["planner"], r["reward"]), {"name": r["planner_name"], "runs": [], "test": {}, "train_s": []})
         g["runs"].append(name)
@@ -106,6 +106,15 @@ def learned_by_planner(run_metrics: dict, n_uavs: int, static_spacing) -> dict:
         for kind, t in m["test"].items():
             g["test"].setdefault(kind, []).append(t["cumulative_mse_db2"])
     return out
+
+
+def runs_of(params: dict, planner: str, reward: str, n_uavs: int, static_spacing, episodes: int) -> list[str]:
+    """Names of the `planner_runs` entries of one planner, training reward and configuration, in params order."""
+    from laeutils.params import run_episodes
+
+    return [name for name, r in params["planner_runs"].items()
+            if r["planner"] == planner and r["reward"] == reward and r["n_uavs"] == n_uavs
+            and r["static_spacing"] == static_spacing and run_episodes(params, r) == episodes]
 
 
 def _mean_std(v) -> tuple[float, float]:
@@ -130,11 +139,11 @@ def comparison_rows(learned: dict, heur: dict, start: str, kinds) -> list[dict]:
     for slug, label in names.items():
         row = {"planner": label, "seeds": 0}
         for kind in kinds:
-            h = heur[start][kind].get(slug)
-            mean = h["cumulative_mse_db2"] if h else None
-            row[f"{kind}_db2"], row[f"{kind}_std"] = mean, h["std"] if h else None
+            h = heur[start][kind].get(slug, {})
+            mean = h.get("cumulative_mse_db2")
+            row[f"{kind}_db2"], row[f"{kind}_std"] = mean, h.get("std")
             row[f"{kind}_room"] = _room(heur[start][kind]["random"]["cumulative_mse_db2"], mean,
-                                                heur["floor"][kind]["cumulative_mse_db2"]) if h else None
+                                        heur["floor"][kind]["cumulative_mse_db2"])
         rows.append(row)
     row = {"planner": "Placement floor (ground truth)", "seeds": 0}
     for kind in kinds:
@@ -214,19 +223,18 @@ def planning_metrics(learned: dict, heur: dict, start: str, kinds) -> dict:
 
 def training_curves(learned: dict, planners_dir, train_kind: str = "stage1") -> dict:
     """{planner name: [one learning curve (list of rows) per seed]} from results/planners/<run>/curve.csv."""
-    import csv
     from pathlib import Path
 
-    out = {}
-    for (slug, train), g in learned.items():
-        if train != train_kind:
-            continue
-        seeds = []
-        for name in g["runs"]:
-            with open(Path(planners_dir) / name / "curve.csv", newline="") as f:
-                seeds.append([{k: float(v) for k, v in row.items() if v not in ("", "None")} for row in csv.DictReader(f)])
-        out[g["name"]] = seeds
-    return out
+    return {g["name"]: [read_curve(Path(planners_dir) / name / "curve.csv") for name in g["runs"]]
+            for (slug, train), g in learned.items() if train == train_kind}
+
+
+def read_curve(path) -> list[dict]:
+    """One run's learning curve (results/planners/<run>/curve.csv) as rows of floats (empty cells left out)."""
+    import csv
+
+    with open(path, newline="") as f:
+        return [{k: float(v) for k, v in row.items() if v not in ("", "None")} for row in csv.DictReader(f)]
 
 
 def render_planning_comparison(params: dict, rows: list[dict], learned: dict, heur: dict, start: str, reported: dict,

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from laeutils.io import load_json
+from laeutils.params import run_episodes
 from laeutils.paths import input_dir, rel, seed_from_pipeline
 from laeutils.planning.maddpg import MADDPG, LearnedPlanner, MADDPGConfig, Trainer, load_verified
 from laeutils.planning.planners import evaluate_planner
@@ -40,11 +41,13 @@ def run_params(params: dict, run: dict) -> dict:
 
 
 def config_for(params: dict, run: dict) -> MADDPGConfig:
-    """The MADDPGConfig of one run: every `planner_training` value, the planner's encoder and head, the run's seed."""
+    """The MADDPGConfig of one run: every `planner_training` value (episodes: the run's own where it sets them),
+    the planner's encoder and head, the run's seed."""
     if run["planner"] not in PLANNERS:
         raise ValueError(f"planner {run['planner']!r} is not one of {list(PLANNERS)}")
     _, encoder, head = PLANNERS[run["planner"]]
     kw = {k: v for k, v in params["planner_training"].items() if k != "checkpoint_every"}
+    kw["episodes"] = run_episodes(params, run)
     return MADDPGConfig(encoder=encoder, actor_head=head, seed=run["seed"], **kw)
 
 

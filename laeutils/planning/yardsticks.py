@@ -1,7 +1,7 @@
 """Yardsticks that use the ground truth (issue 10): not planners a UAV could run, but references that
 tell how much room the move limit leaves.
 
-    OneStepOracle      each UAV in turn takes, among its (2·max_move + 1)² moves, the one whose sensed map
+    OneStepOracle      each UAV in turn takes, among its (2·max_move + 1)² moves (or a k × k lattice of them), the one whose sensed map
                        gives the lowest error against the truth of the next slot, given the choices of the
                        UAVs before it (the later ones stay put while it chooses). Myopic: a far-sighted
                        planner can beat it.
@@ -46,10 +46,24 @@ class OneStepOracle(Planner):
     name = "One-step oracle (ground truth)"
     slug = "oracle"
 
+    def __init__(self, moves_per_axis: int | None = None):
+        """moves_per_axis: candidate moves per axis spread evenly over ±max_move (cost ∝ its square);
+        None, or at least 2·max_move + 1, tries every move."""
+        if moves_per_axis is not None and (not isinstance(moves_per_axis, (int, np.integer)) or moves_per_axis < 2):
+            raise ValueError(f"moves_per_axis={moves_per_axis!r} must be an integer >= 2 or None (every move)")
+        self.moves_per_axis = moves_per_axis
+
+    def candidate_moves(self, max_move: int) -> np.ndarray:
+        """[C, 2] (d_row, d_col) cells, ordered by |d_row| + |d_col| (ties in the search go to the smallest move)."""
+        k = self.moves_per_axis
+        axis = np.arange(-max_move, max_move + 1) if k is None or k >= 2 * max_move + 1 \
+            else np.unique(np.round(np.linspace(-max_move, max_move, k)).astype(int))
+        moves = np.array([(dr, dc) for dr in axis for dc in axis])
+        return moves[np.argsort(np.abs(moves).sum(axis=1), kind="stable")]
+
     def act(self, env: CartographyVecEnv, obs, rng):
         m, (h, w) = env.max_move, env.shape
-        moves = np.array([(dr, dc) for dr in range(-m, m + 1) for dc in range(-m, m + 1)])
-        moves = moves[np.argsort(np.abs(moves).sum(axis=1), kind="stable")]  # ties go to the smallest move
+        moves = self.candidate_moves(m)
 
         def candidates(pos):  # [n, 2] -> [n, C, 2]
             return np.clip(pos[:, None] + moves[None], 0, [h - 1, w - 1])
