@@ -460,6 +460,144 @@ stages:
     metrics:
       - results/metrics/planning.json: {cache: false}
 
+  planning_settings:   # where planning matters: Random, Greedy, the oracle and the floor per start, move limit, footprint
+    cmd: ${nb} notebooks/09_planning_settings.ipynb results/notebooks/09_planning_settings.ipynb
+    deps:
+      - notebooks/09_planning_settings.ipynb
+      - data/dataset
+      - data/recmae
+      - data/planning_rec
+      - docs/paper_reported.yaml
+      - laeutils/__init__.py
+      - laeutils/comparison.py
+      - laeutils/io.py
+      - laeutils/params.py
+      - laeutils/paths.py
+      - laeutils/planning/__init__.py
+      - laeutils/planning/ablations.py
+      - laeutils/planning/diffusion.py
+      - laeutils/planning/env.py
+      - laeutils/planning/figures.py
+      - laeutils/planning/maddpg.py
+      - laeutils/planning/networks.py
+      - laeutils/planning/planners.py
+      - laeutils/planning/report.py
+      - laeutils/planning/rewards.py
+      - laeutils/planning/runs.py
+      - laeutils/planning/sensors.py
+      - laeutils/planning/yardsticks.py
+      - laeutils/plots.py
+      - laeutils/progress.py
+      - laeutils/reconstruction/__init__.py
+      - laeutils/reconstruction/api.py
+      - laeutils/reconstruction/interpolators.py
+      - laeutils/reconstruction/kriging.py
+      - laeutils/reconstruction/learned.py
+      - laeutils/reconstruction/masks.py
+      - laeutils/reconstruction/recmae.py
+      - laeutils/reconstruction/recmae_fit.py
+      - laeutils/reconstruction/training.py
+      - laeutils/runtime.py
+      - laeutils/world/__init__.py
+      - laeutils/world/channel.py
+      - laeutils/world/dataset.py
+      - laeutils/world/mobility.py
+      - laeutils/world/shadowing.py
+    params:
+      - run
+      - grid
+      - channel
+      - mobility
+      - dataset
+      - recmae.r_patch_inference
+      - planning
+      - evaluation.batch_size
+      - planning_settings
+    outs:
+      - data/planning_settings:   # cached results by what they depend on: a rerun after a figure edit takes seconds
+          persist: true
+      - results/notebooks/09_planning_settings.ipynb: {cache: false}
+      - results/timings/09_planning_settings.json: {cache: false}
+      - results/tables/09_planning_settings.csv: {cache: false}
+      - results/tables/09_planning_settings.md: {cache: false}
+      - results/figures/09_planning_settings.png: {cache: false}
+      - results/figures/09_planning_settings.pdf: {cache: false}
+      - results/comparison/planning_settings.md: {cache: false}
+    metrics:
+      - results/metrics/planning_settings.json: {cache: false}
+
+  ablations:   # MADP vs static spacing and UAV count beside the yardsticks: Figs. ex2_2, ex2_3 (reads 09's cache if there)
+    cmd: ${nb} notebooks/10_ablations.ipynb results/notebooks/10_ablations.ipynb
+    deps:
+      - notebooks/10_ablations.ipynb
+      - data/dataset
+      - data/recmae
+      - data/planning_rec
+      - data/planners              # the ablation runs' policies (replayed on the test episodes)
+      - results/planners           # their learning curves
+      - docs/paper_reported.yaml
+      - laeutils/__init__.py
+      - laeutils/comparison.py
+      - laeutils/io.py
+      - laeutils/params.py
+      - laeutils/paths.py
+      - laeutils/planning/__init__.py
+      - laeutils/planning/ablations.py
+      - laeutils/planning/diffusion.py
+      - laeutils/planning/env.py
+      - laeutils/planning/figures.py
+      - laeutils/planning/maddpg.py
+      - laeutils/planning/networks.py
+      - laeutils/planning/planners.py
+      - laeutils/planning/report.py
+      - laeutils/planning/rewards.py
+      - laeutils/planning/runs.py
+      - laeutils/planning/sensors.py
+      - laeutils/planning/yardsticks.py
+      - laeutils/plots.py
+      - laeutils/progress.py
+      - laeutils/reconstruction/__init__.py
+      - laeutils/reconstruction/api.py
+      - laeutils/reconstruction/interpolators.py
+      - laeutils/reconstruction/kriging.py
+      - laeutils/reconstruction/learned.py
+      - laeutils/reconstruction/masks.py
+      - laeutils/reconstruction/recmae.py
+      - laeutils/reconstruction/recmae_fit.py
+      - laeutils/reconstruction/training.py
+      - laeutils/runtime.py
+      - laeutils/world/__init__.py
+      - laeutils/world/channel.py
+      - laeutils/world/dataset.py
+      - laeutils/world/mobility.py
+      - laeutils/world/shadowing.py
+    params:
+      - run
+      - grid
+      - channel
+      - mobility
+      - dataset
+      - recmae.r_patch_inference
+      - planning
+      - evaluation.batch_size
+      - planner_training
+      - planner_runs
+      - ablations
+    outs:
+      - data/ablations:
+          persist: true
+      - results/notebooks/10_ablations.ipynb: {cache: false}
+      - results/timings/10_ablations.json: {cache: false}
+      - results/tables/10_ablations.csv: {cache: false}
+      - results/tables/10_ablations.md: {cache: false}
+      - results/figures/fig_ex2_2_spacing.png: {cache: false}
+      - results/figures/fig_ex2_2_spacing.pdf: {cache: false}
+      - results/figures/fig_ex2_3_uav_count.png: {cache: false}
+      - results/figures/fig_ex2_3_uav_count.pdf: {cache: false}
+      - results/comparison/ablations.md: {cache: false}
+    metrics:
+      - results/metrics/ablations.json: {cache: false}
+
   summary:   # results/summary.md (the headline numbers the README quotes) and results/paper_comparison.md (the parts joined)
     cmd: python -m laeutils.summary
     deps:
@@ -518,3 +656,6 @@ plots:
   - results/figures/06_planning_trajectory.png
   - results/figures/fig_ex2_1_planning.png
   - results/figures/fig_ex2_trajectories.png
+  - results/figures/09_planning_settings.png
+  - results/figures/fig_ex2_2_spacing.png
+  - results/figures/fig_ex2_3_uav_count.png

@@ -22,8 +22,10 @@ PLANNERS = (("madp", "MADP"), ("cnn_attention", "MADDPG-CNN-Attention"), ("cnn",
             ("floor", "Placement floor (ground truth)"))
 STAGES = (("01_channel_model", "channel_model"), ("02_dataset", "dataset"), ("03_recmae_training", "recmae"),
           ("04_baselines", "baselines"), ("05_planning_reconstructor", "planning_reconstructor"), ("06_planning", "planning"),
-          ("07_planner_*", "train_planner (all runs)"), ("08_planning_comparison", "planning_comparison"))
-PARTS = ("reconstruction", "planning")  # results/comparison/<part>.md, joined into results/paper_comparison.md
+          ("07_planner_*", "train_planner (all runs)"), ("08_planning_comparison", "planning_comparison"),
+          ("09_planning_settings", "planning_settings"), ("10_ablations", "ablations"))
+# results/comparison/<part>.md, joined into results/paper_comparison.md in this order
+PARTS = ("reconstruction", "planning", "planning_settings", "ablations")
 
 
 def _get(d: dict, *keys):
@@ -72,6 +74,17 @@ def headline(results: str | Path) -> str:
                 cells += [_fmt(_get(plan, k, slug, "cumulative_mse_db2"), ".2f") + (f" ± {std:.2f}" if std else ""),
                           _fmt(room, ".0%")]
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    abl = m.get("ablations", {})
+    for sweep, title in (("spacing", "static spacing (cells), 4 UAVs"), ("uavs", "UAVs, spacing 16")):
+        if sweep not in abl:
+            continue
+        values = list(abl[sweep])
+        lines += ["", f"Ablation over the {title}: MADP ({abl.get('episodes')} training episodes) beside Random and the "
+                      f"placement floor, cumulative MSE (dB², stage1 reward, first {abl.get('test_episodes') or 'all'} "
+                      "test episodes; `results/metrics/ablations.json`):", "",
+                  "| | " + " | ".join(values) + " |", "|---|" + "---|" * len(values)]
+        for slug, name in (("madp", "MADP"), ("random", "Random"), ("oracle", "One-step oracle"), ("floor", "Placement floor")):
+            lines.append(f"| {name} | " + " | ".join(_fmt(_get(abl, sweep, v, "stage1", slug), ".2f") for v in values) + " |")
     times = {p.stem: load_json(p) for p in sorted((results / "timings").glob("*.json"))}
     if times:
         wall = sum(t["wall_s"] for t in times.values())

@@ -34,6 +34,10 @@ EXPECTED = {  # files each notebook must write under results/
                             for f in ("curve.csv", "metrics.json")],
     "08_planning_comparison": ["tables/08_planning_comparison.md", "figures/fig_ex2_1_planning.png",
                                "figures/fig_ex2_trajectories.png", "comparison/planning.md", "metrics/planning.json"],
+    "09_planning_settings": ["tables/09_planning_settings.md", "figures/09_planning_settings.png",
+                             "comparison/planning_settings.md", "metrics/planning_settings.json"],
+    "10_ablations": ["tables/10_ablations.md", "figures/fig_ex2_2_spacing.png", "figures/fig_ex2_3_uav_count.png",
+                     "comparison/ablations.md", "metrics/ablations.json"],
 }
 TIMINGS = {"07_planner_training": [f"07_planner_{run}" for run in P.resolve_profile("smoke")["planner_runs"]]}
 

@@ -56,7 +56,12 @@ def test_paper_comparison_joins_the_parts_in_order_and_says_what_is_missing(tmp_
     assert "# planning" in text and "Missing parts: reconstruction.md" in text
     (tmp_path / "comparison" / "reconstruction.md").write_text("# Table II\n\n")
     text = summary.paper_comparison(tmp_path)
-    assert text.index("# Table II") < text.index("# planning") and "Missing" not in text
+    assert text.index("# Table II") < text.index("# planning") and "planning_settings.md, ablations.md" in text
+    for part in ("planning_settings", "ablations"):
+        (tmp_path / "comparison" / f"{part}.md").write_text(f"# {part}\n")
+    text = summary.paper_comparison(tmp_path)
+    assert text.index("# planning\n") < text.index("# planning_settings") < text.index("# ablations")
+    assert "Missing" not in text
 
 
 def test_committed_paper_comparison_is_the_join_of_its_parts():

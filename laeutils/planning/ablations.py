@@ -1,0 +1,439 @@
+"""Where planning matters (notebook 09, no training) and MADP's ablations over the static spacing and the
+number of UAVs (notebook 10, Figs. ex2_2 / ex2_3).
+
+Every cumulative MSE is Σ_t E_t over the n_T slots (dB²), the mean over the first `test_episodes` test
+episodes and the repeats (Random and the learned planners; the deterministic ones run once, std 0).
+"room" = Random − placement floor: what any planner could gain over random moves; a planner's share of
+it is (Random − planner) / room.
+
+    settings(params)                the settings of `planning_settings`, one varied at a time around `planning`
+    ablation_configs(params)        the spacing sweep and the UAV sweep, each configuration with its runs
+    Cache                           results reused while what they depend on is unchanged (so a rerun after a
+                                    figure edit, or an interrupted notebook, costs seconds, not the oracle's hour)
+    evaluate(...)                   one planner or yardstick, one reward, one environment: through the cache
+    *_rows / *_metrics / *_claims   tables, results/metrics/*.json, the claims checked
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import json
+from pathlib import Path
+
+import numpy as np
+
+from laeutils.io import load_json, save_json, sha256_file
+from laeutils.paths import input_dir, project_root
+from laeutils.planning.planners import GreedyInformative, RandomMoves, StaticOnly, evaluate_planner
+from laeutils.planning.report import _room, read_curve, with_planning
+from laeutils.planning.rewards import CHECKPOINTS, make_env
+from laeutils.planning.yardsticks import OneStepOracle, placement_floor
+
+SLUGS = ("random", "greedy", "static", "oracle", "floor")
+NAMES = {"madp": "MADP", "random": "Random", "greedy": "Greedy", "static": "Static UAVs",
+         "oracle": "One-step oracle (ground truth)", "floor": "Placement floor (ground truth)"}
+# the code a cached result depends on: an edit to any of these recomputes it
+SOURCES = ("planning/env.py", "planning/planners.py", "planning/yardsticks.py", "planning/sensors.py",
+           "planning/rewards.py", "planning/maddpg.py", "planning/networks.py", "planning/diffusion.py",
+           "reconstruction/recmae.py", "reconstruction/recmae_fit.py", "reconstruction/interpolators.py")
+AXES = (("init_positions", "formations", "start"), ("max_move", "max_moves", "max move (cells)"),
+        ("uav_footprint", "uav_footprints", "UAV footprint (cells)"))
+
+
+# --- what is evaluated --------------------------------------------------------------------------
+def test_subset(maps: np.ndarray, n: int | None) -> np.ndarray:
+    """The first n test episodes (all when n is None)."""
+    if n is not None and n > len(maps):
+        raise ValueError(f"test_episodes={n} but the test split has {len(maps)} episodes")
+    return maps if n is None else maps[:n]
+
+
+def settings(params: dict) -> dict:
+    """{name: {"overrides": planning overrides, "axis", "value"}}: "main" (the `planning` section) first, then each
+    value of `planning_settings` that differs from it, one setting varied at a time."""
+    pl, ps = params["planning"], params["planning_settings"]
+    out = {"main": {"overrides": {}, "axis": None, "value": None}}
+    for key, list_key, _ in AXES:
+        for v in ps[list_key]:
+            if v != pl[key]:
+                out[f"{key}={v}"] = {"overrides": {key: v}, "axis": key, "value": v}
+    return out
+
+
+def ablation_configs(params: dict) -> dict:
+    """{"spacing": [(static_spacing, n_uavs, [runs])], "uavs": [...]}: the `planner_runs` entries of
+    ablations.planner / reward / episodes, the spacing sweep at spacing_sweep_uavs UAVs (denser first, none last),
+    the UAV sweep at uav_sweep_spacing (fewer UAVs first). A sweep with no runs is an error naming what to add."""
+    from laeutils.params import run_episodes
+
+    ab = params["ablations"]
+    episodes = ab["episodes"] or params["planner_training"]["episodes"]
+    runs = {name: r for name, r in params["planner_runs"].items()
+            if r["planner"] == ab["planner"] and r["reward"] == ab["reward"] and run_episodes(params, r) == episodes}
+    by_config: dict = {}
+    for name, r in runs.items():
+        by_config.setdefault((r["static_spacing"], r["n_uavs"]), []).append(name)
+    spacing = sorted(((s, m, n) for (s, m), n in by_config.items() if m == ab["spacing_sweep_uavs"]),
+                     key=lambda c: (c[0] is None, c[0] or 0))
+    uavs = sorted(((s, m, n) for (s, m), n in by_config.items() if s == ab["uav_sweep_spacing"]), key=lambda c: c[1])
+    for sweep, found in (("spacing", spacing), ("uavs", uavs)):
+        if len(found) < 2:
+            raise ValueError(f"the {sweep} sweep needs planner_runs entries of planner {ab['planner']!r}, reward "
+                             f"{ab['reward']!r} and {episodes} episodes in at least two configurations; found {found}")
+    return {"spacing": spacing, "uavs": uavs}
+
+
+# --- the cache ----------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=64)
+def _file_digest(path: str, mtime_ns: int, size: int) -> str:
+    return sha256_file(path)
+
+
+def file_digest(path: Path) -> str:
+    st = Path(path).stat()
+    return _file_digest(str(path), st.st_mtime_ns, st.st_size)
+
+
+@functools.lru_cache(maxsize=1)
+def source_digest() -> str:
+    """sha256 over the source of SOURCES (laeutils/...)."""
+    h = hashlib.sha256()
+    for rel_path in SOURCES:
+        h.update((project_root() / "laeutils" / rel_path).read_bytes())
+    return h.hexdigest()
+
+
+def maps_digest(maps: np.ndarray) -> str:
+    return hashlib.sha256(np.ascontiguousarray(maps).tobytes()).hexdigest()
+
+
+class Cache:
+    """Results as JSON files named by the sha256 of what they depend on. `folder` is written; `also` folders
+    (another stage's cache) are only read."""
+
+    def __init__(self, folder: Path, also=()):
+        self.folder, self.also = Path(folder), [Path(a) for a in also]
+        self.hits = self.misses = 0
+
+    @staticmethod
+    def key(spec: dict) -> str:
+        return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()
+
+    def get(self, spec: dict, compute) -> dict:
+        name = f"{spec['what']}-{spec['reward']}-{self.key(spec)[:20]}.json"
+        for folder in (self.folder, *self.also):
+            f = folder / name
+            if f.is_file():
+                stored = load_json(f)
+                if stored["spec"] == json.loads(json.dumps(spec, default=str)):
+                    self.hits += 1
+                    return stored["result"]
+        self.misses += 1
+        result = compute()
+        save_json(self.folder / name, {"spec": spec, "result": result})
+        return result
+
+
+def spec_for(params: dict, data: Path, maps: np.ndarray, kind: str, what: str, **extra) -> dict:
+    """Everything a result depends on: the planning section, the reward reconstructor's checkpoint (or the
+    classical reconstructor's parameters), the test maps, the evaluation settings and the source code."""
+    rec = {"file": file_digest(input_dir(Path(data), CHECKPOINTS[kind]) / "checkpoint.pt"),
+           "r_patch_inference": params["recmae"]["r_patch_inference"],
+           "batch_size": params["evaluation"]["batch_size"]} if kind in CHECKPOINTS \
+        else {"class": kind, "cell_m": params["grid"]["cell_m"]}
+    planning = {k: v for k, v in params["planning"].items() if k != "reward_reconstructor"}
+    if what == "floor":  # footprints placed anywhere: the start, the move limit and the repeats play no part
+        planning = {k: planning[k] for k in ("n_uavs", "static_spacing", "uav_footprint", "static_footprint")}
+    return {"what": what, "reward": kind, "planning": planning, "reconstructor": rec,
+            "maps": maps_digest(maps), "source": source_digest(), **extra}
+
+
+def _summary(res: dict) -> dict:
+    return {"cumulative_mse_db2": res["cumulative_mse_mean"], "std": res["cumulative_mse_std"],
+            "per_slot_mse_db2": np.asarray(res["per_slot_mse"]).mean(axis=tuple(range(np.ndim(res["per_slot_mse"]) - 1))).tolist()}
+
+
+def evaluate(params: dict, maps: np.ndarray, data: Path, kind: str, what: str, cache: Cache,
+             oracle_moves_per_axis: int | None = None, policy: Path | None = None, progress: bool = True) -> dict:
+    """{cumulative_mse_db2, std, per_slot_mse_db2} of `what` ("random", "greedy", "static", "oracle", "floor" or
+    "policy" with `policy` = a saved planner) under the `kind` reward in the environment of params["planning"]."""
+    pl = params["planning"]
+    extra = {"repeats": pl["repeats"], "seed": pl["seed"]}
+    if what == "oracle":  # a lattice as large as the move set is every move: one spec for both
+        k = oracle_moves_per_axis
+        oracle_moves_per_axis = None if k is None or k >= 2 * pl["max_move"] + 1 else k
+        extra["moves_per_axis"] = oracle_moves_per_axis
+    if what == "floor":  # independent of the start, the move limit and the repeats
+        extra = {"candidate_step": pl["floor_candidate_step"]}
+    if what == "policy":
+        extra["policy"] = file_digest(policy)
+    spec = spec_for(params, data, maps, kind, what, **extra)
+
+    def compute():
+        env = make_env(with_planning(params, reward_reconstructor=kind), maps, kind, data)
+        episodes = np.arange(len(maps))
+        if what == "floor":
+            fl = placement_floor(env, episodes, pl["floor_candidate_step"], progress)
+            return {"cumulative_mse_db2": fl["cumulative_mse_mean"], "std": 0.0,
+                    "per_slot_mse_db2": fl["per_slot_mse"].mean(axis=0).tolist()}
+        if what == "policy":
+            from laeutils.planning.runs import load_policy
+            planner = load_policy(policy)
+        else:
+            planner = {"random": RandomMoves(), "greedy": GreedyInformative(), "static": StaticOnly(),
+                       "oracle": OneStepOracle(oracle_moves_per_axis)}[what]
+        repeats = pl["repeats"] if what in ("random", "policy") else 1
+        return _summary(evaluate_planner(planner, env, episodes, repeats, pl["seed"], progress))
+
+    return cache.get(spec, compute)
+
+
+# --- notebook 09: where planning matters ----------------------------------------------------------
+def evaluate_settings(params: dict, maps: np.ndarray, data: Path, kinds, cache: Cache, progress: bool = True) -> dict:
+    """{setting: {reward: {slug: result}}} for Random, Greedy, the one-step oracle and the placement floor."""
+    k = params["planning_settings"]["oracle_moves_per_axis"]
+    out: dict = {}
+    for name, s in settings(params).items():
+        p = with_planning(params, **s["overrides"])
+        for kind in kinds:
+            out.setdefault(name, {})[kind] = {
+                slug: evaluate(p, maps, data, kind, slug, cache, oracle_moves_per_axis=k, progress=progress)
+                for slug in ("random", "greedy", "oracle", "floor")}
+    return out
+
+
+MIN_ROOM = 0.02  # a share of a room below 2 % of Random is a ratio of two small differences: not reported
+
+
+def share(random: float, planner: float, floor: float) -> float | None:
+    """(Random − planner) / (Random − floor), or None where the room is below MIN_ROOM of Random."""
+    return None if random - floor < MIN_ROOM * random else _room(random, planner, floor)
+
+
+def _share(res: dict, slug: str) -> float | None:
+    return share(res["random"]["cumulative_mse_db2"], res[slug]["cumulative_mse_db2"], res["floor"]["cumulative_mse_db2"])
+
+
+def settings_rows(params: dict, results: dict) -> list[dict]:
+    """One row per (axis, value, reward); the main setting appears once per axis (as that axis's own value)."""
+    pl, rows = params["planning"], []
+    spec = settings(params)
+    for key, _, label in AXES:
+        names = ["main"] + [n for n, s in spec.items() if s["axis"] == key]
+        values = [pl[key]] + [spec[n]["value"] for n in names[1:]]
+        for name, value in sorted(zip(names, values), key=lambda nv: str(nv[1]) if key == "init_positions" else nv[1]):
+            for kind, res in results[name].items():
+                rnd, fl = res["random"]["cumulative_mse_db2"], res["floor"]["cumulative_mse_db2"]
+                rows.append({"varied": label, "value": value, "main": name == "main", "reward_reconstructor": kind,
+                             "random_db2": rnd, "random_std": res["random"]["std"],
+                             "greedy_db2": res["greedy"]["cumulative_mse_db2"],
+                             "oracle_db2": res["oracle"]["cumulative_mse_db2"], "floor_db2": fl, "room_db2": rnd - fl,
+                             "room_share_of_random": (rnd - fl) / rnd, "greedy_share": _share(res, "greedy"),
+                             "oracle_share": _share(res, "oracle"), "random_over_floor": rnd / fl})
+    return rows
+
+
+def settings_metrics(results: dict) -> dict:
+    """results/metrics/planning_settings.json: {setting: {reward: {slug: {cumulative_mse_db2, std}}, room...}}."""
+    out: dict = {}
+    for name, by_kind in results.items():
+        for kind, res in by_kind.items():
+            d = {slug: {"cumulative_mse_db2": r["cumulative_mse_db2"], "std": r["std"]} for slug, r in res.items()}
+            d["room_db2"] = res["random"]["cumulative_mse_db2"] - res["floor"]["cumulative_mse_db2"]
+            d["oracle_share"] = _share(res, "oracle")
+            out.setdefault(name, {})[kind] = d
+    return out
+
+
+def settings_claims(rows: list[dict], reported: dict) -> list[str]:
+    """Per reward: where the room is largest, how much of it the oracle takes, and whether any regime could show
+    the paper's Random ≈ 7× MADP (it needs Random / floor ≥ that ratio: the floor bounds every planner)."""
+    rep = reported["fig_ex2_1_cumulative_mse"]
+    ratio = rep["Random"] / rep["MADP"]
+    lines = []
+    for kind in dict.fromkeys(r["reward_reconstructor"] for r in rows):
+        rs = [r for r in rows if r["reward_reconstructor"] == kind]
+        best, main = max(rs, key=lambda r: r["room_share_of_random"]), next(r for r in rs if r["main"])
+        shares = [r["oracle_share"] for r in rs if r["oracle_share"] is not None]
+        reach = [f"{r['varied']} {r['value']}" for r in rs if r["random_over_floor"] >= ratio]
+        oracle = (f"where there is room (≥ {MIN_ROOM:.0%} of Random) the one-step oracle takes {min(shares):.0%}–"
+                  f"{max(shares):.0%} of it" if shares else f"no setting leaves room of {MIN_ROOM:.0%} of Random")
+        paper = (f"reachable with {', '.join(reach)}" if reach
+                 else f"reached in no regime (largest {max(r['random_over_floor'] for r in rs):.2f}×)")
+        below = [f"{r['varied']} {r['value']}" for r in rs if min(r["oracle_db2"], r["greedy_db2"]) < r["floor_db2"]]
+        caveat = (f" The placement floor (a greedy search over a coarse grid of candidate cells) is no bound where a "
+                  f"planner gets below it: {', '.join(below)}." if below else "")
+        lines.append(f"- `{kind}` reward: the room (Random − floor) is {main['room_share_of_random']:.0%} of Random in "
+                     f"the main setting ({main['room_db2']:.2f} dB²) and largest with {best['varied']} = {best['value']} "
+                     f"({best['room_share_of_random']:.0%}, {best['room_db2']:.2f} dB²); {oracle}. The paper's Random ≈ "
+                     f"{ratio:.1f}× MADP needs Random / floor ≥ {ratio:.1f}: {paper}.{caveat}")
+    return lines
+
+
+# --- notebook 10: the ablations -----------------------------------------------------------------------
+def evaluate_config(params: dict, maps: np.ndarray, data: Path, spacing, n_uavs: int, runs, kinds, cache: Cache,
+                    progress: bool = True) -> dict:
+    """{reward: {"madp": [result per run], slug: result}} in the configuration (static spacing, UAV count)."""
+    p = with_planning(params, static_spacing=spacing, n_uavs=n_uavs)
+    out: dict = {}
+    for kind in kinds:
+        d = {"madp": [evaluate(p, maps, data, kind, "policy", cache, policy=input_dir(Path(data), f"planners/{run}")
+                               / "policy.pt", progress=progress) for run in runs]}
+        for slug in SLUGS:
+            d[slug] = evaluate(p, maps, data, kind, slug, cache, progress=progress)
+        out[kind] = d
+    return out
+
+
+def label(sweep: str, spacing, n_uavs) -> str:
+    return ("none" if spacing is None else str(spacing)) if sweep == "spacing" else str(n_uavs)
+
+
+def ablation_rows(configs: dict, results: dict, reported: dict) -> list[dict]:
+    """One row per (sweep, configuration, reward): MADP mean ± std over seeds beside the heuristics and yardsticks."""
+    paper = {"spacing": reported["fig_ex2_2_static_spacing"], "uavs": reported["fig_ex2_3_uav_count"]}
+    rows = []
+    for sweep, found in configs.items():
+        for spacing, n_uavs, runs in found:
+            value = label(sweep, spacing, n_uavs)
+            for kind, res in results[(spacing, n_uavs)].items():
+                madp = [r["cumulative_mse_db2"] for r in res["madp"]]
+                row = {"sweep": sweep, "value": value, "static_spacing": spacing, "n_uavs": n_uavs,
+                       "reward_reconstructor": kind, "seeds": len(madp), "madp_db2": float(np.mean(madp)),
+                       "madp_std": float(np.std(madp, ddof=1)) if len(madp) > 1 else 0.0}
+                row.update({f"{slug}_db2": res[slug]["cumulative_mse_db2"] for slug in SLUGS})
+                row["madp_room"] = share(row["random_db2"], row["madp_db2"], row["floor_db2"])
+                pv = paper[sweep].get(int(value) if value != "none" else "none")
+                row["paper_madp_db2"] = pv if kind == "stage1" else None
+                rows.append(row)
+    return rows
+
+
+def ablation_metrics(rows: list[dict], params: dict) -> dict:
+    """results/metrics/ablations.json: {sweep: {value: {reward: {madp, madp_std, seeds, random, ..., floor}}}}."""
+    out: dict = {"test_episodes": params["ablations"]["test_episodes"],
+                 "episodes": params["ablations"]["episodes"] or params["planner_training"]["episodes"]}
+    for r in rows:
+        d = {"madp": r["madp_db2"], "madp_std": r["madp_std"], "seeds": r["seeds"], "madp_room": r["madp_room"],
+             **{slug: r[f"{slug}_db2"] for slug in SLUGS}}
+        out.setdefault(r["sweep"], {}).setdefault(r["value"], {})[r["reward_reconstructor"]] = d
+    return out
+
+
+def _verdict(ok: bool) -> str:
+    return "holds" if ok else "does not hold"
+
+
+def ablation_claims(rows: list[dict], reported: dict, kind: str = "stage1") -> list[str]:
+    """Monotone in the static spacing and in the UAV count; the paper's ratios (none / 16, 1 UAV / 4 UAVs)."""
+    get = lambda sweep, value, col: next((r[col] for r in rows if r["sweep"] == sweep and r["value"] == value  # noqa: E731
+                                          and r["reward_reconstructor"] == kind), None)
+    lines = []
+    for sweep, words, order in (("spacing", "denser static sensors", "spacing"), ("uavs", "more UAVs", "UAV count")):
+        rs = [r for r in rows if r["sweep"] == sweep and r["reward_reconstructor"] == kind]
+        v = [r["madp_db2"] for r in rs]
+        falls = all(a > b for a, b in zip(v, v[1:])) if sweep == "uavs" else all(a < b for a, b in zip(v, v[1:]))
+        rnd = [r["random_db2"] for r in rs]
+        rnd_falls = all(a > b for a, b in zip(rnd, rnd[1:])) if sweep == "uavs" else all(a < b for a, b in zip(rnd, rnd[1:]))
+        lines.append(f"- MADP's cumulative MSE falls monotonically with {words} (the paper's Fig. {'ex2_2' if sweep == 'spacing' else 'ex2_3'}) "
+                     f"— {_verdict(falls)} (ours by {order} " + ", ".join(f"{r['value']}: {r['madp_db2']:.2f}" for r in rs)
+                     + f" dB²; Random: {_verdict(rnd_falls)}).")
+    rep_s, rep_u = reported["fig_ex2_2_static_spacing"], reported["fig_ex2_3_uav_count"]
+    for sweep, hi, lo, paper, what in (("spacing", "none", "16", rep_s["none"] / rep_s[16], "no static sensors vs spacing 16"),
+                                       ("uavs", "1", "4", rep_u[1] / rep_u[4], "1 UAV vs 4 UAVs")):
+        m_hi, m_lo = get(sweep, hi, "madp_db2"), get(sweep, lo, "madp_db2")
+        if m_hi is None or m_lo is None:
+            lines.append(f"- {what}: the paper's {paper:.1f}× — not checked (a configuration is missing from the runs).")
+            continue
+        ours = m_hi / m_lo
+        ctx = ", ".join(f"{NAMES[s]} {get(sweep, hi, f'{s}_db2') / get(sweep, lo, f'{s}_db2'):.2f}×"
+                        for s in ("random", "oracle", "floor"))
+        lines.append(f"- MADP, {what}: ≈ {paper:.1f}× in the paper — ours {ours:.2f}× ({_verdict(abs(ours / paper - 1) <= 0.2)} "
+                     f"within 20 %; the same ratio for {ctx}).")
+    return lines
+
+
+def paper_ablations(reported: dict) -> dict:
+    """The paper's MADP values by our labels: {"spacing": {"4": ..., "none": ...}, "uavs": {"1": ...}}."""
+    return {"spacing": {str(k): v for k, v in reported["fig_ex2_2_static_spacing"].items()},
+            "uavs": {str(k): v for k, v in reported["fig_ex2_3_uav_count"].items()}}
+
+
+def curves_of(planners_dir: Path, configs: list) -> dict:
+    """{configuration label: [learning curve rows per seed]} from results/planners/<run>/curve.csv."""
+    return {label: [read_curve(Path(planners_dir) / run / "curve.csv") for run in runs] for label, runs in configs}
+
+
+# --- the comparison parts (results/comparison/*.md, joined into results/paper_comparison.md) ----------
+def _md(rows: list[dict], cols: dict) -> list[str]:
+    """A Markdown table of `rows` with columns {header: function(row) -> text}."""
+    return (["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+            + ["| " + " | ".join(f(r) for f in cols.values()) + " |" for r in rows])
+
+
+def _f(v, spec=".2f") -> str:
+    return "–" if v is None else f"{v:{spec}}"
+
+
+def render_settings(params: dict, rows: list[dict], claims: list[str]) -> str:
+    """results/comparison/planning_settings.md: the room per setting and whether any regime allows the paper's numbers."""
+    pl, ps = params["planning"], params["planning_settings"]
+    n = ps["test_episodes"] or params["dataset"]["test_episodes"]
+    table = _md(rows, {"varied": lambda r: r["varied"], "value": lambda r: f"{r['value']}{' (main)' if r['main'] else ''}",
+                       "reward": lambda r: r["reward_reconstructor"], "Random (dB²)": lambda r: _f(r["random_db2"]),
+                       "Greedy": lambda r: _f(r["greedy_db2"]), "oracle": lambda r: _f(r["oracle_db2"]),
+                       "floor": lambda r: _f(r["floor_db2"]), "room / Random": lambda r: _f(r["room_share_of_random"], ".0%"),
+                       "Greedy's share": lambda r: _f(r["greedy_share"], ".0%"),
+                       "oracle's share": lambda r: _f(r["oracle_share"], ".0%"),
+                       "Random / floor": lambda r: _f(r["random_over_floor"]) + "×"})
+    return "\n".join([
+        "# Where planning matters (settings the paper leaves open)", "",
+        f"Generated by notebook 09 (profile `{params['profile']}`); do not edit by hand. No training: Random, Greedy, the "
+        f"one-step oracle ({ps['oracle_moves_per_axis']} × {ps['oracle_moves_per_axis']} moves spread over ±max_move) "
+        f"and the placement floor (candidates every {pl['floor_candidate_step']} cells) on the first {n} test episodes, "
+        f"{pl['n_uavs']} UAVs, static spacing {pl['static_spacing']}; one setting varied at a time around the main one "
+        f"(start `{pl['init_positions']}`, ±{pl['max_move']} cells per slot, {pl['uav_footprint']} × {pl['uav_footprint']} "
+        "footprint). Cumulative MSE Σ_t E_t (dB²).", "", *table, "",
+        "## What it says", "", *claims, "",
+        f"The main runs keep start `{pl['init_positions']}`, ±{pl['max_move']} cells and a {pl['uav_footprint']} × "
+        f"{pl['uav_footprint']} footprint: the paper's Section V-B states the move limit and the footprint, and from the "
+        "quadrant centres Random under the paper's reward is closest to the paper's Random (the start is not stated).", ""])
+
+
+def render_ablations(params: dict, rows: list[dict], claims: list[str]) -> str:
+    """results/comparison/ablations.md: Figs. ex2_2 / ex2_3 beside the paper's and the claims checked."""
+    ab, pl = params["ablations"], params["planning"]
+    n = ab["test_episodes"] or params["dataset"]["test_episodes"]
+    episodes = ab["episodes"] or params["planner_training"]["episodes"]
+    seeds = sorted({r["seeds"] for r in rows})
+    parts = []
+    for sweep, title in (("spacing", "Fig. ex2_2: static spacing (cells), 4 UAVs"), ("uavs", "Fig. ex2_3: UAVs, spacing 16")):
+        rs = [r for r in rows if r["sweep"] == sweep]
+        parts += [f"### {title}", "", *_md(rs, {
+            "value": lambda r: r["value"], "reward": lambda r: r["reward_reconstructor"],
+            "MADP (dB²)": lambda r: _f(r["madp_db2"]) + (f" ± {r['madp_std']:.2f}" if r["seeds"] > 1 else ""),
+            "paper MADP": lambda r: _f(r["paper_madp_db2"]), "Random": lambda r: _f(r["random_db2"]),
+            "Greedy": lambda r: _f(r["greedy_db2"]), "Static UAVs": lambda r: _f(r["static_db2"]),
+            "oracle": lambda r: _f(r["oracle_db2"]), "floor": lambda r: _f(r["floor_db2"]),
+            "MADP room": lambda r: _f(r["madp_room"], ".0%")}), ""]
+    return "\n".join([
+        "# Figs. ex2_2 and ex2_3 beside the paper (ablations)", "",
+        f"Generated by notebook 10 (profile `{params['profile']}`); do not edit by hand. MADP trained on the "
+        f"`{ab['reward']}` reward for {episodes} episodes (the paper: 2000), {'/'.join(map(str, seeds))} seed(s) per "
+        f"configuration; every planner and yardstick on the first {n} test episodes × {pl['repeats']} repeats (one run "
+        "for the deterministic ones), start `" + str(pl["init_positions"]) + "` (the first M cells for M < 4 UAVs). "
+        f"Cumulative MSE Σ_t E_t (dB²); `room`: (Random − MADP) / (Random − placement floor), – where the room is "
+        f"below {MIN_ROOM:.0%} of Random.", "", *parts,
+        f"## The paper's ablation claims in our runs ({ab['reward']} reward)", "", *claims, ""])
+
+
+def cache_for(data: Path, name: str, also=()) -> Cache:
+    """The cache of a stage: `data/name` (written), read also from the pipeline's `data/name` (a run by hand)
+    and from the other stages' caches named in `also` (read only)."""
+    from laeutils.paths import _pipeline_copy
+
+    read = []
+    for n in (name, *also):
+        own, pipe = _pipeline_copy(Path(data), n)
+        read += ([own] if n != name else []) + ([pipe] if pipe is not None else [])
+    return Cache(Path(data) / name, also=read)
