@@ -24,7 +24,8 @@ def main() -> None:
     groups: dict = {}
     for name, m in runs.items():
         r = m["run"]
-        groups.setdefault(f"{r['planner']}/{r['reward']}/uavs_{r['n_uavs']}/spacing_{r['static_spacing']}", []).append(m)
+        groups.setdefault(f"{r['planner']}/{r['reward']}/uavs_{r['n_uavs']}/spacing_{r['static_spacing']}"
+                          f"/episodes_{m['training']['episodes']}", []).append(m)
     out = {"profile": params["profile"], "threads": params["run"]["threads"], "n_envs": params["planner_training"]["n_envs"]}
     for key, ms in groups.items():
         t = [m["training"] for m in ms]
