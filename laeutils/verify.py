@@ -17,6 +17,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+_RATIO = "a ratio of differences: amplifies the noise of both"
+_RL = "RL training: float differences change the episodes it sees; compare the seed std"
 # (pattern on "file:key/path", relative tolerance, absolute tolerance, why). None = not compared.
 RULES = [
     ("*time*", None, None, "timing: depends on the machine"),
@@ -28,22 +30,14 @@ RULES = [
     ("reconstruction.json:ae/*", 0.10, 1e-3, "learned model (moved 5 % between two CPUs)"),
     ("planning_reconstructor.json:*/recmae_*", 0.10, 1e-3, "learned model"),
     ("*:*train_s", None, None, "timing: depends on the machine"),
-    ("planning.json:*/room_captured", 0.25, 0.10, "a ratio of differences: amplifies the noise of both"),
-    ("planning.json:*/madp*", 0.25, 1e-3, "RL training: float differences change the episodes it sees; compare the seed std"),
-    ("planning.json:*/cnn*", 0.25, 1e-3, "RL training: float differences change the episodes it sees; compare the seed std"),
-    ("planning.json:*/seeds", 0.0, 0.0, "a count"),
-    ("planning.json:stage1/*", 0.10, 1e-3, "learned reward model"),
-    ("planning.json:tuned/*", 0.10, 1e-3, "learned reward model"),
-    ("ablations.json:*/madp_room", 0.25, 0.10, "a ratio of differences: amplifies the noise of both"),
-    ("ablations.json:*/madp*", 0.25, 1e-3, "RL training: float differences change the episodes it sees"),
-    ("ablations.json:*/seeds", 0.0, 0.0, "a count"),
-    ("ablations.json:*/stage1/*", 0.10, 1e-3, "learned reward model"),
-    ("ablations.json:*/tuned/*", 0.10, 1e-3, "learned reward model"),
-    ("planning_settings.json:*/oracle_share", 0.25, 0.10, "a ratio of differences: amplifies the noise of both"),
-    ("planning_settings.json:*/stage1/*", 0.10, 1e-3, "learned reward model"),
-    ("planning_settings.json:*/tuned/*", 0.10, 1e-3, "learned reward model"),
-    ("planning_heuristics.json:*/stage1/*", 0.10, 1e-3, "learned reward model"),
-    ("planning_heuristics.json:*/tuned/*", 0.10, 1e-3, "learned reward model"),
+    ("planning.json:*/room_captured", 0.25, 0.10, _RATIO),
+    ("ablations.json:*/madp_room", 0.25, 0.10, _RATIO),
+    ("planning_settings.json:*/oracle_share", 0.25, 0.10, _RATIO),
+    ("*:*/madp*", 0.25, 1e-3, _RL),  # planning.json, ablations.json
+    ("planning.json:*/cnn*", 0.25, 1e-3, _RL),
+    ("*:*/seeds", 0.0, 0.0, "a count"),
+    *[(f"{f}.json:{under}{kind}/*", 0.10, 1e-3, "learned reward model") for kind in ("stage1", "tuned")
+      for f, under in (("planning", ""), ("planning_heuristics", "*/"), ("ablations", "*/"), ("planning_settings", "*/"))],
     ("*", 1e-4, 1e-6, "deterministic given the data: float32 rounding only"),
 ]
 
