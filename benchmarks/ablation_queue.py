@@ -41,7 +41,8 @@ def main() -> None:
     if not args.sequential_only:
         cmds = commands(params, runs, [args.seed])
         threads = max(1, (os.cpu_count() or 1) // args.jobs)
-        env = {**os.environ, "LAE_THREADS": str(threads)}
+        env = {**os.environ, "LAE_THREADS": str(threads),  # jobs x threads = cores: more oversubscribes them
+               **{v: str(threads) for v in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}}
         for cmd in cmds:
             subprocess.run(cmd, cwd=root, check=True, env=env)
         start = time.perf_counter()

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import os
 import random
+import sys
 import time
 
 import numpy as np
@@ -91,12 +92,14 @@ def setup(namespace: dict, seed_section: str | None = None, extra: tuple[str, ..
     return params, results, data
 
 
-def finish(results, stage: str, training_s: float = 0.0, training_this_run_s: float = 0.0) -> dict:
+def finish(results, stage: str, training_s: float = 0.0, training_this_run_s: float = 0.0, cache=None) -> dict:
     """The notebook's last cell: write its wall time (s, since `setup`) to results/timings/<stage>.json.
 
     training_s: the model's whole training time (the checkpoint's history); training_this_run_s: the part
-    spent in this run (less when training resumed from a checkpoint). from_scratch_s estimates the stage
-    without any checkpoint: wall_s − training_this_run_s + training_s."""
+    spent in this run (less when training resumed from a checkpoint). cache: a result cache with `reused_s`
+    (seconds its reused results took when computed) and `reused_untimed` (reused results of unknown cost).
+    from_scratch_s estimates the stage without any checkpoint or cache: wall_s − training_this_run_s +
+    training_s + reused_s (an underestimate while reused_untimed > 0, recorded beside it)."""
     from pathlib import Path
 
     from laeutils.io import save_json
@@ -105,9 +108,14 @@ def finish(results, stage: str, training_s: float = 0.0, training_this_run_s: fl
         raise RuntimeError("runtime.finish() without runtime.setup() first")
     p = _CLOCK["params"]
     wall = time.perf_counter() - _CLOCK["start"]
-    out = {"stage": stage, "profile": p["profile"], "threads": threads_for(p), "wall_s": round(wall, 1),
+    reused = cache.reused_s if cache is not None else 0.0
+    torch = sys.modules.get("torch")  # the threads torch really used (a notebook may reconfigure them)
+    out = {"stage": stage, "profile": p["profile"], "threads": torch.get_num_threads() if torch else threads_for(p),
+           "wall_s": round(wall, 1),
            "training_s": round(training_s, 1), "training_this_run_s": round(training_this_run_s, 1),
-           "from_scratch_s": round(wall - training_this_run_s + training_s, 1)}
+           "from_scratch_s": round(wall - training_this_run_s + training_s + reused, 1)}
+    if cache is not None:
+        out.update(cache_reused_s=round(reused, 1), cache_reused_untimed=cache.reused_untimed)
     save_json(Path(results) / "timings" / f"{stage}.json", out)
     return out
 

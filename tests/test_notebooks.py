@@ -23,6 +23,8 @@ EXPECTED = {  # files each notebook must write under results/
                            "tables/03_recmae_eval.md", "figures/03_recmae_training_curve.png",
                            "figures/03_recmae_example.png", "metrics/recmae.json"],
     "04_baselines": ["tables/04_ae_training_curve.csv", "tables/04_kriging_check.csv", "tables/table_II.md",
+                     "tables/04_recmae_tps_training_curve.csv", "tables/04_recmae_tps_inference_patch_mask.csv",
+                     "figures/04_recmae_tps_training_curve.png",
                      "tables/table_II.tex", "tables/table_II_reconstruction.csv", "tables/table_II_mse_by_rho.csv",
                      "figures/fig_ex1_reconstruction.png", "comparison/reconstruction.md", "metrics/reconstruction.json"],
     "05_planning_reconstructor": ["tables/05_planning_reconstructor.md", "figures/05_planning_rec_training_curve.png",
@@ -94,3 +96,6 @@ def test_source_notebooks_have_parameters_cell_no_outputs_and_the_project_kernel
         assert all(not c.outputs and c.execution_count is None for c in code), f"{nb_path.name} has outputs"
         assert nb.metadata["kernelspec"]["name"] == "laeutils", nb_path.name
         assert "runtime.finish(results" in code[-1].source, f"{nb_path.name} does not record its wall time"
+        # threads come from runtime.threads_for (LAE_THREADS, else run.threads): a notebook that reads run.threads
+        # itself ignores LAE_THREADS, and N such jobs on N cores oversubscribe them (10x slower, measured)
+        assert not any('["run"]["threads"]' in c.source for c in code), f"{nb_path.name} reads run.threads itself"
