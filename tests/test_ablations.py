@@ -150,3 +150,30 @@ def test_ablation_rows_put_the_papers_madp_beside_ours_in_the_stage1_rows_only()
     assert s1["value"] == "none" and s1["paper_madp_db2"] == 225.71 and s1["madp_db2"] == 205.0
     assert s1["madp_std"] == pytest.approx(7.0710678) and s1["seeds"] == 2
     assert next(r for r in rows if r["reward_reconstructor"] == "tuned")["paper_madp_db2"] is None
+
+
+def test_the_cache_keeps_compute_times_and_finish_counts_them_from_scratch(tmp_path, params, monkeypatch):
+    import json
+    import time
+
+    from laeutils import runtime
+
+    cache = ablations.Cache(tmp_path / "c")
+    cache.get({"what": "random", "reward": "tps", "x": 1}, lambda: time.sleep(0.2) or {"v": 1})
+    assert cache.computed_s >= 0.2 and cache.reused_s == 0
+    (stored,) = (tmp_path / "c").glob("*.json")
+    assert json.loads(stored.read_text())["compute_s"] >= 0.2
+    old = tmp_path / "c" / "greedy-tps-untimed.json"  # a file from before compute times were kept
+    spec = {"what": "greedy", "reward": "tps", "x": 2}
+    old.write_text(json.dumps({"spec": spec, "result": {"v": 2}}))
+    monkeypatch.setattr(ablations.Cache, "key", staticmethod(lambda s: "untimed" if s == spec else "k" * 20))
+    again = ablations.Cache(tmp_path / "c")
+    assert again.get(spec, lambda: pytest.fail("recomputed")) == {"v": 2}
+    assert (again.hits, again.reused_untimed, again.reused_s) == (1, 1, 0.0)
+    assert "written before times were kept" in again.report()
+    # a stage that reused 100 s of results: from scratch = wall + 100 s
+    reused = type("C", (), {"reused_s": 100.0, "reused_untimed": 0})()
+    monkeypatch.setattr(runtime, "_CLOCK", {"start": time.perf_counter(), "params": params})
+    out = runtime.finish(tmp_path, "xx", cache=reused)
+    assert out["from_scratch_s"] == pytest.approx(out["wall_s"] + 100.0, abs=0.11)
+    assert out["cache_reused_s"] == 100.0 and out["cache_reused_untimed"] == 0

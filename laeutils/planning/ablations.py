@@ -18,6 +18,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import time
 from pathlib import Path
 
 import numpy as np
@@ -109,11 +110,14 @@ def maps_digest(maps: np.ndarray) -> str:
 
 class Cache:
     """Results as JSON files named by the sha256 of what they depend on. `folder` is written; `also` folders
-    (another stage's cache) are only read."""
+    (another stage's cache) are only read. Each file keeps the seconds its result took to compute, so a stage
+    that reuses it can still say what it would take from scratch: `computed_s` (this run), `reused_s` (the
+    results reused) and `reused_untimed` (results reused from files written before times were kept)."""
 
     def __init__(self, folder: Path, also=()):
         self.folder, self.also = Path(folder), [Path(a) for a in also]
-        self.hits = self.misses = 0
+        self.hits = self.misses = self.reused_untimed = 0
+        self.computed_s = self.reused_s = 0.0
 
     @staticmethod
     def key(spec: dict) -> str:
@@ -127,11 +131,24 @@ class Cache:
                 stored = load_json(f)
                 if stored["spec"] == json.loads(json.dumps(spec, default=str)):
                     self.hits += 1
+                    if "compute_s" in stored:
+                        self.reused_s += stored["compute_s"]
+                    else:
+                        self.reused_untimed += 1
                     return stored["result"]
         self.misses += 1
+        t0 = time.perf_counter()
         result = compute()
-        save_json(self.folder / name, {"spec": spec, "result": result})
+        seconds = time.perf_counter() - t0
+        self.computed_s += seconds
+        save_json(self.folder / name, {"spec": spec, "result": result, "compute_s": round(seconds, 2)})
         return result
+
+    def report(self) -> str:
+        """One line: what was reused and computed, and the seconds each took."""
+        untimed = f" ({self.reused_untimed} of them written before times were kept)" if self.reused_untimed else ""
+        return (f"cache: {self.hits} reused{untimed}, {self.reused_s:.0f} s when computed; "
+                f"{self.misses} computed in {self.computed_s:.0f} s")
 
 
 def spec_for(params: dict, data: Path, maps: np.ndarray, kind: str, what: str, **extra) -> dict:
