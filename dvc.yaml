@@ -160,6 +160,7 @@ stages:
       - laeutils/reconstruction/masks.py
       - laeutils/reconstruction/recmae.py
       - laeutils/reconstruction/recmae_fit.py
+      - laeutils/reconstruction/recmae_residual.py
       - laeutils/reconstruction/training.py
       - laeutils/runtime.py
       - laeutils/world/__init__.py
@@ -174,17 +175,24 @@ stages:
       - mobility
       - dataset
       - recmae
+      - recmae_tps
       - ae
       - evaluation
     outs:
       - data/ae:
           persist: true   # keep the checkpoint between runs: an interrupted training resumes
+      - data/recmae_tps:
+          persist: true
       - results/notebooks/04_baselines.ipynb: {cache: false}
       - results/timings/04_baselines.json: {cache: false}
       - results/tables/04_ae_training_curve.csv: {cache: false}
       - results/tables/04_ae_training_curve.md: {cache: false}
       - results/tables/04_kriging_check.csv: {cache: false}
       - results/tables/04_kriging_check.md: {cache: false}
+      - results/tables/04_recmae_tps_training_curve.csv: {cache: false}
+      - results/tables/04_recmae_tps_training_curve.md: {cache: false}
+      - results/tables/04_recmae_tps_inference_patch_mask.csv: {cache: false}
+      - results/tables/04_recmae_tps_inference_patch_mask.md: {cache: false}
       - results/tables/04_reconstruction_per_seed.csv: {cache: false}
       - results/tables/04_reconstruction_per_seed.md: {cache: false}
       - results/tables/table_II_reconstruction.csv: {cache: false}
@@ -196,6 +204,8 @@ stages:
       - results/tables/table_II.tex: {cache: false}
       - results/figures/04_ae_training_curve.png: {cache: false}
       - results/figures/04_ae_training_curve.pdf: {cache: false}
+      - results/figures/04_recmae_tps_training_curve.png: {cache: false}
+      - results/figures/04_recmae_tps_training_curve.pdf: {cache: false}
       - results/figures/fig_ex1_reconstruction.png: {cache: false}
       - results/figures/fig_ex1_reconstruction.pdf: {cache: false}
       - results/comparison/reconstruction.md: {cache: false}

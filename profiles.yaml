@@ -49,6 +49,17 @@ paper:
     warmup_epochs: 40
     checkpoint_every: 50
     seed: 0
+  recmae_tps:                  # beyond the paper: RecMAE predicting the residual of the thin-plate spline
+    train_sensing_ratios: [0.10, 0.05, 0.03]   # one drawn per batch: one model for every ρ of Table II
+    r_patch: 0.75              # the dual mask as RecMAE's
+    r_patch_inference: 0.75
+    epochs: 2000               # the training budget of RecMAE
+    batch_size: 32
+    lr: 1.5e-4
+    weight_decay: 0.05
+    warmup_epochs: 40
+    checkpoint_every: 50
+    seed: 0
   ae:                          # deep completion autoencoder baseline (Teganya & Romero 2021)
     width: 32                  # channels of the first level (x2, x4 deeper); not stated in the paper
     latent: 128                # bottleneck channels at 8 x 8 cells
@@ -155,6 +166,12 @@ cpu:
     lr: 1.0e-3
     warmup_epochs: 2
     checkpoint_every: 5
+  recmae_tps:                  # the same model as recmae; 43 s per epoch measured on 2 cores (the spline of every
+    epochs: 20                 # batch costs as much as the model): ~15 min, within RecMAE's 30-minute budget
+    batch_size: 4
+    lr: 1.0e-3
+    warmup_epochs: 2
+    checkpoint_every: 2
   ae:
     epochs: 30                 # 28.5 s per epoch measured on 2 cores: ~14 minutes
     batch_size: 8
@@ -221,6 +238,12 @@ smoke:
     decoder_layers: 1
     heads: 2
     mlp_ratio: 2.0
+    epochs: 2
+    batch_size: 8
+    lr: 1.0e-3
+    warmup_epochs: 1
+    checkpoint_every: 1
+  recmae_tps:
     epochs: 2
     batch_size: 8
     lr: 1.0e-3

@@ -60,6 +60,28 @@ def table2_comparison(summary: list[dict], reported: dict, methods=("RecMAE", "A
     return rows, claims
 
 
+def variant_claims(summary: list[dict], name: str, rivals=("Kriging", "TPS"), train_s: dict | None = None) -> list[str]:
+    """Lines for a method beyond the paper: at every ρ, below each rival — holds / does not hold — and its
+    reduction against the best rival ((best − ours) / best); train_s: method -> training time (s), listed."""
+    ours = {(r["method"], round(r["rho"], 4)): r for r in summary}
+    lines = []
+    for rho in sorted({round(r["rho"], 4) for r in summary}, reverse=True):
+        v = ours.get((name, rho))
+        found = [ours[(m, rho)] for m in rivals if (m, rho) in ours]
+        if v is None or not found:
+            continue
+        best = min(found, key=lambda r: r["mse_db2"])
+        below = all(v["mse_db2"] < r["mse_db2"] for r in found)
+        lines.append(f"- ρ = {rho:.0%}: {name} below {' and '.join(r['method'] for r in found)} — "
+                     f"{'holds' if below else 'does not hold'} ({v['mse_db2']:.3f} ± {v['mse_db2_std']:.3f} dB² vs "
+                     + ", ".join(f"{r['method']} {r['mse_db2']:.3f}" for r in found)
+                     + f"; {reduction(v['mse_db2'], best['mse_db2']):+.1%} against {best['method']}).")
+    if train_s:
+        lines.append("- Training time on this machine: " + ", ".join(f"{m} {s / 60:.1f} min" for m, s in train_s.items())
+                     + "; inference includes the spline (Table II's time column).")
+    return lines
+
+
 def _md_table(rows: list[dict], floatfmt: str = ".3f") -> list[str]:
     cols = list(rows[0])
     fmt = lambda v: format(v, floatfmt) if isinstance(v, float) else str(v)  # noqa: E731
@@ -68,7 +90,7 @@ def _md_table(rows: list[dict], floatfmt: str = ".3f") -> list[str]:
 
 
 def render_markdown(params: dict, rows: list[dict], claims: list[str], others: list[str], kriging_check: dict,
-                    reported: dict) -> str:
+                    reported: dict, variant: list[str] | None = None) -> str:
     """results/comparison/reconstruction.md (Table II; the summary stage joins it into results/paper_comparison.md); every paper figure comes from `reported` (docs/paper_reported.yaml)."""
     rm, settings = params["recmae"], reported["table_I_settings"]
     kr_times = [v["Kriging"]["time_s"] for k, v in reported["table_II_reconstruction"].items()
@@ -94,6 +116,10 @@ def render_markdown(params: dict, rows: list[dict], claims: list[str], others: l
         "",
         *others,
         "",
+        *(["## Beyond the paper: RecMAE-TPS", "",
+           "RecMAE given the thin-plate spline of the sensed cells and trained on its residual (notebook 04; the "
+           "paper's RecMAE row above is unchanged). Target: below Kriging and TPS at every ρ.", "", *variant, ""]
+          if variant else []),
         "## Kriging time",
         "",
         f"Batched kriging took {kriging_check['batched_s']:.2f} s and pykrige (frame by frame, same variogram) "

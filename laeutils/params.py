@@ -119,6 +119,13 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "train_sensing_ratio": Spec("float", _unit_open_closed, "a ratio in (0, 1]"),
         **_TRAINING,
     },
+    "recmae_tps": {  # beyond the paper: RecMAE on a thin-plate-spline prior (architecture: the recmae section)
+        "train_sensing_ratios": Spec("list_float", lambda v: len(v) >= 1 and all(0 < r <= 1 for r in v),
+                                     "a non-empty list of ratios in (0, 1] (one drawn per training batch)"),
+        "r_patch": Spec("float", _unit_open, "a ratio in [0, 1)"),
+        "r_patch_inference": Spec("float", _unit_open, "a ratio in [0, 1)"),
+        **_TRAINING,
+    },
     "ae": {
         "width": Spec("int", _pos, "an integer >= 1 (channels of the first level)"),
         "latent": Spec("int", _pos, "an integer >= 1 (bottleneck channels)"),
@@ -341,9 +348,10 @@ def _check_cross(p: dict) -> None:
     if h % pt_["pool"] or w % pt_["pool"]:
         _fail("planner_training.pool", pt_["pool"], f"a factor dividing the {h} x {w} grid")
     n_tokens = (t // pt) * (h // ph) * (w // pw)
-    for key in ("r_patch", "r_patch_inference"):
-        if n_tokens - int(round(rm[key] * n_tokens)) < 1:
-            _fail(f"recmae.{key}", rm[key], f"a ratio that leaves at least one of the {n_tokens} tokens visible")
+    for sec in ("recmae", "recmae_tps"):
+        for key in ("r_patch", "r_patch_inference"):
+            if n_tokens - int(round(p[sec][key] * n_tokens)) < 1:
+                _fail(f"{sec}.{key}", p[sec][key], f"a ratio that leaves at least one of the {n_tokens} tokens visible")
     for key, values in (("evaluation.sensing_ratios", p["evaluation"]["sensing_ratios"]),
                         ("evaluation.mask_seeds", p["evaluation"]["mask_seeds"]),
                         ("planning_rec.spacings", p["planning_rec"]["spacings"])):
@@ -356,7 +364,7 @@ def _check_cross(p: dict) -> None:
             _fail(f"planning.{key}", v, f"at most {bound} on a {h} x {w} grid with {p['dataset']['slots_per_episode']} slots")
     if p["dataset"]["slots_per_episode"] < 2:
         _fail("dataset.slots_per_episode", p["dataset"]["slots_per_episode"], "at least 2 (planning moves between slots)")
-    for sec in ("recmae", "ae", "planning_rec"):
+    for sec in ("recmae", "recmae_tps", "ae", "planning_rec"):
         if p[sec]["warmup_epochs"] >= p[sec]["epochs"]:
             _fail(f"{sec}.warmup_epochs", p[sec]["warmup_epochs"], f"fewer than {sec}.epochs = {p[sec]['epochs']}")
     if h % 8 or w % 8:

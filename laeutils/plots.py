@@ -99,7 +99,8 @@ def reconstruction_panel(truth, mask, recon, area_m: float, frames=(0, 5, 10, 15
 
 
 METRIC_WORDS = {"loss": "training loss (MSE, normalised units)",
-                "mse_unobserved_db2": "training MSE on unsensed cells (dB²)"}
+                "mse_unobserved_db2": "training MSE on unsensed cells (dB²)",
+                "tps_mse_unobserved_db2": "the spline's MSE on the same cells (dB²)"}
 
 
 def training_curve(history: list[dict], keys=("loss",), title: str = ""):

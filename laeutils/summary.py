@@ -15,7 +15,8 @@ from pathlib import Path
 from laeutils.io import atomic_write_text, load_json
 
 START, END = "<!-- summary:start -->", "<!-- summary:end -->"
-RECON = (("recmae", "RecMAE"), ("ae", "AE"), ("kriging", "Kriging"), ("tps", "TPS"), ("genie", "Genie (reference)"))
+RECON = (("recmae", "RecMAE"), ("recmae_tps", "RecMAE-TPS (ours, beyond the paper)"), ("ae", "AE"), ("kriging", "Kriging"),
+         ("tps", "TPS"), ("genie", "Genie (reference)"))
 PLANNERS = (("madp", "MADP"), ("cnn_attention", "MADDPG-CNN-Attention"), ("cnn", "MADDPG-CNN"),
             ("madp_tuned", "MADP trained on the tuned reward"), ("random", "Random"), ("lawnmower", "Lawnmower"),
             ("greedy", "Greedy"), ("static", "Static UAVs"), ("oracle", "One-step oracle (ground truth)"),
@@ -99,6 +100,10 @@ def headline(results: str | Path) -> str:
                 this, scr = sum(t["wall_s"] for t in group), sum(t.get("from_scratch_s", t["wall_s"]) for t in group)
                 lines.append(f"| `{stage}` | {_minutes(this)} | {_minutes(scr)} |")
         lines.append(f"| all stages | {_minutes(wall)} | {_minutes(scratch)} |")
+        untimed = {name: t["cache_reused_untimed"] for name, t in times.items() if t.get("cache_reused_untimed")}
+        if untimed:
+            lines += ["", "From scratch is an underestimate: " + ", ".join(f"{n} reused {k} cached results" for n, k in
+                      untimed.items()) + " written before the cache kept compute times (counted at 0 s)."]
     return "\n".join(lines) + "\n"
 
 

@@ -27,6 +27,7 @@ RULES = [
     ("*:*/std", 0.5, 0.05, "a spread over repeats: noisy itself"),
     ("recmae.json:*", 0.10, 1e-3, "learned model: training compounds float32 differences across CPUs"),
     ("reconstruction.json:recmae/*", 0.10, 1e-3, "learned model"),
+    ("reconstruction.json:recmae_tps/*", 0.10, 1e-3, "learned model"),
     ("reconstruction.json:ae/*", 0.10, 1e-3, "learned model (moved 5 % between two CPUs)"),
     ("planning_reconstructor.json:*/recmae_*", 0.10, 1e-3, "learned model"),
     ("*:*train_s", None, None, "timing: depends on the machine"),
