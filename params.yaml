@@ -46,6 +46,17 @@ recmae:
   warmup_epochs: 2
   checkpoint_every: 5
   seed: 0
+recmae_tps:
+  train_sensing_ratios: [0.1, 0.05, 0.03]
+  r_patch: 0.75
+  r_patch_inference: 0.75
+  epochs: 20
+  batch_size: 4
+  lr: 0.001
+  weight_decay: 0.05
+  warmup_epochs: 2
+  checkpoint_every: 2
+  seed: 0
 ae:
   width: 32
   latent: 128
