@@ -47,13 +47,18 @@ def main() -> None:
             subprocess.run(cmd, cwd=root, check=True, env=env)
         start = time.perf_counter()
         subprocess.run(["dvc", "queue", "start", "-j", str(args.jobs)], cwd=root, check=True, env=env)
+        restarts = 0
         while True:
             status = subprocess.run(["dvc", "queue", "status"], cwd=root, capture_output=True, text=True).stdout
             if "Queued" not in status and "Running" not in status:
                 break
+            if "Running" not in status and "0 active" in status:  # workers stop early (treeverse/dvc#10562)
+                subprocess.run(["dvc", "queue", "start", "-j", str(args.jobs)], cwd=root, check=True, env=env)
+                restarts += 1
             time.sleep(10)
         out["parallel"] = {"jobs": args.jobs, "threads_per_job": threads, "experiments": len(cmds),
                            "wall_s": time.perf_counter() - start, "succeeded": status.count("Success"),
+                           "worker_restarts": restarts,
                            "how": f"dvc exp run --queue (seed {args.seed}) + dvc queue start -j {args.jobs}, "
                                   "LAE_THREADS per worker; includes each experiment's checkout and downstream stages"}
         out["speedup"] = out["sequential"]["wall_s"] / out["parallel"]["wall_s"]
