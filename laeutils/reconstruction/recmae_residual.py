@@ -26,10 +26,8 @@ from laeutils.reconstruction.api import Reconstructor, cell_centres_xy
 from laeutils.reconstruction.interpolators import TPSReconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
 from laeutils.reconstruction.recmae import RecMAE, model_config, patchify, unpatchify
+from laeutils.reconstruction.recmae_fit import MODEL_KEYS  # the same model keys: RecMAE's architecture
 from laeutils.reconstruction.training import TrainConfig, check_complete, fit, load_checkpoint
-
-MODEL_KEYS = {"frames", "size", "patch", "dim", "encoder_layers", "decoder_layers", "heads", "mlp_ratio"}
-
 
 @lru_cache(maxsize=4)
 def _kernel_table(h: int, w: int) -> torch.Tensor:
