@@ -15,7 +15,7 @@ export DVC_NO_UPDATER := 1
 export PYTHONUNBUFFERED := 1
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: help env repro test verify lab profile status bench bench-queue clean-env
+.PHONY: help env repro test verify lab profile status bench bench-queue bench-training clean-env
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
@@ -57,6 +57,10 @@ bench: env  ## time reconstruction and the planning environment (needs `make rep
 	$(BIN)/python benchmarks/madp_throughput.py
 	$(BIN)/python benchmarks/planner_training.py
 	$(BIN)/python benchmarks/ablation_queue.py --sequential-only
+	$(BIN)/python benchmarks/reconstruction_training.py
+
+bench-training: env  ## RecMAE / AE training levers (bf16, batch, threads, compile) with their test MSE (~25 min)
+	$(BIN)/python benchmarks/reconstruction_training.py --accuracy
 
 bench-queue: env  ## time the ablation's runs as queued DVC experiments, 2 at a time (~30 min; committed workspace)
 	$(BIN)/python benchmarks/ablation_queue.py --jobs 2 --seed 1

@@ -608,6 +608,114 @@ stages:
     metrics:
       - results/metrics/ablations.json: {cache: false}
 
+  recmae_scaling:   # beyond the paper: RecMAE's test MSE against training epochs, a power law per width and ρ (long; nothing depends on it)
+    cmd: ${nb} notebooks/11_recmae_scaling.ipynb results/notebooks/11_recmae_scaling.ipynb
+    deps:
+      - notebooks/11_recmae_scaling.ipynb
+      - data/dataset
+      - docs/paper_reported.yaml
+      - results/metrics/reconstruction.json   # Kriging and TPS of Table II: the levels the curves are compared with
+      - laeutils/__init__.py
+      - laeutils/comparison.py
+      - laeutils/io.py
+      - laeutils/params.py
+      - laeutils/paths.py
+      - laeutils/plots.py
+      - laeutils/progress.py
+      - laeutils/reconstruction/__init__.py
+      - laeutils/reconstruction/api.py
+      - laeutils/reconstruction/evaluation.py
+      - laeutils/reconstruction/learned.py
+      - laeutils/reconstruction/masks.py
+      - laeutils/reconstruction/recmae.py
+      - laeutils/reconstruction/recmae_fit.py
+      - laeutils/reconstruction/scaling.py
+      - laeutils/reconstruction/training.py
+      - laeutils/runtime.py
+      - laeutils/world/__init__.py
+      - laeutils/world/channel.py
+      - laeutils/world/dataset.py
+      - laeutils/world/mobility.py
+      - laeutils/world/shadowing.py
+    params:
+      - run
+      - dataset
+      - recmae
+      - recmae_scaling
+      - evaluation
+    outs:
+      - data/recmae_scaling:
+          persist: true   # one checkpoint per run: an interrupted study resumes
+      - results/notebooks/11_recmae_scaling.ipynb: {cache: false}
+      - results/timings/11_recmae_scaling.json: {cache: false}
+      - results/tables/11_recmae_scaling.csv: {cache: false}
+      - results/tables/11_recmae_scaling.md: {cache: false}
+      - results/tables/11_recmae_scaling_fit.csv: {cache: false}
+      - results/tables/11_recmae_scaling_fit.md: {cache: false}
+      - results/figures/11_recmae_scaling.png: {cache: false}
+      - results/figures/11_recmae_scaling.pdf: {cache: false}
+      - results/comparison/recmae_scaling.md: {cache: false}
+    metrics:
+      - results/metrics/recmae_scaling.json: {cache: false}
+
+  training_seeds:   # beyond the paper: RecMAE, RecMAE-TPS and the AE over training seeds; the claim check on that spread
+    cmd: ${nb} notebooks/12_training_seeds.ipynb results/notebooks/12_training_seeds.ipynb
+    deps:
+      - notebooks/12_training_seeds.ipynb
+      - data/dataset
+      - data/recmae
+      - data/recmae_tps
+      - data/ae
+      - results/metrics/reconstruction.json   # the main runs' Table II rows (checked) and Kriging / TPS
+      - laeutils/__init__.py
+      - laeutils/io.py
+      - laeutils/params.py
+      - laeutils/paths.py
+      - laeutils/plots.py
+      - laeutils/progress.py
+      - laeutils/reconstruction/__init__.py
+      - laeutils/reconstruction/ae.py
+      - laeutils/reconstruction/api.py
+      - laeutils/reconstruction/evaluation.py
+      - laeutils/reconstruction/interpolators.py
+      - laeutils/reconstruction/learned.py
+      - laeutils/reconstruction/masks.py
+      - laeutils/reconstruction/recmae.py
+      - laeutils/reconstruction/recmae_fit.py
+      - laeutils/reconstruction/recmae_residual.py
+      - laeutils/reconstruction/scaling.py
+      - laeutils/reconstruction/seeds.py
+      - laeutils/reconstruction/training.py
+      - laeutils/runtime.py
+      - laeutils/world/__init__.py
+      - laeutils/world/channel.py
+      - laeutils/world/dataset.py
+      - laeutils/world/mobility.py
+      - laeutils/world/shadowing.py
+    params:
+      - run
+      - grid
+      - dataset
+      - recmae
+      - recmae_tps
+      - ae
+      - training_seeds
+      - evaluation
+    outs:
+      - data/training_seeds:
+          persist: true   # one checkpoint per (model, seed): an interrupted run resumes
+      - results/notebooks/12_training_seeds.ipynb: {cache: false}
+      - results/timings/12_training_seeds.json: {cache: false}
+      - results/tables/12_training_seeds.csv: {cache: false}
+      - results/tables/12_training_seeds.md: {cache: false}
+      - results/tables/12_training_seeds_per_run.csv: {cache: false}
+      - results/tables/12_training_seeds_per_run.md: {cache: false}
+      - results/figures/12_training_seeds.png: {cache: false}
+      - results/figures/12_training_seeds.pdf: {cache: false}
+      - results/comparison/training_seeds.md: {cache: false}
+    metrics:
+      - results/metrics/training_seeds.json: {cache: false}
+
   summary:   # results/summary.md (the headline numbers the README quotes) and results/paper_comparison.md (the parts joined)
     cmd: python -m laeutils.summary
     deps:
@@ -669,3 +777,5 @@ plots:
   - results/figures/09_planning_settings.png
   - results/figures/fig_ex2_2_spacing.png
   - results/figures/fig_ex2_3_uav_count.png
+  - results/figures/11_recmae_scaling.png
+  - results/figures/12_training_seeds.png

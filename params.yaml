@@ -67,6 +67,15 @@ ae:
   warmup_epochs: 1
   checkpoint_every: 3
   seed: 0
+recmae_scaling:
+  embed_dims: [32, 64]
+  epochs: [3, 6, 12, 24, 48]
+  warmup_fraction: 0.06
+  fit_from_epochs: 12
+  extrapolate_to: 2000
+  seed: 0
+training_seeds:
+  seeds: [1, 2]
 planning_rec:
   epochs: 8
   batch_size: 4

@@ -70,6 +70,15 @@ paper:
     warmup_epochs: 10
     checkpoint_every: 50
     seed: 0
+  recmae_scaling:              # beyond the paper: RecMAE's test MSE against training epochs (notebook 11)
+    embed_dims: [384, 768]     # widths D (the recmae section's layers, heads and optimiser)
+    epochs: [50, 100, 200, 500, 1000, 2000]   # one run per budget, each with its own warm-up and cosine decay
+    warmup_fraction: 0.02      # warm-up share of each run (the recmae section: 40 of 2000 epochs)
+    fit_from_epochs: 100       # the power law is fitted on the budgets of at least this many epochs
+    extrapolate_to: 2000       # epochs: the paper's budget
+    seed: 0
+  training_seeds:              # beyond the paper: RecMAE, RecMAE-TPS and the AE trained again with these seeds (notebook 12)
+    seeds: [1, 2]              # beside each section's own seed 0: three training seeds in all
   planning_rec:                # RecMAE fine-tuned on planning-like masks for the reward (not in the paper)
     epochs: 200
     batch_size: 32
@@ -161,7 +170,7 @@ cpu:
     encoder_layers: 4
     decoder_layers: 2
     heads: 4
-    epochs: 34                 # 33 s per epoch measured on 2 cores: 34 epochs fit the 20-minute budget
+    epochs: 34                 # 14 s per epoch measured on 2 cores: ~8 minutes (33 s when this was sized)
     batch_size: 4              # small batches: more optimiser steps for the same compute
     lr: 1.0e-3
     warmup_epochs: 2
@@ -172,8 +181,13 @@ cpu:
     lr: 1.0e-3
     warmup_epochs: 2
     checkpoint_every: 2
+  recmae_scaling:              # 93 epochs per width: ~35 min on 2 cores (14 s per epoch at D 64, ~7 s at D 32, batch 4)
+    embed_dims: [32, 64]
+    epochs: [3, 6, 12, 24, 48]   # log-spaced; 24 and 48 bracket the recmae section's 34
+    warmup_fraction: 0.06      # as the recmae section: 2 of 34 epochs
+    fit_from_epochs: 12        # the three largest budgets: below 12 epochs the error is still in its steep start
   ae:
-    epochs: 30                 # 28.5 s per epoch measured on 2 cores: ~14 minutes
+    epochs: 30                 # 14 s per epoch measured on 2 cores: ~7 minutes
     batch_size: 8
     warmup_epochs: 1
     checkpoint_every: 3
@@ -249,6 +263,12 @@ smoke:
     lr: 1.0e-3
     warmup_epochs: 1
     checkpoint_every: 1
+  recmae_scaling:
+    embed_dims: [16, 32]
+    epochs: [1, 2]
+    fit_from_epochs: 1
+  training_seeds:
+    seeds: [1]
   evaluation:
     mask_seeds: [0]
     batch_size: 8

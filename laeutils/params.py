@@ -131,6 +131,20 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "latent": Spec("int", _pos, "an integer >= 1 (bottleneck channels)"),
         **_TRAINING,
     },
+    "recmae_scaling": {  # beyond the paper: test MSE against training epochs (notebook 11, a stage of its own)
+        "embed_dims": Spec("list_int", lambda v: len(v) >= 1 and all(d >= 2 for d in v),
+                           "a non-empty list of widths D >= 2 (each even and divisible by recmae.heads)"),
+        "epochs": Spec("list_int", lambda v: len(v) >= 2 and all(e >= 1 for e in v),
+                       "a list of at least two training budgets >= 1 epoch (one run each)"),
+        "warmup_fraction": Spec("float", _unit_open, "a share of each run's epochs in [0, 1) (at least one epoch)"),
+        "fit_from_epochs": Spec("int", _pos, "an integer >= 1: the power law is fitted on the budgets of at least this many epochs"),
+        "extrapolate_to": Spec("int", _pos, "an integer >= 1 (epochs; the paper trains 2000)"),
+        "seed": Spec("int", _nonneg, "an integer >= 0"),
+    },
+    "training_seeds": {  # beyond the paper: the spread over training seeds of RecMAE, RecMAE-TPS, AE (notebook 12)
+        "seeds": Spec("list_int", lambda v: len(v) >= 1 and all(s >= 0 for s in v),
+                      "a non-empty list of integers >= 0 (trained beside each section's own seed)"),
+    },
     "planning_rec": {
         **_TRAINING,
         "spacings": Spec("list_opt_int", lambda v: len(v) >= 1 and all(x is None or x >= 1 for x in v),
@@ -364,6 +378,22 @@ def _check_cross(p: dict) -> None:
             _fail(f"planning.{key}", v, f"at most {bound} on a {h} x {w} grid with {p['dataset']['slots_per_episode']} slots")
     if p["dataset"]["slots_per_episode"] < 2:
         _fail("dataset.slots_per_episode", p["dataset"]["slots_per_episode"], "at least 2 (planning moves between slots)")
+    sc = p["recmae_scaling"]
+    for key in ("embed_dims", "epochs"):
+        if len(set(sc[key])) != len(sc[key]):
+            _fail(f"recmae_scaling.{key}", sc[key], "a list without repeated values")
+    for d in sc["embed_dims"]:
+        if d % rm["heads"] or d % 2:
+            _fail("recmae_scaling.embed_dims", sc["embed_dims"], f"even widths divisible by recmae.heads = {rm['heads']}")
+    if sum(e >= sc["fit_from_epochs"] for e in sc["epochs"]) < 2:
+        _fail("recmae_scaling.fit_from_epochs", sc["fit_from_epochs"],
+              f"at most the second largest of recmae_scaling.epochs = {sc['epochs']} (a power law needs two budgets)")
+    seeds = p["training_seeds"]["seeds"]
+    if len(set(seeds)) != len(seeds):
+        _fail("training_seeds.seeds", seeds, "a list without repeated values")
+    for sec in ("recmae", "recmae_tps", "ae"):
+        if p[sec]["seed"] in seeds:
+            _fail("training_seeds.seeds", seeds, f"seeds other than {sec}.seed = {p[sec]['seed']} (that run is the main stage's)")
     for sec in ("recmae", "recmae_tps", "ae", "planning_rec"):
         if p[sec]["warmup_epochs"] >= p[sec]["epochs"]:
             _fail(f"{sec}.warmup_epochs", p[sec]["warmup_epochs"], f"fewer than {sec}.epochs = {p[sec]['epochs']}")

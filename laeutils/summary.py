@@ -24,9 +24,10 @@ PLANNERS = (("madp", "MADP"), ("cnn_attention", "MADDPG-CNN-Attention"), ("cnn",
 STAGES = (("01_channel_model", "channel_model"), ("02_dataset", "dataset"), ("03_recmae_training", "recmae"),
           ("04_baselines", "baselines"), ("05_planning_reconstructor", "planning_reconstructor"), ("06_planning", "planning"),
           ("07_planner_*", "train_planner (all runs)"), ("08_planning_comparison", "planning_comparison"),
-          ("09_planning_settings", "planning_settings"), ("10_ablations", "ablations"))
+          ("09_planning_settings", "planning_settings"), ("10_ablations", "ablations"),
+          ("11_recmae_scaling", "recmae_scaling (study)"), ("12_training_seeds", "training_seeds (study)"))
 # results/comparison/<part>.md, joined into results/paper_comparison.md in this order
-PARTS = ("reconstruction", "planning", "planning_settings", "ablations")
+PARTS = ("reconstruction", "training_seeds", "recmae_scaling", "planning", "planning_settings", "ablations")
 
 
 def _get(d: dict, *keys):
@@ -60,6 +61,28 @@ def headline(results: str | Path) -> str:
                       f"{_get(rec, 'model', 'decoder_layers')} layers, {_get(rec, 'model', 'epochs')} epochs, "
                       f"{_fmt(_get(rec, 'params_m'), '.2f')} M parameters, "
                       f"{_fmt((_get(rec, 'train_time_s') or 0) / 60, '.1f')} min of training."]
+    seeds = m.get("training_seeds", {})
+    if seeds.get("spread"):
+        lines += ["", f"Over training seeds {seeds['training_seeds']} (beyond the paper; mean ± std over training seeds of "
+                      "each run's mean over mask seeds, dB²; `results/metrics/training_seeds.json`):", "",
+                  "| method | " + " | ".join(f"ρ = {r.split('_')[1]} %" for r in rhos) + " |", "|---|" + "---|" * len(rhos)]
+        for name, per in seeds["spread"].items():
+            lines.append(f"| {name} | " + " | ".join(f"{_fmt(_get(per, r, 'mse_db2'))} ± {_fmt(_get(per, r, 'training_seed_std'))}"
+                                                      for r in rhos) + " |")
+        claims = seeds.get("claims", [])
+        if claims:
+            lines += ["", f"RecMAE-TPS below Kriging and TPS: holds at {sum(c['holds'] for c in claims)} and is established "
+                          f"(≥ 2 training-seed stds) at {sum(c['established'] for c in claims)} of {len(claims)} (baseline, ρ) pairs."]
+    scal = m.get("recmae_scaling", {})
+    if scal.get("fits"):
+        to = scal["extrapolate_to"]
+        lines += ["", f"RecMAE's test MSE extrapolated to {to} epochs by a power law per width (an extrapolation, beyond the "
+                      "paper; dB², 95 % band; `results/comparison/recmae_scaling.md`):", "",
+                  "| fit | " + f"MSE at {to} epochs | b | epochs to Kriging | epochs to TPS |", "|---|---|---|---|---|"]
+        for key, f in scal["fits"].items():
+            e = lambda k: "never" if f.get(k) is None else f"{f[k]:,.0f}"  # noqa: E731
+            lines.append(f"| {key} | {_fmt(f.get(f'mse_at_{to}_db2'))} ({_fmt(f.get('band_lo_db2'))} – {_fmt(f.get('band_hi_db2'))}) | "
+                         f"{_fmt(f.get('b'), '.2f')} | {e('epochs_to_Kriging')} | {e('epochs_to_TPS')} |")
     if plan:
         kinds = [k for k in plan if k != "training"]
         lines += ["", "Planners, cumulative MSE over the 10 slots (dB², 20 test episodes × repeats; learned planners "
@@ -90,7 +113,11 @@ def headline(results: str | Path) -> str:
     if times:
         wall = sum(t["wall_s"] for t in times.values())
         scratch = sum(t.get("from_scratch_s", t["wall_s"]) for t in times.values())
-        lines += ["", f"Wall time per stage on {next(iter(times.values()))['threads']} CPU threads (`results/timings/`): "
+        threads = sorted({t["threads"] for t in times.values()})
+        on = (f"{threads[0]} CPU threads" if len(threads) == 1 else
+              f"{' or '.join(map(str, threads))} CPU threads (each stage's in its file; a stage run with 1 thread beside "
+              "another job takes longer than alone)")
+        lines += ["", f"Wall time per stage on {on} (`results/timings/`): "
                       "in the run that wrote these results, and estimated for a run without checkpoints "
                       "(training resumed from a persisted checkpoint is counted at the time its epochs took):", "",
                   "| stage | this run | from scratch |", "|---|---|---|"]

@@ -37,6 +37,10 @@ RULES = [
     ("*:*/madp*", 0.25, 1e-3, _RL),  # planning.json, ablations.json
     ("planning.json:*/cnn*", 0.25, 1e-3, _RL),
     ("*:*/seeds", 0.0, 0.0, "a count"),
+    ("training_seeds.json:*margin_in_std", 0.5, 0.5, _RATIO),
+    ("training_seeds.json:*", 0.10, 1e-3, "learned models"),
+    ("recmae_scaling.json:*epochs_to_*", None, None, "an extrapolated crossing: exponential in the fit's noise (see its band)"),
+    ("recmae_scaling.json:*", 0.25, 1e-3, "power laws fitted to learned models, extrapolated: amplify their noise"),
     *[(f"{f}.json:{under}{kind}/*", 0.10, 1e-3, "learned reward model") for kind in ("stage1", "tuned")
       for f, under in (("planning", ""), ("planning_heuristics", "*/"), ("ablations", "*/"), ("planning_settings", "*/"))],
     ("*", 1e-4, 1e-6, "deterministic given the data: float32 rounding only"),

@@ -40,6 +40,10 @@ EXPECTED = {  # files each notebook must write under results/
                              "comparison/planning_settings.md", "metrics/planning_settings.json"],
     "10_ablations": ["tables/10_ablations.md", "figures/fig_ex2_2_spacing.png", "figures/fig_ex2_3_uav_count.png",
                      "comparison/ablations.md", "metrics/ablations.json"],
+    "11_recmae_scaling": ["tables/11_recmae_scaling.csv", "tables/11_recmae_scaling_fit.md", "figures/11_recmae_scaling.png",
+                          "comparison/recmae_scaling.md", "metrics/recmae_scaling.json"],
+    "12_training_seeds": ["tables/12_training_seeds.md", "tables/12_training_seeds_per_run.csv",
+                          "figures/12_training_seeds.png", "comparison/training_seeds.md", "metrics/training_seeds.json"],
 }
 TIMINGS = {"07_planner_training": [f"07_planner_{run}" for run in P.resolve_profile("smoke")["planner_runs"]]}
 

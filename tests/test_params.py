@@ -89,6 +89,13 @@ def _bad(params, section, key, value):
     ("planner_training", "lr_decay_from", 1.0, "[0, 1)"),
     ("planner_training", "learning_starts", 10**6, "at most planner_training.buffer_size"),
     ("planner_training", "pool", 3, "dividing the 64 x 64 grid"),
+    ("recmae_scaling", "embed_dims", [16, 17], "even widths divisible by recmae.heads"),
+    ("recmae_scaling", "embed_dims", [16, 16], "without repeated values"),
+    ("recmae_scaling", "epochs", [4], "at least two training budgets"),
+    ("recmae_scaling", "fit_from_epochs", 2, "at most the second largest of recmae_scaling.epochs"),
+    ("recmae_scaling", "warmup_fraction", 1.0, "[0, 1)"),
+    ("training_seeds", "seeds", [1, 1], "without repeated values"),
+    ("training_seeds", "seeds", [0, 1], "other than recmae.seed = 0"),
 ])
 def test_bad_values_name_the_key(smoke_params, section, key, value, words):
     with pytest.raises(P.ParamError) as e:

@@ -1,0 +1,209 @@
+"""RecMAE's compute scaling (beyond the paper): test MSE against training epochs, and a power law per width and ρ.
+
+One training run per (width D, budget E epochs), each with its own warm-up and cosine decay to 0 over its
+E epochs (`recmae_scaling` in params.yaml; architecture and optimiser otherwise the `recmae` section's), so a
+point is what a run of that budget reaches, not a snapshot of a longer run.
+
+The fit (ours): log MSE = log a − b · log E by least squares on the budgets E ≥ fit_from_epochs. Uncertainty:
+a parametric bootstrap of (log a, b) from the fit's covariance; the band is the 2.5–97.5 % quantiles of the
+fitted curve. A pure power law falls to 0 as E grows, so far beyond the measured budgets it is optimistic, and
+the band covers the fit's parameter uncertainty only, not a change of regime: an extrapolation, labelled so.
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from laeutils.reconstruction.recmae_fit import train_recmae
+
+
+def warmup_epochs(epochs: int, fraction: float) -> int:
+    """Warm-up of a run of `epochs`: round(fraction · epochs), at least 1 and at most epochs − 1."""
+    return min(epochs - 1, max(1, round(fraction * epochs)))
+
+
+def run_params(params: dict, embed_dim: int, epochs: int) -> dict:
+    """The parameters of one scaling run: the recmae section with width D, E epochs and its own warm-up."""
+    sc = params["recmae_scaling"]
+    p = copy.deepcopy(params)
+    p["recmae"].update(embed_dim=int(embed_dim), epochs=int(epochs), seed=sc["seed"],
+                       warmup_epochs=warmup_epochs(int(epochs), sc["warmup_fraction"]),
+                       checkpoint_every=max(1, min(p["recmae"]["checkpoint_every"], int(epochs))))
+    return p
+
+
+def checkpoint_path(folder: Path, embed_dim: int, epochs: int) -> Path:
+    return Path(folder) / f"d{embed_dim}_e{epochs}.pt"
+
+
+def train_run(params: dict, train_maps_dbm: np.ndarray, folder: Path, embed_dim: int, epochs: int,
+              progress: bool = True):
+    """Train (or resume) one scaling run into folder/d{D}_e{E}.pt. -> (model, normaliser, history)."""
+    return train_recmae(run_params(params, embed_dim, epochs), train_maps_dbm,
+                        checkpoint_path(folder, embed_dim, epochs), progress=progress, on_mismatch="restart")
+
+
+@dataclass(frozen=True)
+class PowerLaw:
+    """MSE(E) = a · E^−b, fitted in log-log space. cov: covariance of (log a, b); n: budgets fitted."""
+
+    log_a: float
+    b: float
+    cov: np.ndarray
+    n: int
+
+    def __call__(self, epochs) -> np.ndarray:
+        return np.exp(self.log_a) * np.asarray(epochs, float) ** -self.b
+
+    def draws(self, n: int = 4000, seed: int = 0) -> np.ndarray:
+        """[n, 2] bootstrap draws of (log a, b) from N(fit, cov)."""
+        rng = np.random.default_rng(seed)
+        return rng.multivariate_normal([self.log_a, self.b], self.cov, size=n, method="eigh")
+
+    def band(self, epochs, n: int = 4000, seed: int = 0, q=(2.5, 97.5)) -> np.ndarray:
+        """[2, len(epochs)] quantiles of the fitted curve at `epochs` (parameter uncertainty only)."""
+        d = self.draws(n, seed)
+        curves = np.exp(d[:, :1]) * np.asarray(epochs, float)[None] ** -d[:, 1:]
+        return np.percentile(curves, q, axis=0)
+
+    def crossing(self, level: float) -> float:
+        """Epochs at which the fitted curve reaches `level` (inf if it never falls to it)."""
+        if level <= 0 or self.b <= 0:
+            return float("inf")
+        return float(np.exp((self.log_a - np.log(level)) / self.b))
+
+    def crossing_band(self, level: float, n: int = 4000, seed: int = 0, q=(2.5, 97.5)) -> np.ndarray:
+        """Quantiles of the crossing epochs over the bootstrap draws (inf where a draw does not fall)."""
+        d = self.draws(n, seed)
+        with np.errstate(divide="ignore", over="ignore"):
+            e = np.where(d[:, 1] > 0, np.exp((d[:, 0] - np.log(level)) / np.where(d[:, 1] > 0, d[:, 1], 1.0)), np.inf)
+        return np.percentile(e, q)
+
+
+def fit_power_law(epochs, mse) -> PowerLaw:
+    """Least squares of log MSE on log E. With two budgets the fit is exact and its covariance zero."""
+    e, m = np.asarray(epochs, float), np.asarray(mse, float)
+    if len(e) < 2 or len(e) != len(m):
+        raise ValueError(f"a power law needs at least two (epochs, MSE) pairs of equal length, got {len(e)} and {len(m)}")
+    if not (np.all(np.isfinite(m)) and np.all(m > 0) and np.all(e > 0)):
+        raise ValueError(f"epochs and MSE values must be positive and finite, got {list(epochs)} and {list(mse)}")
+    x, y = np.log(e), np.log(m)
+    X = np.stack([np.ones_like(x), -x], axis=1)
+    coef, *_ = np.linalg.lstsq(X, y, rcond=None)
+    dof = len(x) - 2
+    s2 = float(np.sum((y - X @ coef) ** 2) / dof) if dof > 0 else 0.0
+    cov = s2 * np.linalg.inv(X.T @ X)
+    return PowerLaw(float(coef[0]), float(coef[1]), cov, len(x))
+
+
+def fit_table(rows: list[dict], fit_from: int, extrapolate_to: int, references: dict[str, dict[float, float]],
+              seed: int = 0) -> tuple[list[dict], dict]:
+    """Per (D, ρ): the power law on budgets ≥ fit_from, MSE extrapolated to `extrapolate_to` epochs (with its
+    band), and the epochs at which it reaches each reference (e.g. {"Kriging": {0.1: 0.365, ...}}); b_last is the
+    local exponent between the two largest budgets (below b: the curve is flattening, the fit optimistic).
+
+    rows: {"embed_dim", "epochs", "rho", "mse_db2"}. -> (table rows, {(D, ρ): PowerLaw})."""
+    out, laws = [], {}
+    for d in sorted({r["embed_dim"] for r in rows}):
+        for rho in sorted({r["rho"] for r in rows}, reverse=True):
+            pts = sorted((r["epochs"], r["mse_db2"]) for r in rows
+                         if r["embed_dim"] == d and r["rho"] == rho and r["epochs"] >= fit_from)
+            law = laws[(d, rho)] = fit_power_law(*zip(*pts))
+            lo, hi = law.band([extrapolate_to], seed=seed)[:, 0]
+            (e1, m1), (e2, m2) = pts[-2:]
+            row = {"embed_dim": d, "rho": rho, "budgets_fitted": law.n, "a": float(np.exp(law.log_a)), "b": law.b,
+                   "b_std": float(np.sqrt(law.cov[1, 1])), "b_last": float(np.log(m1 / m2) / np.log(e2 / e1)),
+                   f"mse_at_{extrapolate_to}_db2": float(law(extrapolate_to)),
+                   "band_lo_db2": float(lo), "band_hi_db2": float(hi)}
+            for name, levels in references.items():
+                level = levels[rho]
+                c_lo, c_hi = law.crossing_band(level, seed=seed)
+                row.update({f"epochs_to_{name}": law.crossing(level), f"epochs_to_{name}_lo": float(c_lo),
+                            f"epochs_to_{name}_hi": float(c_hi)})
+            out.append(row)
+    return out, laws
+
+
+def figure(rows: list[dict], laws: dict, extrapolate_to: int, references: dict[str, dict[float, float]],
+           paper: dict[float, float] | None = None, seed: int = 0):
+    """One panel per ρ: test MSE (dB²) against epochs, log-log; points per width, the fitted power laws drawn
+    out to `extrapolate_to` (dashed beyond the measured budgets, with their bands), references as lines."""
+    import matplotlib.pyplot as plt
+
+    rhos = sorted({r["rho"] for r in rows}, reverse=True)
+    widths = sorted({r["embed_dim"] for r in rows})
+    fig, axes = plt.subplots(1, len(rhos), figsize=(4.2 * len(rhos), 3.8), squeeze=False)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, rho in zip(axes[0], rhos):
+        for i, d in enumerate(widths):
+            pts = sorted((r["epochs"], r["mse_db2"]) for r in rows if r["embed_dim"] == d and r["rho"] == rho)
+            e, m = np.array(pts).T
+            c = colours[i % len(colours)]
+            ax.plot(e, m, "o", color=c, label=f"D = {d}")
+            law = laws[(d, rho)]
+            inside = np.geomspace(e.min(), e.max(), 50)
+            outside = np.geomspace(e.max(), extrapolate_to, 50)
+            ax.plot(inside, law(inside), "-", color=c, lw=1)
+            ax.plot(outside, law(outside), "--", color=c, lw=1)
+            lo, hi = law.band(outside, seed=seed)
+            ax.fill_between(outside, lo, hi, color=c, alpha=0.15, lw=0)
+        for j, (name, levels) in enumerate(references.items()):
+            ax.axhline(levels[rho], color="0.3", ls=(":", "-.", "--")[j % 3], lw=1, label=name)
+        if paper and rho in paper:
+            ax.plot([extrapolate_to], [paper[rho]], "x", color="red", ms=8, mew=2, label="paper's RecMAE")
+        ax.set(xscale="log", yscale="log", xlabel="training epochs", title=f"ρ = {rho:.0%}")
+    axes[0][0].set_ylabel("test MSE (dB²)")
+    axes[0][-1].legend(fontsize=8, loc="upper right")
+    fig.suptitle("RecMAE test MSE against training epochs (dashed: power-law extrapolation, 95 % band)")
+    fig.tight_layout()
+    return fig
+
+
+def metric_levels(metrics: dict, slug: str, ratios) -> dict[float, float]:
+    """{ρ: MSE dB²} of one method from a metrics file (results/metrics/reconstruction.json: slug → rho_10 → mse_db2)."""
+    return {rho: metrics[slug][f"rho_{round(100 * rho)}"]["mse_db2"] for rho in ratios}
+
+
+def render_markdown(rows: list[dict], fit_rows: list[dict], sc: dict, references: dict[str, dict[float, float]],
+                    paper: dict[float, float]) -> str:
+    """The study's text: what was run, the extrapolation to sc["extrapolate_to"] epochs beside the paper, and the
+    epochs at which each width's curve reaches each reference."""
+    to = sc["extrapolate_to"]
+    fmt_e = lambda e: "never" if not np.isfinite(e) else f"{e:,.0f}"  # noqa: E731
+    lines = ["# RecMAE: test MSE against training epochs (beyond the paper)", "",
+             f"One run per width D ∈ {sc['embed_dims']} and budget E ∈ {sc['epochs']} epochs (each with its own warm-up "
+             f"and cosine decay; the recmae section's layers, heads and optimiser), evaluated on Table II's test masks. "
+             f"Power law MSE = a · E^−b fitted per (D, ρ) on the budgets E ≥ {sc['fit_from_epochs']} epochs; the "
+             f"bands are 95 % intervals of the fitted curve (parameter uncertainty only). Values at {to:,} epochs "
+             "are **extrapolations**: a pure power law keeps falling, so they are optimistic if the curve flattens.", "",
+             f"| D | ρ | largest budget: MSE (dB²) | b | b of the last doubling | MSE at {to:,} epochs (95 % band) | "
+             f"paper's RecMAE at {to:,} |" + "".join(f" epochs to reach {n} (95 % band) |" for n in references),
+             "|---|---|---|---|---|---|---|" + "---|" * len(references)]
+    for f in fit_rows:
+        d, rho = f["embed_dim"], f["rho"]
+        e_max, m_max = max((r["epochs"], r["mse_db2"]) for r in rows if r["embed_dim"] == d and r["rho"] == rho)
+        cells = "".join(f" {fmt_e(f[f'epochs_to_{n}'])} ({fmt_e(f[f'epochs_to_{n}_lo'])} – {fmt_e(f[f'epochs_to_{n}_hi'])}) |"
+                        for n in references)
+        lines.append(f"| {d} | {rho:.0%} | {e_max}: {m_max:.3f} | {f['b']:.2f} ± {f['b_std']:.2f} | {f['b_last']:.2f} | "
+                     f"{f[f'mse_at_{to}_db2']:.3f} ({f['band_lo_db2']:.3f} – {f['band_hi_db2']:.3f}) | "
+                     f"{paper.get(rho, float('nan')):.2f} |" + cells)
+    lines += ["", "References (Table II of this pipeline, dB²): " + "; ".join(
+        f"{n} " + " / ".join(f"{v:.3f}" for _, v in sorted(lv.items(), reverse=True)) for n, lv in references.items())
+        + " at ρ = " + " / ".join(f"{r:.0%}" for r in sorted(next(iter(references.values())), reverse=True)) + "."]
+    for n in references:
+        reach = [f for f in fit_rows if np.isfinite(f[f"epochs_to_{n}"]) and f[f"epochs_to_{n}"] <= to]
+        lines.append(f"- {n}: the fitted curve reaches it within {to:,} epochs for {len(reach)} of {len(fit_rows)} "
+                     "(D, ρ) pairs" + (": " + ", ".join(f"D {f['embed_dim']} at ρ {f['rho']:.0%}" for f in reach) if reach else "") + ".")
+    flat = [f for f in fit_rows if f["b_last"] < f["b"] - 2 * f["b_std"]]
+    if flat:
+        lines.append(f"- The curve flattens: for {len(flat)} of {len(fit_rows)} (D, ρ) pairs the exponent of the last doubling "
+                     "is more than 2 standard errors below the fitted b, so the fit overstates later gains and its "
+                     "extrapolation is a lower bound on the error, not an estimate.")
+    below = [f for f in fit_rows if f["rho"] in paper and f[f"mse_at_{to}_db2"] <= paper[f["rho"]]]
+    lines.append(f"- The paper's RecMAE at {to:,} epochs: the extrapolation is at or below it for {len(below)} of "
+                 f"{len(fit_rows)} (D, ρ) pairs" + (": " + ", ".join(f"D {f['embed_dim']} at ρ {f['rho']:.0%}" for f in below)
+                                                    if below else "") + ".")
+    return "\n".join(lines) + "\n"
