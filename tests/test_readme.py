@@ -57,10 +57,11 @@ def test_paper_comparison_joins_the_parts_in_order_and_says_what_is_missing(tmp_
     (tmp_path / "comparison" / "reconstruction.md").write_text("# Table II\n\n")
     text = summary.paper_comparison(tmp_path)
     assert text.index("# Table II") < text.index("# planning") and "planning_settings.md, ablations.md" in text
-    for part in ("planning_settings", "ablations"):
+    for part in ("planning_settings", "ablations", "training_seeds", "recmae_scaling"):
         (tmp_path / "comparison" / f"{part}.md").write_text(f"# {part}\n")
     text = summary.paper_comparison(tmp_path)
     assert text.index("# planning\n") < text.index("# planning_settings") < text.index("# ablations")
+    assert text.index("# Table II") < text.index("# training_seeds") < text.index("# recmae_scaling") < text.index("# planning\n")
     assert "Missing" not in text
 
 
