@@ -111,11 +111,17 @@ def step_seconds(params: dict, section: str, lever: dict, slots: torch.Tensor, s
     return float(np.median(times[10:]))
 
 
-def evaluate(params: dict, section: str, model, norm, test_slots: np.ndarray) -> dict[float, float]:
+def mse_by_rho(params: dict, rec, test_slots: np.ndarray) -> dict[float, float]:
+    """{ρ: test MSE dB²} of a reconstructor on Table II's evaluation masks (mean over mask seeds)."""
     ev = params["evaluation"]
-    rec = (RecMAEReconstructor(model, norm, r_patch=params["recmae"]["r_patch_inference"], batch_size=ev["batch_size"])
-           if section == "recmae" else AEReconstructor(model, norm, ev["batch_size"]))
     return {r["rho"]: r["mse_db2"] for r in E.summarise(E.evaluate(rec, test_slots, ev["sensing_ratios"], ev["mask_seeds"]))}
+
+
+def evaluate(params: dict, section: str, model, norm, test_slots: np.ndarray) -> dict[float, float]:
+    bs = params["evaluation"]["batch_size"]
+    rec = (RecMAEReconstructor(model, norm, r_patch=params["recmae"]["r_patch_inference"], batch_size=bs)
+           if section == "recmae" else AEReconstructor(model, norm, bs))
+    return mse_by_rho(params, rec, test_slots)
 
 
 def reference_accuracy(params: dict, section: str, test_slots: np.ndarray) -> dict[float, float]:
@@ -123,9 +129,7 @@ def reference_accuracy(params: dict, section: str, test_slots: np.ndarray) -> di
     path = project_root() / "data" / section / "checkpoint.pt"
     cls = RecMAEReconstructor if section == "recmae" else AEReconstructor
     kw = {"r_patch": params["recmae"]["r_patch_inference"]} if section == "recmae" else {}
-    rec = cls.from_checkpoint(path, batch_size=params["evaluation"]["batch_size"], **kw)
-    ev = params["evaluation"]
-    return {r["rho"]: r["mse_db2"] for r in E.summarise(E.evaluate(rec, test_slots, ev["sensing_ratios"], ev["mask_seeds"]))}
+    return mse_by_rho(params, cls.from_checkpoint(path, batch_size=params["evaluation"]["batch_size"], **kw), test_slots)
 
 
 def train_with_lever(params: dict, section: str, lever: dict, train_slots: np.ndarray, folder: Path):
