@@ -17,6 +17,7 @@ stages:
     deps:
       - notebooks/01_channel_model.ipynb
       - laeutils/__init__.py
+      - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -49,6 +50,7 @@ stages:
     deps:
       - notebooks/02_dataset.ipynb
       - laeutils/__init__.py
+      - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -87,6 +89,7 @@ stages:
       - notebooks/03_recmae_training.ipynb
       - data/dataset
       - laeutils/__init__.py
+      - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -145,6 +148,7 @@ stages:
       - docs/paper_reported.yaml
       - laeutils/__init__.py
       - laeutils/comparison.py
+      - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -219,6 +223,7 @@ stages:
       - data/dataset
       - data/recmae
       - laeutils/__init__.py
+      - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -280,6 +285,7 @@ stages:
       - data/recmae
       - data/planning_rec
       - laeutils/__init__.py
+      - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -345,6 +351,7 @@ stages:
         - data/recmae
         - data/planning_rec
         - laeutils/__init__.py
+        - laeutils/device.py
         - laeutils/io.py
         - laeutils/params.py
         - laeutils/paths.py
@@ -414,6 +421,7 @@ stages:
       - docs/paper_reported.yaml
       - laeutils/__init__.py
       - laeutils/comparison.py
+      - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -480,6 +488,7 @@ stages:
       - docs/paper_reported.yaml
       - laeutils/__init__.py
       - laeutils/comparison.py
+      - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -548,6 +557,7 @@ stages:
       - docs/paper_reported.yaml
       - laeutils/__init__.py
       - laeutils/comparison.py
+      - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -617,6 +627,7 @@ stages:
       - results/metrics/reconstruction.json   # Kriging and TPS of Table II: the levels the curves are compared with
       - laeutils/__init__.py
       - laeutils/comparison.py
+      - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -668,6 +679,7 @@ stages:
       - data/ae
       - results/metrics/reconstruction.json   # the main runs' Table II rows (checked) and Kriging / TPS
       - laeutils/__init__.py
+      - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
       - laeutils/paths.py

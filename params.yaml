@@ -3,6 +3,7 @@
 profile: cpu
 run:
   threads: 2
+  device: cpu
 grid:
   area_m: 256.0
   cell_m: 4.0
@@ -39,13 +40,14 @@ recmae:
   r_patch: 0.75
   r_patch_inference: 0.75
   train_sensing_ratio: 0.1
-  epochs: 34
+  epochs: 120
   batch_size: 4
   lr: 0.001
   weight_decay: 0.05
-  warmup_epochs: 2
+  warmup_epochs: 7
   checkpoint_every: 5
   seed: 0
+  precision: fp32
 recmae_tps:
   train_sensing_ratios: [0.1, 0.05, 0.03]
   r_patch: 0.75
@@ -57,6 +59,7 @@ recmae_tps:
   warmup_epochs: 2
   checkpoint_every: 2
   seed: 0
+  precision: fp32
 ae:
   width: 32
   latent: 128
@@ -67,6 +70,7 @@ ae:
   warmup_epochs: 1
   checkpoint_every: 3
   seed: 0
+  precision: bf16
 recmae_scaling:
   embed_dims: [32, 64]
   epochs: [3, 6, 12, 24, 48]
@@ -84,6 +88,7 @@ planning_rec:
   warmup_epochs: 1
   checkpoint_every: 1
   seed: 1
+  precision: fp32
   spacings: [4, 8, 16, null]
   n_uavs: [1, 4]
 planning:

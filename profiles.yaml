@@ -6,6 +6,7 @@
 paper:
   run:
     threads: 2                 # CPU threads for numpy/torch (set explicitly in every notebook)
+    device: auto               # where the learned reconstructors train and infer: auto (cuda if visible), cpu, cuda
   grid:
     area_m: 256.0              # side of the square area X, m
     cell_m: 4.0                # Δx = Δy, m  -> H = W = 64 cells
@@ -49,6 +50,7 @@ paper:
     warmup_epochs: 40
     checkpoint_every: 50
     seed: 0
+    precision: bf16            # mixed precision: torch.autocast(bf16) per forward, on the GPU (or this CPU's AMX)
   recmae_tps:                  # beyond the paper: RecMAE predicting the residual of the thin-plate spline
     train_sensing_ratios: [0.10, 0.05, 0.03]   # one drawn per batch: one model for every ρ of Table II
     r_patch: 0.75              # the dual mask as RecMAE's
@@ -60,6 +62,7 @@ paper:
     warmup_epochs: 40
     checkpoint_every: 50
     seed: 0
+    precision: bf16
   ae:                          # deep completion autoencoder baseline (Teganya & Romero 2021)
     width: 32                  # channels of the first level (x2, x4 deeper); not stated in the paper
     latent: 128                # bottleneck channels at 8 x 8 cells
@@ -70,6 +73,7 @@ paper:
     warmup_epochs: 10
     checkpoint_every: 50
     seed: 0
+    precision: bf16
   recmae_scaling:              # beyond the paper: RecMAE's test MSE against training epochs (notebook 11)
     embed_dims: [384, 768]     # widths D (the recmae section's layers, heads and optimiser)
     epochs: [50, 100, 200, 500, 1000, 2000]   # one run per budget, each with its own warm-up and cosine decay
@@ -87,6 +91,7 @@ paper:
     warmup_epochs: 5
     checkpoint_every: 20
     seed: 1
+    precision: bf16
     spacings: [4, 8, 16, null] # static spacings drawn per training mask (null = no static sensors)
     n_uavs: [1, 4]             # UAVs drawn per training mask, at random cells
   planning:                    # Section V-B
@@ -165,38 +170,44 @@ paper:
     pykrige_slots: 8           # slots on which pykrige (frame by frame) checks and times batched kriging
 
 cpu:
+  run:
+    device: cpu                # the committed cpu numbers are CPU runs (LAE_DEVICE=cuda puts them on a GPU)
   recmae:                      # sized by measurement (notebook 03, results/tables/03_recmae_size_timing.md)
     embed_dim: 64
     encoder_layers: 4
     decoder_layers: 2
     heads: 4
-    epochs: 34                 # 14 s per epoch measured on 2 cores: ~8 minutes (33 s when this was sized)
+    epochs: 120                # 14 s per epoch measured on 2 cores: ~30 minutes, the budget notebook 11 sized
     batch_size: 4              # small batches: more optimiser steps for the same compute
     lr: 1.0e-3
-    warmup_epochs: 2
+    warmup_epochs: 7           # 6 % of the epochs, as the scaling runs (recmae_scaling.warmup_fraction)
     checkpoint_every: 5
+    precision: fp32            # bf16 autocast is 0.72x as fast at this width (results/benchmarks/reconstruction_training.json)
   recmae_tps:                  # the same model as recmae; 43 s per epoch measured on 2 cores (the spline of every
     epochs: 20                 # batch costs as much as the model): ~15 min, within RecMAE's 30-minute budget
     batch_size: 4
     lr: 1.0e-3
     warmup_epochs: 2
     checkpoint_every: 2
+    precision: fp32            # as recmae (the spline, in float64, is half of each step)
   recmae_scaling:              # 93 epochs per width: ~35 min on 2 cores (14 s per epoch at D 64, ~7 s at D 32, batch 4)
     embed_dims: [32, 64]
-    epochs: [3, 6, 12, 24, 48]   # log-spaced; 24 and 48 bracket the recmae section's 34
-    warmup_fraction: 0.06      # as the recmae section: 2 of 34 epochs
+    epochs: [3, 6, 12, 24, 48]   # log-spaced; the recmae section's 120 lies beyond: a test of the extrapolation
+    warmup_fraction: 0.06      # as the recmae section: 7 of 120 epochs
     fit_from_epochs: 12        # the three largest budgets: below 12 epochs the error is still in its steep start
   ae:
-    epochs: 30                 # 14 s per epoch measured on 2 cores: ~7 minutes
+    epochs: 30                 # 7 s per epoch measured on 2 cores in bf16 (11 s in fp32): ~3.5 minutes
     batch_size: 8
     warmup_epochs: 1
     checkpoint_every: 3
+    precision: bf16            # 1.6x as fast, accuracy kept (results/benchmarks/reconstruction_training.json)
   planning_rec:
     epochs: 8                  # fine-tuning from the Table II checkpoint, ~4.5 minutes
     batch_size: 4
     lr: 5.0e-4
     warmup_epochs: 1
     checkpoint_every: 1
+    precision: fp32            # as recmae
   planning:
     floor_candidate_step: 16   # 16 candidate cells per UAV: ~2 min per reward on 2 cores (step 8: ~8 min)
   planner_runs:               # the ablation runs at half the episodes, one seed (budget: ~3.3 min each on 2 cores)
@@ -213,7 +224,9 @@ cpu:
   planning_settings:
     test_episodes: 10
 
-smoke:
+smoke:                         # precision and device as the cpu profile, so the tests run both precisions
+  run:
+    device: cpu
   dataset:
     train_episodes: 4
     test_episodes: 2
@@ -224,11 +237,13 @@ smoke:
     batch_size: 8
     warmup_epochs: 1
     checkpoint_every: 1
+    precision: bf16
   planning_rec:
     epochs: 1
     batch_size: 8
     warmup_epochs: 0
     checkpoint_every: 1
+    precision: fp32
   planning:
     repeats: 2
     floor_candidate_step: 32
@@ -257,12 +272,14 @@ smoke:
     lr: 1.0e-3
     warmup_epochs: 1
     checkpoint_every: 1
+    precision: fp32
   recmae_tps:
     epochs: 2
     batch_size: 8
     lr: 1.0e-3
     warmup_epochs: 1
     checkpoint_every: 1
+    precision: fp32
   recmae_scaling:
     embed_dims: [16, 32]
     epochs: [1, 2]

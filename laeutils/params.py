@@ -27,6 +27,8 @@ from laeutils.paths import project_root
 PROFILES = ("smoke", "cpu", "paper")
 FORMATION_NAMES = ("quadrants", "centre", "corners")  # laeutils.planning.env.FORMATIONS (kept import-free here)
 PLANNERS = ("madp", "cnn_attention", "cnn")          # laeutils.planning.maddpg.PLANNERS
+DEVICES = ("auto", "cpu", "cuda")                    # laeutils.device.DEVICES
+PRECISIONS = ("fp32", "bf16")                        # laeutils.device.PRECISIONS
 
 
 class ParamError(ValueError):
@@ -69,12 +71,14 @@ _TRAINING = {
     "warmup_epochs": Spec("int", _nonneg, "an integer >= 0, < epochs"),
     "checkpoint_every": Spec("int", _pos, "an integer >= 1 (epochs)"),
     "seed": Spec("int", _nonneg, "an integer >= 0"),
+    "precision": Spec("str", lambda v: v in PRECISIONS, f"one of {list(PRECISIONS)} (bf16: torch.autocast per forward)"),
 }
 
 # section -> key -> Spec. Units in the key names: _m metres, _s seconds, _db dB, _hz Hz.
 SCHEMA: dict[str, dict[str, Spec]] = {
     "run": {
         "threads": Spec("int", _pos, "an integer >= 1"),
+        "device": Spec("str", lambda v: v in DEVICES, f"one of {list(DEVICES)} (auto: cuda when torch sees a GPU)"),
     },
     "grid": {
         "area_m": Spec("float", _pos, "a positive length in m"),

@@ -1,4 +1,4 @@
-"""Thread counts and seeds, set explicitly at the top of every notebook; the notebooks' common preamble."""
+"""Thread counts, seeds and the device, set explicitly at the top of every notebook; the notebooks' common preamble."""
 from __future__ import annotations
 
 import os
@@ -73,7 +73,8 @@ def check_parameters(namespace: dict, known=NOTEBOOK_PARAMETERS) -> dict:
 
 def setup(namespace: dict, seed_section: str | None = None, extra: tuple[str, ...] = ()):
     """The notebooks' preamble: check the papermill parameters, load and validate the parameters, set
-    threads and seeds (from `seed_section`'s `seed`, or dataset.seed), and resolve the output folders.
+    threads and seeds (from `seed_section`'s `seed`, or dataset.seed) and the learned models' device
+    (run.device, or LAE_DEVICE), and resolve the output folders.
     extra: the notebook's own parameters besides NOTEBOOK_PARAMETERS (notebook 07: `run`).
 
     -> (params, results dir, data dir)."""
@@ -86,6 +87,9 @@ def setup(namespace: dict, seed_section: str | None = None, extra: tuple[str, ..
     params = P.load(p["params_path"], p["profile"])
     seed = params[seed_section]["seed"] if seed_section else params["dataset"]["seed"]
     configure(threads_for(params), seed=seed)
+    from laeutils import device
+
+    device.use(device.device_for(params))
     plots.setup()
     results, data = resolve_dirs(p["out_dir"], p["data_dir"])
     _CLOCK["params"] = params
@@ -102,6 +106,7 @@ def finish(results, stage: str, training_s: float = 0.0, training_this_run_s: fl
     training_s + reused_s (an underestimate while reused_untimed > 0, recorded beside it)."""
     from pathlib import Path
 
+    from laeutils import device
     from laeutils.io import save_json
 
     if "start" not in _CLOCK:
@@ -111,6 +116,7 @@ def finish(results, stage: str, training_s: float = 0.0, training_this_run_s: fl
     reused = cache.reused_s if cache is not None else 0.0
     torch = sys.modules.get("torch")  # the threads torch really used (a notebook may reconfigure them)
     out = {"stage": stage, "profile": p["profile"], "threads": torch.get_num_threads() if torch else threads_for(p),
+           "device": str(device.current()),
            "wall_s": round(wall, 1),
            "training_s": round(training_s, 1), "training_this_run_s": round(training_this_run_s, 1),
            "from_scratch_s": round(wall - training_this_run_s + training_s + reused, 1)}

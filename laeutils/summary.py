@@ -83,6 +83,13 @@ def headline(results: str | Path) -> str:
             e = lambda k: "never" if f.get(k) is None else f"{f[k]:,.0f}"  # noqa: E731
             lines.append(f"| {key} | {_fmt(f.get(f'mse_at_{to}_db2'))} ({_fmt(f.get('band_lo_db2'))} – {_fmt(f.get('band_hi_db2'))}) | "
                          f"{_fmt(f.get('b'), '.2f')} | {e('epochs_to_Kriging')} | {e('epochs_to_TPS')} |")
+        held = scal.get("held_out") or {}
+        if held:
+            first = next(iter(held.values()))
+            lines += ["", f"Held-out test of the fit: Table II's RecMAE ({first['epochs']} epochs, the study's recipe), "
+                          "predicted (95 % band) against measured, dB²: " + "; ".join(
+                              f"ρ = {r.split('_')[1]} %: {_fmt(h['predicted_db2'])} ({_fmt(h['band_lo_db2'])} – "
+                              f"{_fmt(h['band_hi_db2'])}) vs {_fmt(h['measured_db2'])}" for r, h in held.items()) + "."]
     if plan:
         kinds = [k for k in plan if k != "training"]
         lines += ["", "Planners, cumulative MSE over the 10 slots (dB², 20 test episodes × repeats; learned planners "

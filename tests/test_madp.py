@@ -304,3 +304,19 @@ def test_curve_rows_have_every_column_even_before_the_first_update():
            {"iteration": 2, "charts/episodic_return": 6.0, "losses/qf_loss": 0.5}]
     assert curve_rows(log) == [{"iteration": 1, "charts_episodic_return": 5.0, "losses_qf_loss": None},
                                {"iteration": 2, "charts_episodic_return": 6.0, "losses_qf_loss": 0.5}]
+
+
+def test_a_resume_checkpoint_of_another_reward_is_refused_or_restarted(tmp_path):
+    from laeutils.planning.maddpg import Trainer
+    from laeutils.reconstruction.training import CheckpointError
+
+    ckpt, old, new = tmp_path / "resume.pt", {"reward_identity": {"sha": "a"}}, {"reward_identity": {"sha": "b"}}
+    Trainer(_cartography_env(), np.arange(3), _small_cfg(), meta=old).train(ckpt, checkpoint_every=1, progress=False, stop_after=1)
+    with pytest.raises(CheckpointError, match="other meta"):
+        Trainer(_cartography_env(), np.arange(3), _small_cfg(), meta=new).train(ckpt, progress=False)
+    fresh = Trainer(_cartography_env(), np.arange(3), _small_cfg(), meta=new).train(
+        ckpt, checkpoint_every=1, progress=False, stop_after=1, on_mismatch="restart")
+    assert fresh.iteration == 1  # started afresh, not at iteration 2
+    resumed = Trainer(_cartography_env(), np.arange(3), _small_cfg(), meta=new).train(ckpt, checkpoint_every=1,
+                                                                                     progress=False, stop_after=1)
+    assert resumed.iteration == 2

@@ -1,9 +1,11 @@
 """The `paper` profile runs: the paper-size RecMAE (D 768, 12 + 12 layers, 12 heads) builds, takes one
-training step and reconstructs a batch on CPU (issue 12, item 4). Its parameter count is printed."""
+training step in the profile's precision (bf16 autocast per forward, as training.fit runs it on any device)
+and reconstructs a batch on CPU (issue 12, item 4). Its parameter count is printed."""
 import numpy as np
 import torch
 
 from laeutils import params as P
+from laeutils.device import OnDevice
 from laeutils.reconstruction.learned import Normaliser
 from laeutils.reconstruction.recmae import RecMAE, model_config
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor, recmae_loss
@@ -21,7 +23,8 @@ def test_the_paper_size_recmae_trains_one_step_and_reconstructs_a_batch():
     slots = torch.randn(2, t, h, w)
     opt = torch.optim.AdamW(model.parameters(), lr=params["recmae"]["lr"])
     before = [p.detach().clone() for p in model.parameters()][:3]
-    loss, info = recmae_loss(model, slots, torch.arange(2), torch.Generator().manual_seed(0),
+    assert params["recmae"]["precision"] == "bf16" and params["run"]["device"] == "auto"
+    loss, info = recmae_loss(OnDevice(model, "cpu", params["recmae"]["precision"]), slots, torch.arange(2), torch.Generator().manual_seed(0),
                              params["recmae"]["train_sensing_ratio"], params["recmae"]["r_patch"], std_db=10.0)
     loss.backward()
     opt.step()

@@ -153,3 +153,39 @@ def test_a_flattening_curve_is_flagged():
     text = S.render_markdown(rows, table, {"embed_dims": [8], "epochs": list(mse), "fit_from_epochs": 6,
                                            "extrapolate_to": 2000}, {"K": {0.1: 0.5}}, {})
     assert "The curve flattens: for 1 of 1" in text
+
+
+def test_the_held_out_run_is_compared_with_the_law_at_its_budget():
+    rows = [{"embed_dim": 8, "epochs": e, "rho": 0.1, "mse_db2": 10.0 * e ** -0.5} for e in (4, 16, 64)]
+    rows += [{"embed_dim": 8, "epochs": e, "rho": 0.05, "mse_db2": 20.0 * e ** -0.5} for e in (4, 16, 64)]
+    _, laws = S.fit_table(rows, 4, 400, {})
+    held = S.held_out(laws, 8, 100, {0.1: 1.0, 0.05: 3.0})  # the law: 10 / 10 = 1.0 and 20 / 10 = 2.0
+    assert [h["rho"] for h in held] == [0.1, 0.05]
+    assert held[0]["predicted_db2"] == pytest.approx(1.0) and held[0]["inside_band"]  # an exact fit: a zero-width band
+    assert held[1]["predicted_db2"] == pytest.approx(2.0) and not held[1]["inside_band"]
+    assert held[1]["measured_over_predicted"] == pytest.approx(1.5)
+    sc = {"embed_dims": [8], "epochs": [4, 16, 64], "fit_from_epochs": 4, "extrapolate_to": 400}
+    refs = {"Kriging": {0.1: 0.5, 0.05: 0.5}}
+    text = S.render_markdown(rows, S.fit_table(rows, 4, 400, refs)[0], sc, refs, {}, held, 8)
+    assert "held-out test" in text and "above the band at 1 of 2 ρ" in text
+    fig = S.figure(rows, laws, 400, {}, fit_from=16, held=held)
+    solid = [ln for ln in fig.axes[0].lines if ln.get_linestyle() == "-"]
+    assert solid and min(ln.get_xdata().min() for ln in solid) == pytest.approx(16)  # drawn from fit_from only
+    assert any(ln.get_marker() == "*" for ln in fig.axes[0].lines)
+
+
+def test_the_main_run_is_held_out_only_with_the_studys_recipe_at_an_unrun_budget(smoke_params):
+    p = copy.deepcopy(smoke_params)
+    p["recmae"].update(embed_dim=32, epochs=5, warmup_epochs=S.warmup_epochs(5, p["recmae_scaling"]["warmup_fraction"]))
+    p["recmae_scaling"].update(embed_dims=[16, 32], epochs=[1, 2])
+    assert S.same_recipe(p)
+    assert not S.same_recipe({**p, "recmae": {**p["recmae"], "warmup_epochs": p["recmae"]["warmup_epochs"] + 1}})
+    assert not S.same_recipe({**p, "recmae": {**p["recmae"], "embed_dim": 64}})
+    assert not S.same_recipe({**p, "recmae": {**p["recmae"], "epochs": 2, "warmup_epochs": 1}})  # a budget it ran
+
+
+def test_the_main_run_check_names_the_model_and_the_stage():
+    got = [{"rho": 0.1, "mse_db2": 1.0}, {"rho": 0.1, "mse_db2": 1.2}, {"rho": 0.05, "mse_db2": 2.0}]
+    assert SD.check_main_run("AE", got, {0.1: 1.1, 0.05: 2.0}) == pytest.approx(0.0)
+    with pytest.raises(RuntimeError, match="AE's main run gives 0.1 dB² away.*dvc repro baselines"):
+        SD.check_main_run("AE", got, {0.1: 1.2, 0.05: 2.0})

@@ -264,10 +264,12 @@ class Trainer:
     An iteration draws `n_envs` episodes, steps them to their n_T-th slot (one update per step once the
     buffer holds `learning_starts` transitions) and logs a row. Every random draw comes from the run's
     numpy generator and torch's global generator, and both are in `state_dict`, so a run interrupted and
-    resumed from a checkpoint (written between iterations) is bit-identical to an uninterrupted one."""
+    resumed from a checkpoint (written between iterations) is bit-identical to an uninterrupted one.
+    meta: plain values the run depends on beyond `cfg` (the reward checkpoint's digest); a checkpoint with
+    other meta is not resumed."""
 
-    def __init__(self, env, episodes_pool, cfg: MADDPGConfig):
-        self.env, self.cfg = env, cfg
+    def __init__(self, env, episodes_pool, cfg: MADDPGConfig, meta: dict | None = None):
+        self.env, self.cfg, self.meta = env, cfg, dict(meta or {})
         self.pool_ids = np.asarray(episodes_pool)
         if self.pool_ids.ndim != 1 or len(self.pool_ids) == 0:
             raise ValueError(f"episodes_pool must be a non-empty 1-D list of training episodes, got {self.pool_ids.tolist()}")
@@ -315,12 +317,19 @@ class Trainer:
         return row
 
     def train(self, checkpoint: Path | None = None, checkpoint_every: int = 25, progress: bool = True,
-              desc: str = "MADDPG", stop_after: int | None = None) -> "Trainer":
+              desc: str = "MADDPG", stop_after: int | None = None, on_mismatch: str = "raise") -> "Trainer":
         """Run the remaining iterations (resuming from `checkpoint` if it exists), writing `checkpoint`
         every `checkpoint_every` iterations and at the end. stop_after: stop after that many iterations
-        of this call (to test an interruption)."""
+        of this call (to test an interruption). A checkpoint with other `meta` raises CheckpointError
+        (on_mismatch="raise") or is ignored, training from scratch ("restart")."""
+        if on_mismatch not in ("raise", "restart"):
+            raise ValueError(f"on_mismatch={on_mismatch!r} must be 'raise' or 'restart'")
         if checkpoint is not None and Path(checkpoint).is_file():
-            self.load_state_dict(load_run_checkpoint(checkpoint))
+            state = load_run_checkpoint(checkpoint)
+            if state.get("meta", {}) != self.meta and on_mismatch == "restart":
+                print(f"{rel(Path(checkpoint))} was written against another reward or meta: training from scratch")
+            else:
+                self.load_state_dict(state)
         resumed_s = self.train_s
         todo = range(self.iteration, self.iterations)
         if stop_after is not None:
@@ -335,7 +344,7 @@ class Trainer:
 
     def state_dict(self) -> dict:
         a = self.agent
-        return {"kind": "maddpg-trainer", "config": asdict(self.cfg), "iteration": self.iteration,
+        return {"kind": "maddpg-trainer", "config": asdict(self.cfg), "meta": self.meta, "iteration": self.iteration,
                 "episodes_done": self.episodes_done, "train_s": self.train_s, "log": self.log,
                 "nets": {k: getattr(a, k).state_dict() for k in ("actor", "critic", "actor_t", "critic_t")},
                 "opts": {"actor": a.opt_actor.state_dict(), "critic": a.opt_critic.state_dict()},
@@ -347,6 +356,9 @@ class Trainer:
             diff = {k: (v, asdict(self.cfg).get(k)) for k, v in state["config"].items() if asdict(self.cfg).get(k) != v}
             raise CheckpointError(f"the resume checkpoint was written with other settings (saved, now): {diff}; "
                                   "delete it to train from scratch")
+        if state.get("meta", {}) != self.meta:
+            raise CheckpointError(f"the resume checkpoint was written with other meta (saved {state.get('meta', {})}, "
+                                  f"now {self.meta}); delete it to train from scratch")
         a = self.agent
         for k, sd in state["nets"].items():
             getattr(a, k).load_state_dict(sd)

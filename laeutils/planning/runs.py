@@ -4,6 +4,7 @@
     PLANNERS                      slug -> (paper name, encoder, actor head)
     run_params(params, run)       the parameters of one run: `planning` with its reward, spacing, UAVs
     config_for(params, run)       its MADDPGConfig (`planner_training` + the planner's encoder/head + seed)
+    reward_identity(run, data)    the reward reconstructor a run trains against: its kind and checkpoint's sha256
     save_policy / load_policy     the trained actor and critic with their settings (sha256-checked)
     train_run(params, name, data) train one run (resuming an interrupted one), save its policy
     evaluate_run(...)             its cumulative MSE on the test episodes under each reward reconstructor
@@ -18,12 +19,12 @@ from pathlib import Path
 
 import numpy as np
 
-from laeutils.io import load_json
+from laeutils.io import load_json, sha256_file
 from laeutils.params import run_episodes
 from laeutils.paths import input_dir, rel, seed_from_pipeline
 from laeutils.planning.maddpg import MADDPG, LearnedPlanner, MADDPGConfig, Trainer, load_verified
 from laeutils.planning.planners import evaluate_planner
-from laeutils.planning.rewards import make_env
+from laeutils.planning.rewards import CHECKPOINTS, make_env
 from laeutils.reconstruction.training import save_checkpoint
 
 PLANNERS = {  # slug: (the paper's name, state encoder, actor head)
@@ -51,9 +52,18 @@ def config_for(params: dict, run: dict) -> MADDPGConfig:
     return MADDPGConfig(encoder=encoder, actor_head=head, seed=run["seed"], **kw)
 
 
-def save_policy(path: Path, trainer: Trainer, run: dict) -> None:
-    """The trained networks (actor, critic), the training log and what rebuilds them, atomically, with a sha256."""
-    state = {"kind": "maddpg-policy", "run": dict(run), "config": asdict(trainer.cfg),
+def reward_identity(run: dict, data: Path) -> dict:
+    """{"reward": kind, "checkpoint_sha256": the reward reconstructor's checkpoint digest (None for TPS, kriging)}:
+    a policy trained against one RecMAE checkpoint is not reused once that checkpoint is retrained."""
+    kind = run["reward"]
+    sha = sha256_file(input_dir(Path(data), CHECKPOINTS[kind]) / "checkpoint.pt") if kind in CHECKPOINTS else None
+    return {"reward": kind, "checkpoint_sha256": sha}
+
+
+def save_policy(path: Path, trainer: Trainer, run: dict, reward: dict | None = None) -> None:
+    """The trained networks (actor, critic), the training log and what rebuilds them, atomically, with a sha256.
+    reward: the run's reward_identity (what it was trained against)."""
+    state = {"kind": "maddpg-policy", "run": dict(run), "reward_identity": reward, "config": asdict(trainer.cfg),
              "shapes": {"obs": list(trainer.obs_shape), "state": list(trainer.state_shape), "n_agents": trainer.n_agents},
              "actor": trainer.agent.actor.state_dict(), "critic": trainer.agent.critic.state_dict(),
              "episodes_done": trainer.episodes_done, "finished": trainer.finished, "train_s": trainer.train_s,
@@ -81,29 +91,32 @@ def load_policy(path: Path) -> LearnedPlanner:
 def train_run(params: dict, name: str, data: Path, progress: bool = True) -> dict:
     """Train `planner_runs[name]` on the training split and save its policy to data/planners/<name>/policy.pt.
 
-    A finished policy there with the same run and settings is reused (no retraining: like the reconstructors'
-    persisted checkpoints; delete the folder to retrain); a run by hand (data = scratch/data) starts from a copy
-    of the pipeline's. An interrupted run resumes from
-    data/planner_checkpoints/<name>/resume.pt, which is dropped once the policy is saved (it holds the
-    replay buffer: hundreds of MB). -> {"planner", "log", "train_s", "train_s_this_run", "episodes", "reused"}."""
+    A finished policy there with the same run, settings and reward checkpoint (reward_identity) is reused (no
+    retraining: like the reconstructors' persisted checkpoints; delete the folder to retrain); a run by hand
+    (data = scratch/data) starts from a copy of the pipeline's. An interrupted run resumes from
+    data/planner_checkpoints/<name>/resume.pt if it was written against the same reward checkpoint (else it
+    starts afresh); the file is dropped once the policy is saved (it holds the replay buffer: hundreds of MB).
+    -> {"planner", "log", "train_s", "train_s_this_run", "episodes", "reused"}."""
     from laeutils.world import dataset as D
 
     run, cfg = params["planner_runs"][name], config_for(params, params["planner_runs"][name])
     seed_from_pipeline(Path(data), f"planners/{name}")  # a run by hand reuses the pipeline's finished policy
-    policy = Path(data) / "planners" / name / "policy.pt"
+    policy, reward = Path(data) / "planners" / name / "policy.pt", reward_identity(run, data)
     if policy.is_file():
         state = _load_policy_state(policy)
-        if state["run"] == dict(run) and state["config"] == asdict(cfg) and state.get("finished"):
+        if (state["run"] == dict(run) and state["config"] == asdict(cfg) and state.get("finished")
+                and state.get("reward_identity") == reward):
             return {"planner": _planner_from(state), "log": state["log"], "train_s": state["train_s"],
                     "train_s_this_run": 0.0, "episodes": state["episodes_done"], "reused": True}
     train = D.load_split(input_dir(Path(data), "dataset"), "train", params)
     maps = np.asarray(train.maps)
     env = make_env(run_params(params, run), maps, run["reward"], data)
-    trainer = Trainer(env, np.arange(len(maps)), cfg)
+    trainer = Trainer(env, np.arange(len(maps)), cfg, meta={"reward_identity": reward})
     resume = Path(data) / "planner_checkpoints" / name / "resume.pt"
     label = f"{PLANNERS[run['planner']][0]} seed {run['seed']} ({run['reward']} reward)"
-    trainer.train(resume, params["planner_training"]["checkpoint_every"], progress=progress, desc=label)
-    save_policy(policy, trainer, run)
+    trainer.train(resume, params["planner_training"]["checkpoint_every"], progress=progress, desc=label,
+                  on_mismatch="restart")
+    save_policy(policy, trainer, run, reward)
     resume.unlink(missing_ok=True)
     if resume.parent.is_dir() and not any(resume.parent.iterdir()):
         resume.parent.rmdir()

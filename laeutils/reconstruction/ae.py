@@ -16,6 +16,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from laeutils.device import OnDevice
 from laeutils.reconstruction.api import Reconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
 from laeutils.reconstruction.training import TrainConfig, check_complete, fit, load_checkpoint
@@ -112,10 +113,10 @@ class AEReconstructor(Reconstructor):
             raise ValueError(f"this AE was trained on slots of T = {self.model.frames} frames, got T = {observed.shape[1]}")
         if not (mask == mask[:, :1]).all():
             raise ValueError("AE needs the same mask in every frame of a slot ([B, H, W] masks)")
-        out = np.empty_like(observed)
+        out, run = np.empty_like(observed), OnDevice(self.model)
         with torch.inference_mode():
             for s in range(0, len(observed), self.batch_size):
                 obs = torch.from_numpy((observed[s:s + self.batch_size] - self.norm.mean_dbm) / self.norm.std_db)
                 m = torch.from_numpy(mask[s:s + self.batch_size, 0].copy())
-                out[s:s + self.batch_size] = self.model(ae_input(obs, m)).numpy() * self.norm.std_db + self.norm.mean_dbm
+                out[s:s + self.batch_size] = run(ae_input(obs, m)).numpy() * self.norm.std_db + self.norm.mean_dbm
         return np.where(mask, observed, out) if self.keep_observed else out

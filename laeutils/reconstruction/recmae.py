@@ -89,18 +89,21 @@ class RecMAE(nn.Module):
     def encode(self, x: torch.Tensor, r_patch: float, generator: torch.Generator | None = None):
         """x: [B, 2, T, H, W] -> visible tokens h [B, n_keep, D], ids_keep [B, n_keep], dropped [B, N]."""
         z = self.embed(x).flatten(2).transpose(1, 2) + self.pos  # [B, N, D], Eq. (pos_enc)
-        ids_keep, dropped = random_token_mask(z.shape[0], self.n_tokens, r_patch, generator)
+        ids_keep, dropped = (t.to(z.device) for t in random_token_mask(z.shape[0], self.n_tokens, r_patch, generator))
         h = torch.gather(z, 1, ids_keep[..., None].expand(-1, -1, z.shape[-1]))
         for blk in self.encoder:
             h = blk(h)
         return self.enc_norm(h), ids_keep, dropped
 
-    def decode(self, h: torch.Tensor, ids_keep: torch.Tensor) -> torch.Tensor:
-        """h: [B, n_keep, D] -> patch values [B, N, P_t·P_h·P_w]; mask tokens fill the dropped indices."""
+    def decode(self, h: torch.Tensor, ids_keep: torch.Tensor, extra: torch.Tensor | None = None) -> torch.Tensor:
+        """h: [B, n_keep, D] -> patch values [B, N, P_t·P_h·P_w]; mask tokens fill the dropped indices.
+        extra [B, N, D]: added to every token with the positions (RecMAE-TPS: the spline's embedding)."""
         b, _, d = h.shape
         full = self.mask_token.expand(b, self.n_tokens, d).clone()
         full.scatter_(1, ids_keep[..., None].expand(-1, -1, d), h)
         full = full + self.pos
+        if extra is not None:
+            full = full + extra
         for blk in self.decoder:
             full = blk(full)
         return self.head(self.dec_norm(full))

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from laeutils.device import OnDevice
 from laeutils.io import sha256_file
 from laeutils.reconstruction.api import Reconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
@@ -112,13 +113,13 @@ class RecMAEReconstructor(Reconstructor):
         want = (self.model.frames, *self.model.size)
         if observed.shape[1:] != want:
             raise ValueError(f"this RecMAE was trained on slots of [T, H, W] = {list(want)}, got {list(observed.shape[1:])}")
-        gen = torch.Generator().manual_seed(self.seed)
+        gen, run = torch.Generator().manual_seed(self.seed), OnDevice(self.model)
         out = np.empty_like(observed)
         with torch.inference_mode():
             for s in range(0, len(observed), self.batch_size):
                 obs = torch.from_numpy((observed[s:s + self.batch_size] - self.norm.mean_dbm) / self.norm.std_db)
                 m = torch.from_numpy(mask[s:s + self.batch_size].copy())
-                pred, _ = self.model(model_input(obs, m), self.r_patch, gen)
+                pred, _ = run(model_input(obs, m), self.r_patch, gen)
                 rec = unpatchify(pred, self.model.patch, obs.shape[1:]).numpy() * self.norm.std_db + self.norm.mean_dbm
                 out[s:s + self.batch_size] = rec
         if self.keep_observed:

@@ -22,6 +22,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from laeutils.device import OnDevice
 from laeutils.reconstruction.api import Reconstructor, cell_centres_xy
 from laeutils.reconstruction.interpolators import TPSReconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
@@ -94,13 +95,8 @@ class RecMAETPS(RecMAE):
 
     def forward(self, x: torch.Tensor, r_patch: float, generator: torch.Generator | None = None):
         h, ids_keep, dropped = self.encode(x, r_patch, generator)
-        b, _, d = h.shape
-        full = self.mask_token.expand(b, self.n_tokens, d).clone()
-        full.scatter_(1, ids_keep[..., None].expand(-1, -1, d), h)
-        full = full + self.pos + self.prior_embed(x[:, 2:3]).flatten(2).transpose(1, 2)  # the prior at every token
-        for blk in self.decoder:
-            full = blk(full)
-        return self.head(self.dec_norm(full)), dropped
+        prior = self.prior_embed(x[:, 2:3]).flatten(2).transpose(1, 2)  # the spline at every token
+        return self.decode(h, ids_keep, prior), dropped
 
 
 def residual_loss(model: RecMAETPS, slots_norm: torch.Tensor, idx: torch.Tensor, generator: torch.Generator,
@@ -174,7 +170,7 @@ class RecMAETPSReconstructor(Reconstructor):
             raise ValueError(f"this RecMAE-TPS was trained on slots of [T, H, W] = {list(want)}, "
                              f"got {list(observed.shape[1:])}")
         prior_dbm = self.prior.reconstruct(observed, mask, dtype=np.float32)
-        gen = torch.Generator().manual_seed(self.seed)
+        gen, run = torch.Generator().manual_seed(self.seed), OnDevice(self.model)
         out = np.empty_like(observed)
         mean, std = self.norm.mean_dbm, self.norm.std_db
         with torch.inference_mode():
@@ -182,6 +178,6 @@ class RecMAETPSReconstructor(Reconstructor):
                 sl = slice(s, s + self.batch_size)
                 obs = torch.from_numpy((observed[sl] - mean) / std)
                 prior = torch.from_numpy((prior_dbm[sl] - mean) / std)
-                pred, _ = self.model(model_input(obs, torch.from_numpy(mask[sl].copy()), prior), self.r_patch, gen)
+                pred, _ = run(model_input(obs, torch.from_numpy(mask[sl].copy()), prior), self.r_patch, gen)
                 out[sl] = (prior + unpatchify(pred, self.model.patch, obs.shape[1:])).numpy() * std + mean
         return np.where(mask, observed, out) if self.keep_observed else out

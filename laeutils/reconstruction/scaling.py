@@ -8,6 +8,8 @@ The fit (ours): log MSE = log a − b · log E by least squares on the budgets E
 a parametric bootstrap of (log a, b) from the fit's covariance; the band is the 2.5–97.5 % quantiles of the
 fitted curve. A pure power law falls to 0 as E grows, so far beyond the measured budgets it is optimistic, and
 the band covers the fit's parameter uncertainty only, not a change of regime: an extrapolation, labelled so.
+The main RecMAE run (Table II) is trained by the same recipe at a budget the fit has not seen, so it tests the
+extrapolation (`held_out`).
 """
 from __future__ import annotations
 
@@ -127,10 +129,34 @@ def fit_table(rows: list[dict], fit_from: int, extrapolate_to: int, references: 
     return out, laws
 
 
+def same_recipe(params: dict) -> bool:
+    """Is the main RecMAE run (the recmae section) a run of this study's recipe, at a width it fits and a budget
+    it did not run? Then it is a held-out point: same layers, heads and optimiser, its warm-up the study's share."""
+    rm, sc = params["recmae"], params["recmae_scaling"]
+    return (rm["embed_dim"] in sc["embed_dims"] and rm["epochs"] not in sc["epochs"]
+            and rm["warmup_epochs"] == warmup_epochs(rm["epochs"], sc["warmup_fraction"]))
+
+
+def held_out(laws: dict, embed_dim: int, epochs: int, measured: dict[float, float], seed: int = 0) -> list[dict]:
+    """The fitted law of width `embed_dim` at `epochs`, beside a run's measured MSE {ρ: dB²} at that budget.
+    -> per ρ {"rho", "epochs", "predicted_db2", "band_lo_db2", "band_hi_db2", "measured_db2", "inside_band",
+    "measured_over_predicted"}."""
+    out = []
+    for rho, mse in sorted(measured.items(), reverse=True):
+        law = laws[(embed_dim, rho)]
+        lo, hi = law.band([epochs], seed=seed)[:, 0]
+        pred = float(law(epochs))
+        out.append({"rho": rho, "epochs": epochs, "predicted_db2": pred, "band_lo_db2": float(lo), "band_hi_db2": float(hi),
+                    "measured_db2": float(mse), "inside_band": bool(lo <= mse <= hi), "measured_over_predicted": mse / pred})
+    return out
+
+
 def figure(rows: list[dict], laws: dict, extrapolate_to: int, references: dict[str, dict[float, float]],
-           paper: dict[float, float] | None = None, seed: int = 0):
+           paper: dict[float, float] | None = None, seed: int = 0, fit_from: int | None = None,
+           held: list[dict] | None = None):
     """One panel per ρ: test MSE (dB²) against epochs, log-log; points per width, the fitted power laws drawn
-    out to `extrapolate_to` (dashed beyond the measured budgets, with their bands), references as lines."""
+    solid over the budgets they were fitted on (E ≥ fit_from) and dashed out to `extrapolate_to` (with their
+    bands), references as lines; `held` (held_out's rows) as stars."""
     import matplotlib.pyplot as plt
 
     rhos = sorted({r["rho"] for r in rows}, reverse=True)
@@ -144,7 +170,7 @@ def figure(rows: list[dict], laws: dict, extrapolate_to: int, references: dict[s
             c = colours[i % len(colours)]
             ax.plot(e, m, "o", color=c, label=f"D = {d}")
             law = laws[(d, rho)]
-            inside = np.geomspace(e.min(), e.max(), 50)
+            inside = np.geomspace(max(e.min(), fit_from or e.min()), e.max(), 50)
             outside = np.geomspace(e.max(), extrapolate_to, 50)
             ax.plot(inside, law(inside), "-", color=c, lw=1)
             ax.plot(outside, law(outside), "--", color=c, lw=1)
@@ -152,6 +178,9 @@ def figure(rows: list[dict], laws: dict, extrapolate_to: int, references: dict[s
             ax.fill_between(outside, lo, hi, color=c, alpha=0.15, lw=0)
         for j, (name, levels) in enumerate(references.items()):
             ax.axhline(levels[rho], color="0.3", ls=(":", "-.", "--")[j % 3], lw=1, label=name)
+        for h in held or ():
+            if h["rho"] == rho:
+                ax.plot([h["epochs"]], [h["measured_db2"]], "*", color="black", ms=11, label="Table II RecMAE (held out)")
         if paper and rho in paper:
             ax.plot([extrapolate_to], [paper[rho]], "x", color="red", ms=8, mew=2, label="paper's RecMAE")
         ax.set(xscale="log", yscale="log", xlabel="training epochs", title=f"ρ = {rho:.0%}")
@@ -168,9 +197,9 @@ def metric_levels(metrics: dict, slug: str, ratios) -> dict[float, float]:
 
 
 def render_markdown(rows: list[dict], fit_rows: list[dict], sc: dict, references: dict[str, dict[float, float]],
-                    paper: dict[float, float]) -> str:
-    """The study's text: what was run, the extrapolation to sc["extrapolate_to"] epochs beside the paper, and the
-    epochs at which each width's curve reaches each reference."""
+                    paper: dict[float, float], held: list[dict] | None = None, held_dim: int | None = None) -> str:
+    """The study's text: what was run, the extrapolation to sc["extrapolate_to"] epochs beside the paper, the
+    epochs at which each width's curve reaches each reference, and the held-out main run (width held_dim)."""
     to = sc["extrapolate_to"]
     fmt_e = lambda e: "never" if not np.isfinite(e) else f"{e:,.0f}"  # noqa: E731
     lines = ["# RecMAE: test MSE against training epochs (beyond the paper)", "",
@@ -206,4 +235,20 @@ def render_markdown(rows: list[dict], fit_rows: list[dict], sc: dict, references
     lines.append(f"- The paper's RecMAE at {to:,} epochs: the extrapolation is at or below it for {len(below)} of "
                  f"{len(fit_rows)} (D, ρ) pairs" + (": " + ", ".join(f"D {f['embed_dim']} at ρ {f['rho']:.0%}" for f in below)
                                                     if below else "") + ".")
+    if held:
+        e = held[0]["epochs"]
+        lines += ["", f"## The held-out test: Table II's RecMAE (D {held_dim}, {e} epochs, the same recipe)", "",
+                  f"The fit of D {held_dim} has not seen this run; its prediction at {e} epochs beside what the run measured:", "",
+                  "| ρ | predicted (dB², 95 % band) | measured (dB²) | measured / predicted | inside the band |",
+                  "|---|---|---|---|---|"]
+        lines += [f"| {h['rho']:.0%} | {h['predicted_db2']:.3f} ({h['band_lo_db2']:.3f} – {h['band_hi_db2']:.3f}) | "
+                  f"{h['measured_db2']:.3f} | {h['measured_over_predicted']:.2f} | {'yes' if h['inside_band'] else 'no'} |"
+                  for h in held]
+        worse = [h for h in held if h["measured_db2"] > h["band_hi_db2"]]
+        better = [h for h in held if h["measured_db2"] < h["band_lo_db2"]]
+        verdict = (f"above the band at {len(worse)} of {len(held)} ρ: the curve flattens faster than the power law, whose "
+                   "extrapolation is then optimistic" if worse else
+                   f"below the band at {len(better)} of {len(held)} ρ: training gains more than the fit says" if better else
+                   f"inside the band at every ρ: the power law holds out to {e} epochs")
+        lines += ["", f"- The measured error is {verdict}."]
     return "\n".join(lines) + "\n"

@@ -53,6 +53,16 @@ def training_seconds(checkpoint: Path) -> float:
     return float(sum(h["time_s"] for h in load_checkpoint(Path(checkpoint))["history"]))
 
 
+def check_main_run(model: str, rows: list[dict], table2: dict[float, float], rel_tol: float = 1e-3) -> float:
+    """The main stage's run, evaluated here (rows {"rho", "mse_db2"} over mask seeds), must equal its Table II row
+    {ρ: MSE dB²}: both see the same masks. -> the largest gap (dB²); RuntimeError above rel_tol × the largest MSE."""
+    worst = max(abs(np.mean([r["mse_db2"] for r in rows if r["rho"] == rho]) - v) for rho, v in table2.items())
+    if worst > rel_tol * max(table2.values()):
+        raise RuntimeError(f"{model}'s main run gives {worst:.4g} dB² away from its Table II row: "
+                           "rerun the baselines stage (dvc repro baselines)")
+    return float(worst)
+
+
 def spread(rows: list[dict]) -> list[dict]:
     """rows {"method", "training_seed", "rho", "mask_seed", "mse_db2"} -> per (method, ρ): mean over training seeds
     of the mask-seed means, their std (ddof 1; 0 for one seed), min, max, and the number of training seeds."""
@@ -125,7 +135,7 @@ def render_markdown(spread_rows: list[dict], claim_rows: list[dict], seeds: list
     lines = ["# Training-seed spread (beyond the paper)", "",
              f"Each learned model trained with {len(seeds)} seeds ({', '.join(map(str, seeds))}); every run evaluated on "
              "the same test masks as Table II. Mean ± std over training seeds of each run's mean over mask seeds "
-             "(MSE, dB²); min–max over seeds in brackets.", "",
+             "(MSE, dB²), and the lowest and highest run.", "",
              "| method | ρ | MSE (dB²) | min – max |", "|---|---|---|---|"]
     for s in spread_rows:
         lines.append(f"| {s['method']} | {s['rho']:.0%} | {s['mse_db2']:.3f} ± {s['training_seed_std']:.3f} | "

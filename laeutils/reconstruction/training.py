@@ -3,12 +3,15 @@
 AdamW, linear warm-up then cosine decay to 0 (per step), a seeded permutation and seeded masks
 per epoch (torch.Generator seeded by (seed, epoch), so a resumed run draws exactly what an
 uninterrupted one would), a progress bar, and atomic checkpoints every `checkpoint_every` epochs and
-at the end. Checkpoints hold only tensors and plain Python values (load with weights_only=True) and a
-sha256 digest of them, checked on load. Training stops with `NonFiniteError` at the first non-finite
+at the end. The model runs on `laeutils.device.current()` (run.device), its forward under bf16 autocast
+when the section's `precision` is 'bf16'; data, masks and the loss stay on the CPU. Checkpoints hold
+only tensors and plain Python values (load with weights_only=True) and a sha256 digest of them, checked
+on load. Training stops with `NonFiniteError` at the first non-finite
 loss or gradient, naming the epoch and step.
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import time
@@ -18,6 +21,7 @@ from pathlib import Path
 from typing import Callable
 
 import torch
+from laeutils import device as D
 from laeutils.io import atomic_open
 from laeutils.progress import bar as progress_bar
 
@@ -31,10 +35,18 @@ class TrainConfig:
     warmup_epochs: int
     checkpoint_every: int
     seed: int
+    precision: str = "fp32"  # 'fp32' or 'bf16' (torch.autocast per forward call)
 
     @classmethod
     def from_section(cls, section: dict) -> "TrainConfig":
         return cls(**{k: section[k] for k in cls.__dataclass_fields__})
+
+
+def saved_config(state: dict) -> dict:
+    """A checkpoint's TrainConfig as a dict; keys added since it was written take their defaults (a checkpoint
+    from before `precision` existed was trained in fp32)."""
+    defaults = {k: f.default for k, f in TrainConfig.__dataclass_fields__.items() if f.default is not dataclasses.MISSING}
+    return {**defaults, **state["config"]}
 
 
 def lr_at(step: int, total_steps: int, warmup_steps: int, peak: float) -> float:
@@ -139,10 +151,12 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
     with another TrainConfig or meta is never continued: on_mismatch="raise" stops with an error,
     "restart" starts afresh (the pipeline's choice: a changed parameter means a new run).
     `stop_after_epochs` ends the call early (as an interruption would), after checkpointing.
-    desc labels the progress bar (e.g. "RecMAE epochs").
+    desc labels the progress bar (e.g. "RecMAE epochs"). loss_fn receives the model wrapped in
+    `device.OnDevice` (on run.device, with cfg.precision): tensors in and out on the CPU.
     """
     checkpoint = Path(checkpoint)
     meta = meta or {}
+    runner = D.OnDevice(model, D.current(), cfg.precision)  # moves the model before the optimiser sees it
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     steps_per_epoch = math.ceil(n_train / cfg.batch_size)
     total, warmup = cfg.epochs * steps_per_epoch, cfg.warmup_epochs * steps_per_epoch
@@ -152,7 +166,7 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
     if n_train < 1:
         raise ValueError(f"n_train={n_train}: there are no training samples")
     state = load_checkpoint(checkpoint) if checkpoint.exists() else None
-    if state is not None and (state["config"] != asdict(cfg) or state["meta"] != meta):
+    if state is not None and (saved_config(state) != asdict(cfg) or state["meta"] != meta):
         if on_mismatch == "raise":
             raise ValueError(f"{checkpoint} was written with another configuration: "
                              f"{state['config']} / {state['meta']}; delete it to start afresh")
@@ -176,7 +190,7 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
             for g in opt.param_groups:
                 g["lr"] = lr
             idx = perm[b * cfg.batch_size:(b + 1) * cfg.batch_size]
-            loss, extra = loss_fn(model, idx, gen)
+            loss, extra = loss_fn(runner, idx, gen)
             if not torch.isfinite(loss):
                 raise NonFiniteError(f"non-finite training loss {loss.item()} at epoch {epoch + 1}, step {b + 1}: "
                                      "check the data (verify the dataset) and the learning rate")

@@ -1,0 +1,92 @@
+"""Where the learned reconstructors run: `run.device` (or LAE_DEVICE) and each training section's `precision`.
+
+    resolve(setting)          'auto' -> 'cuda' when a GPU is visible, else 'cpu'; 'cuda' without one is an error
+    device_for(params)        LAE_DEVICE where set, else run.device, resolved
+    use(device) / current()   the process-wide device of training and inference (runtime.setup sets it)
+    OnDevice(model, device, precision)
+                              calls `model` on the device, under bf16 autocast per forward where asked;
+                              tensors go in on the device and come back on the CPU (float32)
+
+The data, masks and random draws stay on the CPU (torch.Generator on the CPU), so a run draws the same
+masks on any device; only the model's forward runs on the device. Autocast is entered per forward call,
+never around a whole training loop: the bf16 copies of the weights are cached until the outermost region
+exits, so one region around the loop trains on the initial weights (benchmarks/reconstruction_training.py).
+The planners' networks stay on the CPU (they are small); their reward reconstructor follows `current()`.
+"""
+from __future__ import annotations
+
+import os
+
+import torch
+
+DEVICES = ("auto", "cpu", "cuda")
+PRECISIONS = ("fp32", "bf16")
+_CURRENT = {"device": torch.device("cpu")}
+
+
+def resolve(setting: str) -> torch.device:
+    """The torch device of a `run.device` value."""
+    if setting not in DEVICES:
+        raise ValueError(f"device={setting!r} must be one of {list(DEVICES)}")
+    if setting == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    if setting == "cuda" and not torch.cuda.is_available():
+        raise RuntimeError("device='cuda' but torch sees no GPU (torch.cuda.is_available() is False): "
+                           "set run.device to 'auto' or 'cpu', or LAE_DEVICE=cpu")
+    return torch.device(setting)
+
+
+def device_for(params: dict) -> torch.device:
+    """LAE_DEVICE where set (an execution setting, as LAE_THREADS), else run.device; resolved."""
+    env = os.environ.get("LAE_DEVICE")
+    if env is not None and env not in DEVICES:
+        raise ValueError(f"LAE_DEVICE={env!r} must be one of {list(DEVICES)}, or unset for run.device")
+    return resolve(env if env is not None else params["run"]["device"])
+
+
+def use(device: str | torch.device) -> torch.device:
+    """Set the device that training (training.fit) and the learned reconstructors use."""
+    _CURRENT["device"] = torch.device(device)
+    return _CURRENT["device"]
+
+
+def current() -> torch.device:
+    return _CURRENT["device"]
+
+
+def _map(obj, fn):
+    if isinstance(obj, torch.Tensor):
+        return fn(obj)
+    if isinstance(obj, (tuple, list)):
+        return type(obj)(_map(o, fn) for o in obj)
+    if isinstance(obj, dict):
+        return {k: _map(v, fn) for k, v in obj.items()}
+    return obj
+
+
+def _to_cpu(t: torch.Tensor) -> torch.Tensor:
+    t = t.to("cpu")
+    return t.float() if t.is_floating_point() else t
+
+
+class OnDevice:
+    """`model` moved to `device` (in place), called there: OnDevice(m, d, p)(x, ...) == m(x, ...) with the
+    tensor arguments on `d`, under torch.autocast(bf16) when p == 'bf16', and the outputs back on the CPU
+    in float32. Attributes are the model's (runner.patch is model.patch). On the CPU in fp32 it is the
+    model's own call, bit for bit."""
+
+    def __init__(self, model: torch.nn.Module, device: str | torch.device | None = None, precision: str = "fp32"):
+        if precision not in PRECISIONS:
+            raise ValueError(f"precision={precision!r} must be one of {list(PRECISIONS)}")
+        self.model, self.device, self.precision = model, torch.device(device or current()), precision
+        model.to(self.device)
+
+    def __call__(self, *args, **kwargs):
+        dev = self.device
+        args, kwargs = _map(args, lambda t: t.to(dev)), _map(kwargs, lambda t: t.to(dev))
+        with torch.autocast(dev.type, dtype=torch.bfloat16, enabled=self.precision == "bf16"):
+            out = self.model(*args, **kwargs)
+        return _map(out, _to_cpu)
+
+    def __getattr__(self, name):
+        return getattr(self.model, name)

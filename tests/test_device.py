@@ -1,0 +1,99 @@
+"""laeutils.device: the device setting, and OnDevice (a model called on its device, bf16 autocast per forward)."""
+import pytest
+import torch
+
+from laeutils import device as D, params as P
+from laeutils.reconstruction.training import TrainConfig, fit, load_checkpoint, save_checkpoint, saved_config
+
+
+def test_the_names_match_the_parameter_schema():
+    assert D.DEVICES == P.DEVICES and D.PRECISIONS == P.PRECISIONS
+
+
+def test_auto_is_the_cpu_without_a_gpu_and_cuda_without_one_is_an_error(monkeypatch):
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    assert D.resolve("auto") == torch.device("cpu") and D.resolve("cpu") == torch.device("cpu")
+    with pytest.raises(RuntimeError, match="device='cuda' but torch sees no GPU.*LAE_DEVICE=cpu"):
+        D.resolve("cuda")
+    with pytest.raises(ValueError, match="device='tpu' must be one of"):
+        D.resolve("tpu")
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: True)
+    assert D.resolve("auto") == torch.device("cuda")
+
+
+def test_lae_device_overrides_run_device_and_a_bad_value_is_named(smoke_params, monkeypatch):
+    monkeypatch.setenv("LAE_DEVICE", "auto")
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)
+    assert smoke_params["run"]["device"] == "cpu" and D.device_for(smoke_params) == torch.device("cpu")
+    monkeypatch.setenv("LAE_DEVICE", "gpu")
+    with pytest.raises(ValueError, match="LAE_DEVICE='gpu' must be one of"):
+        D.device_for(smoke_params)
+
+
+def test_the_profiles_device_and_precision():
+    paper, cpu = P.resolve_profile("paper"), P.resolve_profile("cpu")
+    assert paper["run"]["device"] == "auto" and cpu["run"]["device"] == "cpu"
+    assert {paper[s]["precision"] for s in ("recmae", "recmae_tps", "ae", "planning_rec")} == {"bf16"}  # mixed precision
+    assert (cpu["recmae"]["precision"], cpu["ae"]["precision"]) == ("fp32", "bf16")  # as the training benchmark found
+
+
+def _net():
+    torch.manual_seed(0)
+    return torch.nn.Sequential(torch.nn.Linear(16, 32), torch.nn.GELU(), torch.nn.Linear(32, 4))
+
+
+def test_on_the_cpu_in_fp32_it_is_the_models_own_call_bit_for_bit():
+    net, x = _net(), torch.randn(8, 16)
+    run = D.OnDevice(net, "cpu", "fp32")
+    assert torch.equal(run(x), net(x)) and run.device == torch.device("cpu")
+    assert run.training == net.training and run.state_dict is not None  # attributes are the model's
+
+
+def test_bf16_runs_in_bf16_and_returns_float32_close_to_fp32():
+    net, x = _net(), torch.randn(64, 16)
+    out, ref = D.OnDevice(net, "cpu", "bf16")(x), net(x)
+    assert out.dtype == torch.float32 and out.device.type == "cpu"
+    assert not torch.equal(out, ref)  # it really ran in bf16 (8 bits of mantissa)
+    assert torch.allclose(out, ref, rtol=0.05, atol=0.05)
+    with pytest.raises(ValueError, match="precision='fp16' must be one of"):
+        D.OnDevice(net, "cpu", "fp16")
+
+
+def test_each_call_sees_the_updated_weights_in_bf16():
+    """The pitfall of one autocast region around a training loop: its bf16 weight copies are cached, so a later
+    forward in the same region sees the old weights. OnDevice enters a region per call."""
+    net, x = _net(), torch.randn(4, 16)
+    run = D.OnDevice(net, "cpu", "bf16")
+    before = run(x)
+    with torch.no_grad():
+        net[2].bias += 1.0
+    assert torch.allclose(run(x) - before, torch.ones_like(before), atol=0.02)
+
+
+def _loss(m, idx, gen):
+    x = torch.randn(len(idx), 16, generator=gen)
+    return ((m(x) - x[:, :4]) ** 2).mean(), {}
+
+
+def _cfg(**kw):
+    return TrainConfig(**{**dict(epochs=3, batch_size=4, lr=1e-2, weight_decay=0.0, warmup_epochs=0, checkpoint_every=1,
+                                 seed=0), **kw})
+
+
+def test_fit_in_bf16_learns_and_its_checkpoint_records_the_precision(tmp_path):
+    net = _net()
+    hist = fit(net, _loss, 32, _cfg(epochs=6, precision="bf16"), tmp_path / "c.pt", progress=False)
+    assert hist[-1]["loss"] < 0.5 * hist[0]["loss"]  # not frozen at the initial weights
+    assert load_checkpoint(tmp_path / "c.pt")["config"]["precision"] == "bf16"
+    with pytest.raises(ValueError, match="another configuration"):  # an fp32 run does not continue a bf16 one
+        fit(_net(), _loss, 32, _cfg(epochs=6), tmp_path / "c.pt", progress=False)
+
+
+def test_a_checkpoint_from_before_precision_existed_resumes_as_fp32(tmp_path):
+    fit(_net(), _loss, 32, _cfg(epochs=3), tmp_path / "c.pt", progress=False, stop_after_epochs=2)
+    state = load_checkpoint(tmp_path / "c.pt")
+    del state["config"]["precision"], state["sha256"]
+    save_checkpoint(tmp_path / "c.pt", state)
+    assert saved_config(load_checkpoint(tmp_path / "c.pt"))["precision"] == "fp32"
+    hist = fit(_net(), _loss, 32, _cfg(epochs=3), tmp_path / "c.pt", progress=False)
+    assert [h["epoch"] for h in hist] == [1, 2, 3]  # resumed: epochs 1-2 from the checkpoint
