@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import hashlib
 import json
 from pathlib import Path
 
@@ -56,6 +57,17 @@ def closure(sources: list[str], root: str | Path) -> list[str]:
             seen.add(name)
             todo |= _imports(ast.parse(f.read_text()), root) - seen
     return sorted(str(_module_file(root, m).relative_to(root)) for m in seen)
+
+
+def source_digest(modules: tuple[str, ...], root: str | Path) -> str:
+    """sha256 over the import closure of `modules` (dotted laeutils names): each file's path relative to
+    `root` and its bytes, in sorted order. A result cached under this digest is recomputed after an edit to
+    any file the modules run, directly or transitively, and only then (the closure `dvc.yaml` is checked against)."""
+    root = Path(root)
+    h = hashlib.sha256()
+    for rel_path in closure([f"import {m}" for m in modules], root):
+        h.update(rel_path.encode() + b"\0" + (root / rel_path).read_bytes() + b"\0")
+    return h.hexdigest()
 
 
 def notebook_sources(path: str | Path) -> list[str]:

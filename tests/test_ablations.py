@@ -177,3 +177,31 @@ def test_the_cache_keeps_compute_times_and_finish_counts_them_from_scratch(tmp_p
     out = runtime.finish(tmp_path, "xx", cache=reused)
     assert out["from_scratch_s"] == pytest.approx(out["wall_s"] + 100.0, abs=0.11)
     assert out["cache_reused_s"] == 100.0 and out["cache_reused_untimed"] == 0
+
+
+def test_the_cache_key_follows_the_import_closure(tmp_path):
+    """Editing any file the cached results run (the closure of laeutils.planning.ablations) changes the
+    source digest; editing a file outside that closure does not (issue: a hand-kept list went stale)."""
+    import shutil
+
+    from laeutils import deps
+    from laeutils.paths import project_root
+
+    root = tmp_path / "copy"
+    shutil.copytree(project_root() / "laeutils", root / "laeutils", ignore=shutil.ignore_patterns("__pycache__"))
+    modules = ("laeutils.planning.ablations",)
+    inside = deps.closure([f"import {m}" for m in modules], root)
+    outside = sorted(str(p.relative_to(root)) for p in (root / "laeutils").rglob("*.py")
+                     if str(p.relative_to(root)) not in inside)
+    assert "laeutils/reconstruction/api.py" in inside and "laeutils/world/channel.py" in inside
+    assert outside, "every laeutils file is in the closure: the test needs one outside it"
+    before = deps.source_digest(modules, root)
+    for rel_path in inside:
+        f = root / rel_path
+        text = f.read_text()
+        f.write_text(text + "\n# edited\n")
+        assert deps.source_digest(modules, root) != before, f"editing {rel_path} left the cache key unchanged"
+        f.write_text(text)
+    for rel_path in outside:
+        (root / rel_path).write_text((root / rel_path).read_text() + "\n# edited\n")
+    assert deps.source_digest(modules, root) == before

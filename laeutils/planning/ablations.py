@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from laeutils import deps
 from laeutils.io import load_json, save_json, sha256_file
 from laeutils.paths import input_dir, project_root
 from laeutils.planning.planners import GreedyInformative, RandomMoves, StaticOnly, evaluate_planner
@@ -33,10 +34,6 @@ from laeutils.planning.yardsticks import OneStepOracle, placement_floor
 SLUGS = ("random", "greedy", "static", "oracle", "floor")
 NAMES = {"madp": "MADP", "random": "Random", "greedy": "Greedy", "static": "Static UAVs",
          "oracle": "One-step oracle (ground truth)", "floor": "Placement floor (ground truth)"}
-# the code a cached result depends on: an edit to any of these recomputes it
-SOURCES = ("planning/env.py", "planning/planners.py", "planning/yardsticks.py", "planning/sensors.py",
-           "planning/rewards.py", "planning/maddpg.py", "planning/networks.py", "planning/diffusion.py",
-           "reconstruction/recmae.py", "reconstruction/recmae_fit.py", "reconstruction/interpolators.py")
 AXES = (("init_positions", "formations", "start"), ("max_move", "max_moves", "max move (cells)"),
         ("uav_footprint", "uav_footprints", "UAV footprint (cells)"))
 
@@ -95,13 +92,11 @@ def file_digest(path: Path) -> str:
     return _file_digest(str(path), st.st_mtime_ns, st.st_size)
 
 
-@functools.lru_cache(maxsize=1)
-def source_digest() -> str:
-    """sha256 over the source of SOURCES (laeutils/...)."""
-    h = hashlib.sha256()
-    for rel_path in SOURCES:
-        h.update((project_root() / "laeutils" / rel_path).read_bytes())
-    return h.hexdigest()
+@functools.lru_cache(maxsize=4)
+def source_digest(root: Path | None = None) -> str:
+    """sha256 over the code a cached result depends on: the import closure of this module (`laeutils.deps`),
+    which holds every planner, yardstick, environment and reconstructor `evaluate` can run."""
+    return deps.source_digest((__name__,), root or project_root())
 
 
 def maps_digest(maps: np.ndarray) -> str:
