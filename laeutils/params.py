@@ -283,6 +283,17 @@ def _fail(key: str, value: Any, allowed: str) -> None:
     raise ParamError(f"parameter '{key}' = {value!r} is not allowed: expected {allowed}")
 
 
+def check_values(section: str, values: dict) -> None:
+    """Check `values` (keys of `section`, any subset) against SCHEMA: the one set of rules, shared by the
+    parameter files and the config dataclasses built directly (MADDPGConfig). Raises ParamError."""
+    for key, v in values.items():
+        spec = SCHEMA[section][key]
+        if not _type_ok(spec.kind, v):
+            _fail(f"{section}.{key}", v, f"{_KIND_WORDS[spec.kind]}, {spec.allowed}")
+        if not spec.check(v):
+            _fail(f"{section}.{key}", v, spec.allowed)
+
+
 def validate(params: dict) -> dict:
     """Check every key against SCHEMA and the cross-key rules; return `params` unchanged."""
     if not isinstance(params, dict):
@@ -303,14 +314,9 @@ def validate(params: dict) -> dict:
         if not isinstance(value, dict):
             _fail(section, value, "a mapping of parameters")
         for key, v in value.items():
-            full = f"{section}.{key}"
             if key not in SCHEMA[section]:
-                _fail(full, v, f"a known key of '{section}': {sorted(SCHEMA[section])}")
-            spec = SCHEMA[section][key]
-            if not _type_ok(spec.kind, v):
-                _fail(full, v, f"{_KIND_WORDS[spec.kind]}, {spec.allowed}")
-            if not spec.check(v):
-                _fail(full, v, spec.allowed)
+                _fail(f"{section}.{key}", v, f"a known key of '{section}': {sorted(SCHEMA[section])}")
+        check_values(section, value)
     if "planner_runs" not in params:
         raise ParamError("parameter section 'planner_runs' is missing")
     for section, keys in SCHEMA.items():

@@ -77,7 +77,7 @@ def _loss(m, idx, gen):
 
 def _cfg(**kw):
     return TrainConfig(**{**dict(epochs=3, batch_size=4, lr=1e-2, weight_decay=0.0, warmup_epochs=0, checkpoint_every=1,
-                                 seed=0), **kw})
+                                 seed=0, precision="fp32"), **kw})
 
 
 def test_fit_in_bf16_learns_and_its_checkpoint_records_the_precision(tmp_path):

@@ -49,6 +49,27 @@ def test_footprints_with_edges():
         footprint_mask(np.array([[3, 4]]), (8, 8), 2)
 
 
+@pytest.mark.parametrize("cell", [(-5, -5), (0, -1), (8, 0), (3, 8)])
+def test_footprints_refuse_cells_off_the_grid(cell):
+    """A negative index once wrapped (rows 0 .. H-4 marked for (-5, -5)); off-grid cells are now refused."""
+    with pytest.raises(ValueError, match="outside the 8 × 8 grid"):
+        footprint_mask(np.array([cell]), (8, 8), 3)
+    with pytest.raises(ValueError, match="integer"):
+        footprint_mask(np.array([[1.5, 2.0]]), (8, 8), 3)
+
+
+def test_footprints_equal_the_union_of_clipped_squares_in_a_batch():
+    """The vectorised mask against the square-by-square definition, batched and with many positions."""
+    rng = np.random.default_rng(3)
+    pos = rng.integers(0, 12, (2, 3, 7, 2))
+    got = footprint_mask(pos, (12, 12), 5)
+    for idx in np.ndindex(2, 3):
+        want = np.zeros((12, 12), bool)
+        for r, c in pos[idx]:
+            want[max(0, r - 2): r + 3, max(0, c - 2): c + 3] = True
+        np.testing.assert_array_equal(got[idx], want)
+
+
 def test_moves_are_clipped_to_two_cells_and_to_the_grid():
     pos = np.array([[[5, 5], [0, 15], [10, 10]]])
     act = np.array([[[1.0, -1.0], [-3.0, 5.0], [0.26, -0.24]]])

@@ -134,7 +134,8 @@ def _tiny_fit(tmp_path, loss_value=None, epochs=2):
     torch.manual_seed(0)
     model = torch.nn.Linear(3, 1)
     x = torch.randn(8, 3)
-    cfg = TrainConfig(epochs=epochs, batch_size=4, lr=1e-2, weight_decay=0.0, warmup_epochs=0, checkpoint_every=1, seed=0)
+    cfg = TrainConfig(epochs=epochs, batch_size=4, lr=1e-2, weight_decay=0.0, warmup_epochs=0, checkpoint_every=1, seed=0,
+                      precision="fp32")
 
     def loss_fn(m, idx, gen):
         out = m(x[idx]).pow(2).mean()
@@ -154,7 +155,8 @@ def test_training_stops_at_the_first_non_finite_loss(tmp_path, bad):
 def test_training_with_zero_samples_is_refused(tmp_path):
     from laeutils.reconstruction.training import TrainConfig, fit
 
-    cfg = TrainConfig(epochs=1, batch_size=4, lr=1e-2, weight_decay=0.0, warmup_epochs=0, checkpoint_every=1, seed=0)
+    cfg = TrainConfig(epochs=1, batch_size=4, lr=1e-2, weight_decay=0.0, warmup_epochs=0, checkpoint_every=1, seed=0,
+                      precision="fp32")
     with pytest.raises(ValueError, match="no training samples"):
         fit(torch.nn.Linear(1, 1), None, 0, cfg, tmp_path / "c.pt")
 

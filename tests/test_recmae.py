@@ -157,3 +157,58 @@ def test_checkpoint_with_other_config_can_restart(tiny_params, tmp_path):
     tiny_params["recmae"]["lr"] = 0.5
     _, _, hist = train_recmae(tiny_params, _maps(), tmp_path / "d.pt", progress=False, on_mismatch="restart")
     assert [h["epoch"] for h in hist] == [1, 2, 3, 4]
+
+
+def _slots(params, n, seed=0):
+    rng = np.random.default_rng(seed)
+    t, side = params["dataset"]["frames_per_slot"], int(params["grid"]["area_m"] / params["grid"]["cell_m"])
+    return (-80 + 10 * rng.standard_normal((n, t, side, side))).astype(np.float32), rng.random((n, side, side)) < 0.1
+
+
+def _reconstructors(params, r_patch, patch_draws):
+    from laeutils.reconstruction.learned import Normaliser
+    from laeutils.reconstruction.recmae_residual import RecMAETPS, RecMAETPSReconstructor
+
+    torch.manual_seed(0)
+    norm = Normaliser(-80.0, 10.0)
+    kw = dict(r_patch=r_patch, patch_draws=patch_draws, batch_size=3)
+    return [RecMAEReconstructor(R.RecMAE.from_params(params), norm, **kw),
+            RecMAETPSReconstructor(RecMAETPS.from_params(params), norm, cell_m=params["grid"]["cell_m"], **kw)]
+
+
+@pytest.mark.parametrize("r_patch,patch_draws", [(0.75, 1), (0.75, 3), (0.0, 1)])
+def test_a_reconstruction_is_a_function_of_its_input(params, r_patch, patch_draws):
+    """The same (observed, mask) gives the identical output alone, at another row, among other slots and
+    across batch boundaries (the inference patch masks are shared by every slot, not drawn row by row).
+    The planning-tuned RecMAE is a RecMAEReconstructor too."""
+    obs, mask = _slots(params, 7)
+    for rec in _reconstructors(params, r_patch, patch_draws):
+        full = rec.reconstruct(obs, mask)
+        alone = rec.reconstruct(obs[3:4], mask[3:4])
+        mixed = rec.reconstruct(obs[[5, 6, 0, 3]], mask[[5, 6, 0, 3]])  # row 3 of 4, in the second batch of 3
+        np.testing.assert_array_equal(full[3], alone[0], err_msg=rec.name)
+        np.testing.assert_array_equal(full[3], mixed[3], err_msg=rec.name)
+        np.testing.assert_array_equal(full[0], mixed[2], err_msg=rec.name)
+
+
+def test_the_draws_average_the_single_draw_reconstructions(params):
+    """K shared draws = the mean of the K one-draw reconstructions, each with its own shared mask."""
+    obs, mask = _slots(params, 2, seed=1)
+    rec = _reconstructors(params, 0.75, 3)[0]
+    masks = R.shared_token_masks(3, rec.model.n_tokens, 0.75, rec.seed)
+    assert torch.equal(rec.draws, masks) and len({tuple(m.tolist()) for m in masks}) == 3
+    n_keep = rec.model.n_tokens - round(0.75 * rec.model.n_tokens)
+    assert masks.shape == (3, n_keep)
+    singles = []
+    for ids in masks:
+        one = _reconstructors(params, 0.75, 1)[0]
+        one.draws = ids[None]
+        singles.append(one.reconstruct(obs, mask))
+    np.testing.assert_allclose(rec.reconstruct(obs, mask), np.mean(singles, axis=0), atol=1e-4)
+
+
+def test_inference_draws_refuse_bad_settings(params):
+    with pytest.raises(ValueError, match="patch_draws"):
+        _reconstructors(params, 0.75, 0)
+    with pytest.raises(ValueError, match="r_patch"):
+        _reconstructors(params, 1.0, 1)

@@ -63,6 +63,8 @@ def test_tps_batch_few_sensors_give_the_mean_and_unequal_counts_are_refused():
     mask[1, 5, 5] = True
     with pytest.raises(ValueError, match="same number of sensed cells"):
         RT.tps_batch(values, mask)
+    with pytest.raises(ValueError, match="senses no cell"):
+        RT.tps_batch(values, torch.zeros(2, 8, 8, dtype=torch.bool))
 
 
 def test_model_input_channels():

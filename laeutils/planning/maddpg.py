@@ -25,7 +25,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from laeutils.planning.networks import ENCODERS, Actor, Critic, pool
+from laeutils.params import SCHEMA, ParamError, check_values
+from laeutils.planning.networks import ACTOR_HEADS, ENCODERS, Actor, Critic, pool
 from laeutils.planning.planners import Planner
 from laeutils.paths import rel
 from laeutils.progress import bar
@@ -66,7 +67,7 @@ class MADDPGConfig:
     """exploration std after the decay"""
     batch_size: int = 64
     """transitions per update"""
-    buffer_size: int = 20000
+    buffer_size: int = 10000
     """replay buffer capacity (transitions; each holds all agents)"""
     updates_per_step: int = 1
     """gradient updates per environment step (of n_envs transitions)"""
@@ -86,13 +87,17 @@ class MADDPGConfig:
     """seed of the networks, the episode draw, the exploration and the buffer sampling"""
 
     def __post_init__(self):
-        for k in ("episodes", "n_envs", "batch_size", "buffer_size", "diffusion_steps", "pool", "width", "dim", "hidden"):
-            if getattr(self, k) < 1:
-                raise ValueError(f"MADDPGConfig.{k}={getattr(self, k)!r} must be >= 1")
+        """The parameter files' rules (laeutils.params.SCHEMA["planner_training"]) for every field they cover."""
         if self.encoder not in ENCODERS:
-            raise ValueError(f"MADDPGConfig.encoder={self.encoder!r} must be one of {list(ENCODERS)}")
-        if not 0 < self.gamma <= 1 or not 0 < self.tau <= 1:
-            raise ValueError(f"gamma={self.gamma}, tau={self.tau} must lie in (0, 1]")
+            raise ParamError(f"parameter 'MADDPGConfig.encoder' = {self.encoder!r} is not allowed: expected one of "
+                             f"{list(ENCODERS)}")
+        if self.actor_head not in ACTOR_HEADS:
+            raise ParamError(f"parameter 'MADDPGConfig.actor_head' = {self.actor_head!r} is not allowed: expected one "
+                             f"of {list(ACTOR_HEADS)}")
+        ruled = SCHEMA["planner_training"]
+        check_values("planner_training", {k: v for k, v in asdict(self).items() if k in ruled})
+        if self.seed < 0 or isinstance(self.seed, bool) or not isinstance(self.seed, int):
+            raise ParamError(f"parameter 'MADDPGConfig.seed' = {self.seed!r} is not allowed: expected an integer >= 0")
 
 
 class ReplayBuffer:

@@ -79,6 +79,7 @@ class TemporalAttentionEncoder(nn.Module):
 
 
 ENCODERS = {"cnn": LatestSlotEncoder, "attention": TemporalAttentionEncoder}
+ACTOR_HEADS = ("deterministic", "diffusion")
 
 
 class Actor(nn.Module):
@@ -93,7 +94,7 @@ class Actor(nn.Module):
         elif head == "diffusion":
             self.head = DiffusionHead(feature_dim=feat, action_dim=action_dim, steps=steps, hidden=hidden)
         else:
-            raise ValueError(f"actor head {head!r} must be 'deterministic' or 'diffusion'")
+            raise ValueError(f"actor head {head!r} must be one of {list(ACTOR_HEADS)}")
 
     def features(self, o: torch.Tensor, agent_id: torch.Tensor) -> torch.Tensor:
         return torch.cat([self.encoder(o), agent_id], dim=1)

@@ -18,19 +18,24 @@ def static_grid(shape: tuple[int, int], spacing: int | None) -> np.ndarray:
 
 def footprint_mask(positions: np.ndarray, shape: tuple[int, int], footprint: int) -> np.ndarray:
     """[..., M, 2] cell positions -> [..., H, W] bool: the footprint × footprint cells around each
-    position (clipped at the grid's edges). footprint must be odd (1 = the cell itself)."""
+    position (clipped at the grid's edges). footprint must be odd (1 = the cell itself); every position
+    must be an integer cell of the grid (0 <= row < H, 0 <= col < W)."""
     if footprint < 1 or footprint % 2 == 0:
         raise ValueError(f"footprint {footprint!r} must be an odd number of cells >= 1")
     positions = np.asarray(positions)
-    lead = positions.shape[:-2]
-    out = np.zeros((*lead, *shape), bool)
+    if positions.ndim < 2 or positions.shape[-1] != 2 or not np.issubdtype(positions.dtype, np.integer):
+        raise ValueError(f"positions must be integer (row, col) cells of shape [..., M, 2], "
+                         f"got {positions.dtype} {list(positions.shape)}")
+    off = (positions < 0).any(-1) | (positions[..., 0] >= shape[0]) | (positions[..., 1] >= shape[1])
+    if off.any():
+        raise ValueError(f"positions {positions[off][:4].tolist()} lie outside the {shape[0]} × {shape[1]} grid "
+                         f"(rows 0..{shape[0] - 1}, cols 0..{shape[1] - 1}): clip them first (apply_moves does)")
     r = footprint // 2
-    flat_out = out.reshape(-1, *shape)
-    flat_pos = positions.reshape(-1, *positions.shape[-2:])
-    for b, pos in enumerate(flat_pos):
-        for row, col in pos:
-            flat_out[b, max(0, row - r): row + r + 1, max(0, col - r): col + r + 1] = True
-    return out
+    # rows within r of each position [..., M, H], cols [..., M, W]; a cell is sensed if some position covers both
+    near_row = np.abs(np.arange(shape[0]) - positions[..., 0:1]) <= r
+    near_col = np.abs(np.arange(shape[1]) - positions[..., 1:2]) <= r
+    covered = np.swapaxes(near_row, -1, -2).astype(np.float32) @ near_col.astype(np.float32)
+    return covered > 0
 
 
 def apply_moves(positions: np.ndarray, actions: np.ndarray, max_move: int, shape: tuple[int, int]) -> np.ndarray:

@@ -35,6 +35,13 @@ def random_token_mask(batch: int, n_tokens: int, ratio: float, generator: torch.
     return ids_keep, dropped
 
 
+def shared_token_masks(n_draws: int, n_tokens: int, ratio: float, seed: int) -> torch.Tensor:
+    """Algorithm 1's inference patch masks as common random numbers: n_draws masks drawn once from `seed`,
+    each applied to every slot. -> ids_keep [n_draws, n_keep]. A slot's reconstruction then depends on its
+    own input and the seed only, never on its row or on the other slots of a call."""
+    return random_token_mask(n_draws, n_tokens, ratio, torch.Generator().manual_seed(seed))[0]
+
+
 def patchify(x: torch.Tensor, patch: tuple[int, int, int]) -> torch.Tensor:
     """x: [B, T, H, W] -> [B, N, P_t·P_h·P_w], tokens in (t', h', w') order (as Conv3d flattens)."""
     b, t, h, w = x.shape
@@ -86,10 +93,17 @@ class RecMAE(nn.Module):
     def from_params(cls, params: dict) -> "RecMAE":
         return cls(**model_config(params))
 
-    def encode(self, x: torch.Tensor, r_patch: float, generator: torch.Generator | None = None):
-        """x: [B, 2, T, H, W] -> visible tokens h [B, n_keep, D], ids_keep [B, n_keep], dropped [B, N]."""
+    def encode(self, x: torch.Tensor, r_patch: float, generator: torch.Generator | None = None,
+               ids_keep: torch.Tensor | None = None):
+        """x: [B, 2, T, H, W] -> visible tokens h [B, n_keep, D], ids_keep [B, n_keep], dropped [B, N].
+        ids_keep [n_keep] (one mask for every sample, sorted) replaces the random draw of ratio r_patch."""
         z = self.embed(x).flatten(2).transpose(1, 2) + self.pos  # [B, N, D], Eq. (pos_enc)
-        ids_keep, dropped = (t.to(z.device) for t in random_token_mask(z.shape[0], self.n_tokens, r_patch, generator))
+        if ids_keep is None:
+            ids_keep, dropped = random_token_mask(z.shape[0], self.n_tokens, r_patch, generator)
+        else:
+            ids_keep = ids_keep.reshape(1, -1).expand(z.shape[0], -1)
+            dropped = torch.ones(z.shape[0], self.n_tokens, dtype=torch.bool).scatter_(1, ids_keep, False)
+        ids_keep, dropped = ids_keep.to(z.device), dropped.to(z.device)
         h = torch.gather(z, 1, ids_keep[..., None].expand(-1, -1, z.shape[-1]))
         for blk in self.encoder:
             h = blk(h)
@@ -108,8 +122,9 @@ class RecMAE(nn.Module):
             full = blk(full)
         return self.head(self.dec_norm(full))
 
-    def forward(self, x: torch.Tensor, r_patch: float, generator: torch.Generator | None = None):
-        h, ids_keep, dropped = self.encode(x, r_patch, generator)
+    def forward(self, x: torch.Tensor, r_patch: float, generator: torch.Generator | None = None,
+                ids_keep: torch.Tensor | None = None):
+        h, ids_keep, dropped = self.encode(x, r_patch, generator, ids_keep)
         return self.decode(h, ids_keep), dropped
 
 

@@ -16,7 +16,7 @@ from laeutils.device import OnDevice
 from laeutils.io import sha256_file
 from laeutils.reconstruction.api import Reconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
-from laeutils.reconstruction.recmae import RecMAE, model_config, patchify, unpatchify
+from laeutils.reconstruction.recmae import RecMAE, model_config, patchify, shared_token_masks, unpatchify
 from laeutils.reconstruction.training import TrainConfig, check_complete, fit, load_checkpoint
 
 
@@ -87,17 +87,37 @@ def train_recmae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, pro
 MODEL_KEYS = {"frames", "size", "patch", "dim", "encoder_layers", "decoder_layers", "heads", "mlp_ratio"}
 
 
+def inference_draws(model: RecMAE, r_patch: float, patch_draws: int, seed: int) -> torch.Tensor | None:
+    """The inference patch masks of a reconstructor: ids_keep [patch_draws, n_keep] shared by every slot
+    (common random numbers, drawn once from `seed`), or None when r_patch is 0 (every token kept, one pass)."""
+    if not 0 <= r_patch < 1:
+        raise ValueError(f"r_patch = {r_patch!r} must lie in [0, 1) (the share of tokens dropped at inference)")
+    if isinstance(patch_draws, bool) or not isinstance(patch_draws, (int, np.integer)) or patch_draws < 1:
+        raise ValueError(f"patch_draws = {patch_draws!r} must be an integer >= 1 (inference patch-mask draws)")
+    return None if r_patch == 0 else shared_token_masks(int(patch_draws), model.n_tokens, r_patch, seed)
+
+
+def mean_over_draws(run, x: torch.Tensor, draws: torch.Tensor | None) -> torch.Tensor:
+    """run(x, r_patch, ids_keep=...) -> pred [B, N, P], averaged over the shared masks `draws` [K, n_keep]
+    (Algorithm 1's expectation over the inference patch mask, estimated by K draws); one pass when None."""
+    if draws is None:
+        return run(x, 0.0)[0]
+    return sum(run(x, 0.0, ids_keep=ids)[0] for ids in draws) / len(draws)
+
+
 class RecMAEReconstructor(Reconstructor):
-    """RecMAE behind the shared API. r_patch: patch-mask ratio at inference (Algorithm 1 uses r_patch > 0);
-    the patch mask is drawn from a generator seeded by `seed` at every call, so results are reproducible.
-    keep_observed: put the sensed values back into the output (the reconstruction honours the readings)."""
+    """RecMAE behind the shared API. r_patch: patch-mask ratio at inference (Algorithm 1 uses r_patch > 0).
+    The reconstruction is the mean over `patch_draws` inference patch masks drawn once from `seed` and shared
+    by every slot, so a slot's output is a function of its own (observed, mask): the same at any row of any
+    call. keep_observed: put the sensed values back into the output (the reconstruction honours the readings)."""
 
     name = "RecMAE"
 
-    def __init__(self, model: RecMAE, norm: Normaliser, *, r_patch: float, batch_size: int = 16, seed: int = 0,
-                 keep_observed: bool = True):
+    def __init__(self, model: RecMAE, norm: Normaliser, *, r_patch: float, patch_draws: int = 1,
+                 batch_size: int = 16, seed: int = 0, keep_observed: bool = True):
         self.model, self.norm, self.r_patch = model.eval(), norm, float(r_patch)
         self.batch_size, self.seed, self.keep_observed = batch_size, seed, keep_observed
+        self.draws = inference_draws(self.model, self.r_patch, patch_draws, seed)
 
     @classmethod
     def from_checkpoint(cls, path: str | Path, require_complete: bool = True, **kw) -> "RecMAEReconstructor":
@@ -113,13 +133,13 @@ class RecMAEReconstructor(Reconstructor):
         want = (self.model.frames, *self.model.size)
         if observed.shape[1:] != want:
             raise ValueError(f"this RecMAE was trained on slots of [T, H, W] = {list(want)}, got {list(observed.shape[1:])}")
-        gen, run = torch.Generator().manual_seed(self.seed), OnDevice(self.model)
+        run = OnDevice(self.model)
         out = np.empty_like(observed)
         with torch.inference_mode():
             for s in range(0, len(observed), self.batch_size):
                 obs = torch.from_numpy((observed[s:s + self.batch_size] - self.norm.mean_dbm) / self.norm.std_db)
                 m = torch.from_numpy(mask[s:s + self.batch_size].copy())
-                pred, _ = run(model_input(obs, m), self.r_patch, gen)
+                pred = mean_over_draws(run, model_input(obs, m), self.draws)
                 rec = unpatchify(pred, self.model.patch, obs.shape[1:]).numpy() * self.norm.std_db + self.norm.mean_dbm
                 out[s:s + self.batch_size] = rec
         if self.keep_observed:

@@ -27,7 +27,7 @@ from laeutils.reconstruction.api import Reconstructor, cell_centres_xy
 from laeutils.reconstruction.interpolators import TPSReconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
 from laeutils.reconstruction.recmae import RecMAE, model_config, patchify, unpatchify
-from laeutils.reconstruction.recmae_fit import MODEL_KEYS  # the same model keys: RecMAE's architecture
+from laeutils.reconstruction.recmae_fit import MODEL_KEYS, inference_draws, mean_over_draws  # RecMAE's model keys and inference
 from laeutils.reconstruction.training import TrainConfig, check_complete, fit, load_checkpoint
 
 @lru_cache(maxsize=4)
@@ -44,17 +44,19 @@ def tps_batch(values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
     values: [B, T, H, W], mask: [B, H, W] bool with the same number k of sensed cells in every sample
     -> [B, T, H, W] (values' dtype; the system is solved in float64, coordinates in cells: the spline is
     scale-invariant).
-    The same function as `TPSReconstructor` (scipy's RBFInterpolator), batched for training; k < 4 gives the
-    mean of the readings, as there."""
+    The same function as `TPSReconstructor` (scipy's RBFInterpolator), batched for training; 1 <= k < 4 gives
+    the mean of the readings, as there; k = 0 (nothing sensed) is an error, as there is nothing to interpolate."""
     b, t, h, w = values.shape
     flat = mask.reshape(b, h * w)
     counts = flat.sum(1)
     if not (counts == counts[0]).all():
         raise ValueError(f"tps_batch needs the same number of sensed cells per sample, got {counts.tolist()}")
     k = int(counts[0])
+    if k == 0:
+        raise ValueError("tps_batch: mask senses no cell in any sample (k = 0); a spline needs at least one reading")
     z = values.reshape(b, t, h * w).double()
     if k < 4:
-        mean = (z * flat[:, None]).sum(-1, keepdim=True) / max(k, 1)
+        mean = (z * flat[:, None]).sum(-1, keepdim=True) / k
         return mean.expand(b, t, h * w).reshape(b, t, h, w).to(values.dtype)
     phi, grid = _kernel_table(h, w), torch.from_numpy(cell_centres_xy((h, w), 1.0))  # [HW, HW], [HW, 2]
     idx = flat.nonzero()[:, 1].reshape(b, k)                                          # row-major: per sample
@@ -93,8 +95,9 @@ class RecMAETPS(RecMAE):
     def from_params(cls, params: dict) -> "RecMAETPS":
         return cls(**model_config(params))
 
-    def forward(self, x: torch.Tensor, r_patch: float, generator: torch.Generator | None = None):
-        h, ids_keep, dropped = self.encode(x, r_patch, generator)
+    def forward(self, x: torch.Tensor, r_patch: float, generator: torch.Generator | None = None,
+                ids_keep: torch.Tensor | None = None):
+        h, ids_keep, dropped = self.encode(x, r_patch, generator, ids_keep)
         prior = self.prior_embed(x[:, 2:3]).flatten(2).transpose(1, 2)  # the spline at every token
         return self.decode(h, ids_keep, prior), dropped
 
@@ -142,16 +145,17 @@ def train_recmae_tps(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path,
 
 class RecMAETPSReconstructor(Reconstructor):
     """RecMAE-TPS behind the shared API: the prior is `TPSReconstructor` (Table II's TPS row) of the sensed
-    cells; r_patch, seed, keep_observed as for `RecMAEReconstructor`."""
+    cells; r_patch, patch_draws, seed, keep_observed as for `RecMAEReconstructor`."""
 
     name = "RecMAE-TPS (ours)"
     SLUG = "recmae_tps"
 
-    def __init__(self, model: RecMAETPS, norm: Normaliser, *, cell_m: float, r_patch: float, batch_size: int = 16,
-                 seed: int = 0, keep_observed: bool = True):
+    def __init__(self, model: RecMAETPS, norm: Normaliser, *, cell_m: float, r_patch: float, patch_draws: int = 1,
+                 batch_size: int = 16, seed: int = 0, keep_observed: bool = True):
         self.model, self.norm, self.r_patch = model.eval(), norm, float(r_patch)
         self.prior = TPSReconstructor(cell_m)
         self.batch_size, self.seed, self.keep_observed = batch_size, seed, keep_observed
+        self.draws = inference_draws(self.model, self.r_patch, patch_draws, seed)
 
     @classmethod
     def from_checkpoint(cls, path: str | Path, *, cell_m: float, require_complete: bool = True,
@@ -170,7 +174,7 @@ class RecMAETPSReconstructor(Reconstructor):
             raise ValueError(f"this RecMAE-TPS was trained on slots of [T, H, W] = {list(want)}, "
                              f"got {list(observed.shape[1:])}")
         prior_dbm = self.prior.reconstruct(observed, mask, dtype=np.float32)
-        gen, run = torch.Generator().manual_seed(self.seed), OnDevice(self.model)
+        run = OnDevice(self.model)
         out = np.empty_like(observed)
         mean, std = self.norm.mean_dbm, self.norm.std_db
         with torch.inference_mode():
@@ -178,6 +182,6 @@ class RecMAETPSReconstructor(Reconstructor):
                 sl = slice(s, s + self.batch_size)
                 obs = torch.from_numpy((observed[sl] - mean) / std)
                 prior = torch.from_numpy((prior_dbm[sl] - mean) / std)
-                pred, _ = run(model_input(obs, torch.from_numpy(mask[sl].copy()), prior), self.r_patch, gen)
+                pred = mean_over_draws(run, model_input(obs, torch.from_numpy(mask[sl].copy()), prior), self.draws)
                 out[sl] = (prior + unpatchify(pred, self.model.patch, obs.shape[1:])).numpy() * std + mean
         return np.where(mask, observed, out) if self.keep_observed else out

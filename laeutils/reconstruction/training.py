@@ -11,7 +11,6 @@ loss or gradient, naming the epoch and step.
 """
 from __future__ import annotations
 
-import dataclasses
 import hashlib
 import math
 import time
@@ -35,18 +34,21 @@ class TrainConfig:
     warmup_epochs: int
     checkpoint_every: int
     seed: int
-    precision: str = "fp32"  # 'fp32' or 'bf16' (torch.autocast per forward call)
+    precision: str  # 'fp32' or 'bf16' (torch.autocast per forward call)
 
     @classmethod
     def from_section(cls, section: dict) -> "TrainConfig":
         return cls(**{k: section[k] for k in cls.__dataclass_fields__})
 
 
+# keys added to TrainConfig since checkpoints were first written, with the value those checkpoints were trained at
+LEGACY_CONFIG = {"precision": "fp32"}
+
+
 def saved_config(state: dict) -> dict:
-    """A checkpoint's TrainConfig as a dict; keys added since it was written take their defaults (a checkpoint
-    from before `precision` existed was trained in fp32)."""
-    defaults = {k: f.default for k, f in TrainConfig.__dataclass_fields__.items() if f.default is not dataclasses.MISSING}
-    return {**defaults, **state["config"]}
+    """A checkpoint's TrainConfig as a dict; a key added since it was written takes its LEGACY_CONFIG value
+    (a checkpoint from before `precision` existed was trained in fp32)."""
+    return {**LEGACY_CONFIG, **state["config"]}
 
 
 def lr_at(step: int, total_steps: int, warmup_steps: int, peak: float) -> float:
