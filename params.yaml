@@ -39,6 +39,7 @@ recmae:
   mlp_ratio: 4.0
   r_patch: 0.75
   r_patch_inference: 0.75
+  patch_draws: 1
   train_sensing_ratio: 0.1
   epochs: 120
   batch_size: 4
@@ -52,6 +53,7 @@ recmae_tps:
   train_sensing_ratios: [0.1, 0.05, 0.03]
   r_patch: 0.75
   r_patch_inference: 0.75
+  patch_draws: 1
   epochs: 20
   batch_size: 4
   lr: 0.001
@@ -101,6 +103,8 @@ planning:
   history: 4
   reward_offset: 30.0
   reward_reconstructor: tuned
+  reward_r_patch: 0.0
+  reward_patch_draws: 1
   repeats: 5
   seed: 0
   floor_candidate_step: 16

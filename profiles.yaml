@@ -42,6 +42,8 @@ paper:
     mlp_ratio: 4.0
     r_patch: 0.75              # patch-mask ratio in training
     r_patch_inference: 0.75    # Algorithm 1 masks patches at inference too
+    patch_draws: 1             # inference patch masks, drawn once and shared by every slot; the output is their mean
+                               # (Algorithm 1 draws one; shared, a slot's reconstruction never depends on its batch row)
     train_sensing_ratio: 0.10  # ρ = 1 - r_pixel during training
     epochs: 2000
     batch_size: 32             # not stated in the paper
@@ -55,6 +57,7 @@ paper:
     train_sensing_ratios: [0.10, 0.05, 0.03]   # one drawn per batch: one model for every ρ of Table II
     r_patch: 0.75              # the dual mask as RecMAE's
     r_patch_inference: 0.75
+    patch_draws: 1
     epochs: 2000               # the training budget of RecMAE
     batch_size: 32
     lr: 1.5e-4
@@ -105,6 +108,9 @@ paper:
     history: 4                 # K past slots in the observations (not stated in the paper)
     reward_offset: 30.0        # reward = 30 - E_t
     reward_reconstructor: tuned  # the reward's reconstructor: stage1 (Table II RecMAE, the paper's), tuned, tps, kriging
+    reward_r_patch: 0.0        # the RecMAE rewards' inference patch mask: 0 = none, a deterministic reward (ours:
+                               # results/benchmarks/reward_noise.json; Algorithm 1's 0.75 costs a planner more per choice)
+    reward_patch_draws: 1      # shared patch-mask draws the RecMAE rewards average (when reward_r_patch > 0)
     repeats: 5                 # repeats for the cumulative MSE
     seed: 0
     floor_candidate_step: 4    # placement floor: candidate footprint centres every 4 cells (ours; a yardstick, not in the paper)

@@ -22,13 +22,14 @@ from typing import Any, Callable
 import yaml
 
 from laeutils.io import atomic_write_text
-from laeutils.paths import project_root
+from laeutils.paths import project_root, rel
 
 PROFILES = ("smoke", "cpu", "paper")
 FORMATION_NAMES = ("quadrants", "centre", "corners")  # laeutils.planning.env.FORMATIONS (kept import-free here)
 PLANNERS = ("madp", "cnn_attention", "cnn")          # laeutils.planning.maddpg.PLANNERS
 DEVICES = ("auto", "cpu", "cuda")                    # laeutils.device.DEVICES
 PRECISIONS = ("fp32", "bf16")                        # laeutils.device.PRECISIONS
+REWARD_RECONSTRUCTORS = ("stage1", "tuned", "tps", "kriging")  # laeutils.planning.rewards (the one list)
 
 
 class ParamError(ValueError):
@@ -120,6 +121,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "mlp_ratio": Spec("float", _pos, "a positive number"),
         "r_patch": Spec("float", _unit_open, "a ratio in [0, 1)"),
         "r_patch_inference": Spec("float", _unit_open, "a ratio in [0, 1)"),
+        "patch_draws": Spec("int", _pos, "an integer >= 1 (inference patch-mask draws shared by every slot, averaged)"),
         "train_sensing_ratio": Spec("float", _unit_open_closed, "a ratio in (0, 1]"),
         **_TRAINING,
     },
@@ -128,6 +130,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
                                      "a non-empty list of ratios in (0, 1] (one drawn per training batch)"),
         "r_patch": Spec("float", _unit_open, "a ratio in [0, 1)"),
         "r_patch_inference": Spec("float", _unit_open, "a ratio in [0, 1)"),
+        "patch_draws": Spec("int", _pos, "an integer >= 1 (inference patch-mask draws shared by every slot, averaged)"),
         **_TRAINING,
     },
     "ae": {
@@ -165,8 +168,12 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "static_footprint": Spec("int", lambda v: v >= 1 and v % 2 == 1, "an odd integer >= 1 (cells)"),
         "history": Spec("int", _pos, "an integer >= 1 (slots K in the observations)"),
         "reward_offset": Spec("float", allowed="a number (reward = offset - MSE)"),
-        "reward_reconstructor": Spec("str", lambda v: v in ("stage1", "tuned", "tps", "kriging"),
-                                     "one of 'stage1' (the Table II RecMAE), 'tuned', 'tps', 'kriging'"),
+        "reward_reconstructor": Spec("str", lambda v: v in REWARD_RECONSTRUCTORS,
+                                     f"one of {list(REWARD_RECONSTRUCTORS)} (stage1: the Table II RecMAE)"),
+        "reward_r_patch": Spec("float", _unit_open, "a ratio in [0, 1): the RecMAE rewards' inference patch mask "
+                               "(0: none, deterministic)"),
+        "reward_patch_draws": Spec("int", _pos, "an integer >= 1: shared inference patch-mask draws averaged by the "
+                                   "RecMAE rewards"),
         "repeats": Spec("int", _pos, "an integer >= 1"),
         "seed": Spec("int", _nonneg, "an integer >= 0"),
         "floor_candidate_step": Spec("int", _pos, "an integer >= 1 (cells between the placement floor's candidates)"),
@@ -197,8 +204,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
     },
     "ablations": {  # notebook 10: MADP vs static spacing and UAV count (runs: planner_runs entries, see run_episodes)
         "planner": Spec("str", lambda v: v in PLANNERS, f"one of {list(PLANNERS)} (the planner the ablation trains)"),
-        "reward": Spec("str", lambda v: v in ("stage1", "tuned", "tps", "kriging"),
-                       "the training reward reconstructor of the ablation runs: 'stage1', 'tuned', 'tps' or 'kriging'"),
+        "reward": Spec("str", lambda v: v in REWARD_RECONSTRUCTORS,
+                       f"the training reward reconstructor of the ablation runs: one of {list(REWARD_RECONSTRUCTORS)}"),
         "episodes": Spec("opt_int", lambda v: v is None or v >= 1,
                          "an integer >= 1 (training episodes of the ablation runs), or null for planner_training.episodes"),
         "spacing_sweep_uavs": Spec("int", _pos, "an integer >= 1 (the UAV count the spacing sweep holds)"),
@@ -234,8 +241,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
 # one entry of `planner_runs` (a DVC foreach stage runs notebook 07 once per entry)
 RUN_SPEC: dict[str, Spec] = {
     "planner": Spec("str", lambda v: v in PLANNERS, f"one of {list(PLANNERS)}"),
-    "reward": Spec("str", lambda v: v in ("stage1", "tuned", "tps", "kriging"),
-                   "the reward reconstructor: one of 'stage1', 'tuned', 'tps', 'kriging'"),
+    "reward": Spec("str", lambda v: v in REWARD_RECONSTRUCTORS,
+                   f"the reward reconstructor: one of {list(REWARD_RECONSTRUCTORS)}"),
     "seed": Spec("int", _nonneg, "an integer >= 0"),
     "static_spacing": Spec("opt_int", lambda v: v is None or v >= 1, "an integer >= 1 (cells), or null for none"),
     "n_uavs": Spec("int", _pos, "an integer >= 1"),
@@ -372,10 +379,10 @@ def _check_cross(p: dict) -> None:
     if h % pt_["pool"] or w % pt_["pool"]:
         _fail("planner_training.pool", pt_["pool"], f"a factor dividing the {h} x {w} grid")
     n_tokens = (t // pt) * (h // ph) * (w // pw)
-    for sec in ("recmae", "recmae_tps"):
-        for key in ("r_patch", "r_patch_inference"):
-            if n_tokens - int(round(p[sec][key] * n_tokens)) < 1:
-                _fail(f"{sec}.{key}", p[sec][key], f"a ratio that leaves at least one of the {n_tokens} tokens visible")
+    for sec, key in (("recmae", "r_patch"), ("recmae", "r_patch_inference"), ("recmae_tps", "r_patch"),
+                     ("recmae_tps", "r_patch_inference"), ("planning", "reward_r_patch")):
+        if n_tokens - int(round(p[sec][key] * n_tokens)) < 1:
+            _fail(f"{sec}.{key}", p[sec][key], f"a ratio that leaves at least one of the {n_tokens} tokens visible")
     for key, values in (("evaluation.sensing_ratios", p["evaluation"]["sensing_ratios"]),
                         ("evaluation.mask_seeds", p["evaluation"]["mask_seeds"]),
                         ("planning_rec.spacings", p["planning_rec"]["spacings"])):
@@ -551,7 +558,7 @@ def main(argv=None) -> None:
         params = resolve_profile(args.profile)
         out = Path(args.out) if args.out else project_root() / "params.yaml"
         atomic_write_text(out, dump(params))
-        print(f"wrote {out} for profile '{args.profile}'")
+        print(f"wrote {rel(out)} for profile '{args.profile}'")
     else:
         p = load(args.path)
         print(f"ok: profile '{p['profile']}' parameters are valid")

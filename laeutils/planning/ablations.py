@@ -150,7 +150,7 @@ def spec_for(params: dict, data: Path, maps: np.ndarray, kind: str, what: str, *
     """Everything a result depends on: the planning section, the reward reconstructor's checkpoint (or the
     classical reconstructor's parameters), the test maps, the evaluation settings and the source code."""
     rec = {"file": file_digest(input_dir(Path(data), CHECKPOINTS[kind]) / "checkpoint.pt"),
-           "r_patch_inference": params["recmae"]["r_patch_inference"],
+           "r_patch": params["planning"]["reward_r_patch"], "patch_draws": params["planning"]["reward_patch_draws"],
            "batch_size": params["evaluation"]["batch_size"]} if kind in CHECKPOINTS \
         else {"class": kind, "cell_m": params["grid"]["cell_m"]}
     planning = {k: v for k, v in params["planning"].items() if k != "reward_reconstructor"}

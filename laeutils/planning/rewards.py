@@ -12,11 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
+from laeutils.params import REWARD_RECONSTRUCTORS
 from laeutils.paths import input_dir
 from laeutils.planning.env import CartographyVecEnv
 from laeutils.reconstruction.api import Reconstructor
 
-REWARD_RECONSTRUCTORS = ("stage1", "tuned", "tps", "kriging")
 CHECKPOINTS = {"stage1": "recmae", "tuned": "planning_rec"}  # the data/ folders holding their checkpoint.pt
 
 
@@ -32,7 +32,8 @@ def reward_reconstructor(params: dict, kind: str, data_dir: str | Path,
         raise ValueError(f"reward reconstructor {kind!r} is not one of {list(REWARD_RECONSTRUCTORS)}")
     if kind in CHECKPOINTS:
         rec = RecMAEReconstructor.from_checkpoint(input_dir(Path(data_dir), CHECKPOINTS[kind]) / "checkpoint.pt",
-                                                  r_patch=params["recmae"]["r_patch_inference"],
+                                                  r_patch=params["planning"]["reward_r_patch"],
+                                                  patch_draws=params["planning"]["reward_patch_draws"],
                                                   batch_size=batch_size or params["evaluation"]["batch_size"])
         rec.name = f"RecMAE ({kind})"
         return rec, (rec.norm.mean_dbm, rec.norm.std_db)

@@ -39,10 +39,12 @@ def reconstructor(params: dict, model: str, checkpoint: Path):
     """The reconstructor of a finished checkpoint of `model`, with Table II's inference settings."""
     bs = params["evaluation"]["batch_size"]
     if model == "RecMAE":
-        return RecMAEReconstructor.from_checkpoint(checkpoint, r_patch=params["recmae"]["r_patch_inference"], batch_size=bs)
+        return RecMAEReconstructor.from_checkpoint(checkpoint, r_patch=params["recmae"]["r_patch_inference"],
+                                                  patch_draws=params["recmae"]["patch_draws"], batch_size=bs)
     if model == RecMAETPSReconstructor.name:
         return RecMAETPSReconstructor.from_checkpoint(checkpoint, cell_m=params["grid"]["cell_m"],
-                                                      r_patch=params["recmae_tps"]["r_patch_inference"], batch_size=bs)
+                                                      r_patch=params["recmae_tps"]["r_patch_inference"],
+                                                      patch_draws=params["recmae_tps"]["patch_draws"], batch_size=bs)
     if model == "AE":
         return AEReconstructor.from_checkpoint(checkpoint, batch_size=bs)
     raise ValueError(f"model={model!r}: expected one of {list(SECTIONS)}")
