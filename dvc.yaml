@@ -488,6 +488,7 @@ stages:
       - docs/paper_reported.yaml
       - laeutils/__init__.py
       - laeutils/comparison.py
+      - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
@@ -557,6 +558,7 @@ stages:
       - docs/paper_reported.yaml
       - laeutils/__init__.py
       - laeutils/comparison.py
+      - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
