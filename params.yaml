@@ -108,6 +108,8 @@ planning:
   repeats: 5
   seed: 0
   floor_candidate_step: 16
+  floor_refine_radius: 2
+  floor_refine_sweeps: 1
 planner_training:
   episodes: 2000
   n_envs: 8

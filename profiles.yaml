@@ -114,6 +114,8 @@ paper:
     repeats: 5                 # repeats for the cumulative MSE
     seed: 0
     floor_candidate_step: 4    # placement floor: candidate footprint centres every 4 cells (ours; a yardstick, not in the paper)
+    floor_refine_radius: 2     # then coordinate descent: each UAV in turn within ±2 cells while the error falls
+    floor_refine_sweeps: 3     # at most 3 sweeps over the UAVs (0: no refinement)
   planner_training:            # MADP and the MADDPG baselines (laeutils.planning.maddpg.MADDPGConfig); "ours" = not in the paper
     episodes: 2000             # training episodes (the paper: 2000 epochs)
     n_envs: 8                  # episodes stepped together, one batched reconstruction per slot (ours)
@@ -216,6 +218,7 @@ cpu:
     precision: fp32            # as recmae
   planning:
     floor_candidate_step: 16   # 16 candidate cells per UAV: ~2 min per reward on 2 cores (step 8: ~8 min)
+    floor_refine_sweeps: 1     # one coordinate-descent sweep (±2 cells): 100 more reconstructions per episode slot
   planner_runs:               # the ablation runs at half the episodes, one seed (budget: ~3.3 min each on 2 cores)
     madp-sp4-s0: {episodes: 1000}
     madp-sp8-s0: {episodes: 1000}
@@ -253,6 +256,8 @@ smoke:                         # precision and device as the cpu profile, so the
   planning:
     repeats: 2
     floor_candidate_step: 32
+    floor_refine_radius: 1
+    floor_refine_sweeps: 1
   ablations:
     test_episodes: 2
   planning_settings:

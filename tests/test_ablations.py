@@ -86,13 +86,17 @@ def test_evaluate_goes_through_the_cache_and_a_changed_parameter_recomputes(para
     denser = ablations.evaluate(params, maps, tmp_path, "tps", "static", cache, progress=False)
     assert cache.misses == 2 and denser["cumulative_mse_db2"] < first["cumulative_mse_db2"]
     floor = ablations.evaluate(params, maps, tmp_path, "tps", "floor", cache, progress=False)
-    params["planning"].update(max_move=4, init_positions="corners")  # the floor places footprints anywhere
+    params["planning"].update(max_move=4)  # the floor places footprints anywhere: the move limit plays no part
     assert ablations.evaluate(params, maps, tmp_path, "tps", "floor", cache, progress=False) == floor
     assert cache.misses == 3
+    params["planning"].update(init_positions="corners")  # but the start cells are among its candidates
+    ablations.evaluate(params, maps, tmp_path, "tps", "floor", cache, progress=False)
+    assert cache.misses == 4
+    params["planning"].update(init_positions="quadrants")
     params["planning"].update(max_move=2)
     every = ablations.evaluate(params, maps, tmp_path, "tps", "oracle", cache, progress=False)
     lattice = ablations.evaluate(params, maps, tmp_path, "tps", "oracle", cache, oracle_moves_per_axis=5, progress=False)
-    assert lattice == every and cache.misses == 4  # 5 x 5 moves at max_move 2 are every move: one result
+    assert lattice == every and cache.misses == 5  # 5 x 5 moves at max_move 2 are every move: one result
 
 
 def _res(random, greedy, oracle, floor, std=0.0):

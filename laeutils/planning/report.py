@@ -11,7 +11,7 @@ import numpy as np
 
 from laeutils.planning.planners import GreedyInformative, Lawnmower, RandomMoves, StaticOnly, evaluate_planner
 from laeutils.planning.rewards import make_env
-from laeutils.planning.yardsticks import OneStepOracle, placement_floor, room_captured
+from laeutils.planning.yardsticks import OneStepOracle, placement_floor, room_share, room_text
 
 
 def with_planning(params: dict, **overrides) -> dict:
@@ -21,11 +21,18 @@ def with_planning(params: dict, **overrides) -> dict:
     return out
 
 
-def _room(random: float, planner, floor: float):
-    """room_captured, or None where there is no room (the floor's coarse search not below Random: the smoke profile)."""
-    if planner is None or random - floor <= 0:
-        return None
-    return room_captured(random, planner, floor)
+def floor_of(params: dict, env, episodes, progress: bool = True) -> dict:
+    """The placement floor with the `planning` section's search settings."""
+    pl = params["planning"]
+    return placement_floor(env, episodes, pl["floor_candidate_step"], pl["floor_refine_radius"],
+                           pl["floor_refine_sweeps"], progress)
+
+
+def floor_search(fl: dict) -> str:
+    """The floor's search in words: "candidates every 16 cells + start cells, refined ±2 cells × 3 sweeps"."""
+    refined = (f", refined ±{fl['refine_radius']} cells × {fl['refine_sweeps']} sweeps"
+               if fl.get("refine_radius") and fl.get("refine_sweeps") else "")
+    return f"candidates every {fl['candidate_step']} cells + start cells{refined}"
 
 
 def heuristics() -> list:
@@ -56,7 +63,7 @@ def placement_floors(params: dict, maps: np.ndarray, data, kinds, progress: bool
     out = {}
     for kind in kinds:
         env = make_env(with_planning(params, reward_reconstructor=kind), maps, kind, data)
-        out[kind] = placement_floor(env, np.arange(len(maps)), params["planning"]["floor_candidate_step"], progress)
+        out[kind] = floor_of(params, env, np.arange(len(maps)), progress)
     return out
 
 
@@ -69,11 +76,11 @@ def heuristic_rows(results: dict, floors: dict) -> list[dict]:
                      "cumulative_mse_db2": res["cumulative_mse_mean"], "std_over_repeats": res["cumulative_mse_std"],
                      "first_slot_mse_db2": float(res["per_slot_mse"][:, :, 0].mean()),
                      "last_slot_mse_db2": float(res["per_slot_mse"][:, :, -1].mean()),
-                     "room_captured": _room(rnd, res["cumulative_mse_mean"], floor["cumulative_mse_mean"])
+                     "room_captured": room_share(rnd, res["cumulative_mse_mean"], floor["cumulative_mse_mean"])
                      if floor else None})
     for kind, fl in floors.items():
         rows.append({"start": "anywhere", "reward_reconstructor": kind,
-                     "planner": f"Placement floor (ground truth, candidates every {fl['candidate_step']} cells)",
+                     "planner": f"Placement floor (ground truth, {floor_search(fl)})",
                      "cumulative_mse_db2": fl["cumulative_mse_mean"], "std_over_repeats": 0.0,
                      "first_slot_mse_db2": float(fl["per_slot_mse"][:, 0].mean()),
                      "last_slot_mse_db2": float(fl["per_slot_mse"][:, -1].mean()), "room_captured": 1.0})
@@ -131,7 +138,7 @@ def comparison_rows(learned: dict, heur: dict, start: str, kinds) -> list[dict]:
         for kind in kinds:
             mean, std = _mean_std(g["test"][kind])
             row[f"{kind}_db2"], row[f"{kind}_std"] = mean, std
-            row[f"{kind}_room"] = _room(heur[start][kind]["random"]["cumulative_mse_db2"], mean,
+            row[f"{kind}_room"] = room_share(heur[start][kind]["random"]["cumulative_mse_db2"], mean,
                                                 heur["floor"][kind]["cumulative_mse_db2"])
         rows.append(row)
     names = {"random": "Random", "lawnmower": "Lawnmower", "greedy": "Greedy informative", "static": "Static UAVs",
@@ -142,7 +149,7 @@ def comparison_rows(learned: dict, heur: dict, start: str, kinds) -> list[dict]:
             h = heur[start][kind].get(slug, {})
             mean = h.get("cumulative_mse_db2")
             row[f"{kind}_db2"], row[f"{kind}_std"] = mean, h.get("std")
-            row[f"{kind}_room"] = _room(heur[start][kind]["random"]["cumulative_mse_db2"], mean,
+            row[f"{kind}_room"] = room_share(heur[start][kind]["random"]["cumulative_mse_db2"], mean,
                                         heur["floor"][kind]["cumulative_mse_db2"])
         rows.append(row)
     row = {"planner": "Placement floor (ground truth)", "seeds": 0}
@@ -178,7 +185,7 @@ def planning_claims(learned: dict, heur: dict, start: str, reported: dict, kind:
     best_h = min(v["cumulative_mse_db2"] for s, v in heur[start][kind].items() if s != "oracle")
     orc = heur[start][kind].get("oracle", {}).get("cumulative_mse_db2", float("nan"))
     floor = heur["floor"][kind]["cumulative_mse_db2"]
-    room = _room(rnd, m, floor)
+    room = room_share(rnd, m, floor)
     share = (f"MADP captures {room:.0%} of the room from Random to the placement floor ({floor:.2f} dB²)" if room is not None
              else f"the placement floor ({floor:.2f} dB²) is not below Random: no room to share")
     lines.append(f"- (target, not the paper's) MADP below every heuristic ({best_h:.2f}) and the one-step oracle "
@@ -210,10 +217,10 @@ def planning_metrics(learned: dict, heur: dict, start: str, kinds) -> dict:
         for (slug, train), g in learned.items():
             mean, std = _mean_std(g["test"][kind])
             d[_key(slug, train)] = {"cumulative_mse_db2": mean, "std": std, "seeds": len(g["runs"]),
-                                    "room_captured": _room(rnd, mean, floor)}
+                                    "room_captured": room_share(rnd, mean, floor)}
         for slug, h in heur[start][kind].items():
             d[slug] = {"cumulative_mse_db2": h["cumulative_mse_db2"], "std": h["std"],
-                       "room_captured": _room(rnd, h["cumulative_mse_db2"], floor)}
+                       "room_captured": room_share(rnd, h["cumulative_mse_db2"], floor)}
         d["floor"] = {"cumulative_mse_db2": floor, "std": 0.0, "room_captured": 1.0}
         out[kind] = d
     out["training"] = {_key(slug, train): {"train_s": float(np.mean(g["train_s"])), "seeds": len(g["runs"])}
@@ -250,7 +257,7 @@ def render_planning_comparison(params: dict, rows: list[dict], learned: dict, he
         for kind in kinds:
             v, s = r[f"{kind}_db2"], r[f"{kind}_std"]
             entry[f"{kind} (dB²)"] = "–" if v is None else (f"{v:.2f}" if r["seeds"] == 1 else f"{v:.2f} ± {s:.2f}")
-            entry[f"{kind} room"] = "–" if r[f"{kind}_room"] is None else f"{r[f'{kind}_room']:.0%}"
+            entry[f"{kind} room"] = room_text(r[f"{kind}_room"])
         entry["paper (dB²)"] = f"{paper[base]:.2f}" if base in paper and trained_on in ("stage1", "") else ""
         table.append(entry)
     cols = list(table[0])

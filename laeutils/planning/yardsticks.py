@@ -5,12 +5,16 @@ tell how much room the move limit leaves.
                        gives the lowest error against the truth of the next slot, given the choices of the
                        UAVs before it (the later ones stay put while it chooses). Myopic: a far-sighted
                        planner can beat it.
-    placement_floor    each slot, the footprints placed anywhere (no move limit), greedily: UAV 1 at the
-                       best cell of a candidate grid, then UAV 2 given UAV 1, ... Every trajectory the
-                       environment allows is one of these placements, so up to the greedy search it
-                       bounds every planner from below.
+    placement_floor    each slot, the footprints placed anywhere (no move limit): greedily on a candidate grid
+                       that includes the start cells (UAV 1 at its best cell, then UAV 2 given UAV 1, ...),
+                       kept only where it beats the start placement, then refined by coordinate descent
+                       (each UAV in turn moves within ±refine_radius cells while that lowers the error).
+                       Every trajectory the environment allows is one of these placements, so up to the
+                       search it bounds every planner from below; with a deterministic reward it is at most
+                       Static UAVs' error in every slot (the start placement is its first candidate).
 
-Share of the room a planner captures: (Random − planner) / (Random − floor).
+Share of the room a planner captures: (Random − planner) / (Random − floor); over 1 where a planner gets
+below the floor: the floor is "not a bound here" (its search missed a better placement).
 """
 from __future__ import annotations
 
@@ -73,30 +77,77 @@ class OneStepOracle(Planner):
         return (chosen - env.positions) / m
 
 
-def placement_floor(env: CartographyVecEnv, episodes, candidate_step: int, progress: bool = True) -> dict:
-    """Per-slot errors [E, n_T] (dB²) of greedy placements anywhere on a grid of cells every `candidate_step`
-    cells (offset step // 2), and their sum per episode. Costs n_T · M · (H / step)² reconstructions per episode."""
-    if not isinstance(candidate_step, (int, np.integer)) or candidate_step < 1:
-        raise ValueError(f"candidate_step={candidate_step!r} must be an integer >= 1 (cells)")
+def local_moves(radius: int) -> np.ndarray:
+    """[C, 2] moves within ±radius cells per axis, staying first, then by |d_row| + |d_col|."""
+    axis = np.arange(-radius, radius + 1)
+    moves = np.array([(dr, dc) for dr in axis for dc in axis])
+    return moves[np.argsort(np.abs(moves).sum(axis=1), kind="stable")]
+
+
+def refine(env: CartographyVecEnv, chosen: np.ndarray, truth: np.ndarray, radius: int, sweeps: int) -> np.ndarray:
+    """Coordinate descent: each UAV in turn takes its best cell within ±radius (staying wins ties), for up to
+    `sweeps` sweeps or until no UAV moves. chosen [n, M, 2]; with a deterministic reward the error never rises."""
+    h, w = env.shape
+    moves = local_moves(radius)
+    for _ in range(sweeps):
+        new = _greedy(env, chosen, lambda pos: np.clip(pos[:, None] + moves[None], 0, [h - 1, w - 1]), truth)
+        if (new == chosen).all():
+            break
+        chosen = new
+    return chosen
+
+
+def placement_floor(env: CartographyVecEnv, episodes, candidate_step: int, refine_radius: int = 0,
+                    refine_sweeps: int = 0, progress: bool = True) -> dict:
+    """Per-slot errors [E, n_T] (dB²) of the placements found anywhere (see the module docstring) and their sum
+    per episode. The coarse search tries a grid of cells every `candidate_step` cells (offset step // 2) plus
+    the start cells: n_T · M · ((H / step)² + M) reconstructions per episode; each refinement sweep adds
+    n_T · M · (2·refine_radius + 1)²."""
+    for name, v, lo in (("candidate_step", candidate_step, 1), ("refine_radius", refine_radius, 0),
+                        ("refine_sweeps", refine_sweeps, 0)):
+        if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < lo:
+            raise ValueError(f"{name}={v!r} must be an integer >= {lo} (cells)" if name != "refine_sweeps"
+                             else f"{name}={v!r} must be an integer >= {lo}")
     episodes = np.asarray(episodes)
     h, w = env.shape
     grid = np.stack(np.meshgrid(np.arange(candidate_step // 2, h, candidate_step),
                                 np.arange(candidate_step // 2, w, candidate_step), indexing="ij"), -1).reshape(-1, 2)
-    errors = np.zeros((len(episodes), env.n_slots))
-    placements = np.zeros((len(episodes), env.n_slots, env.n_uavs, 2), np.int64)
+    grid = np.unique(np.concatenate([env.init, grid]), axis=0)
+    n = len(episodes)
+    errors = np.zeros((n, env.n_slots))
+    placements = np.zeros((n, env.n_slots, env.n_uavs, 2), np.int64)
     for t in bar(range(env.n_slots), desc=f"placement floor: slots ({len(grid)} candidate cells)", disable=not progress):
         truth = np.asarray(env.maps[episodes, t], np.float64)
-        start = np.repeat(env.init[None], len(episodes), axis=0)
-        chosen = _greedy(env, start, lambda pos: np.broadcast_to(grid, (len(pos), *grid.shape)), truth,
+        start = np.repeat(env.init[None], n, axis=0)
+        coarse = _greedy(env, start, lambda pos: np.broadcast_to(grid, (len(pos), *grid.shape)), truth,
                          stack_unplaced=True)
+        both = env.reconstruction_error(np.concatenate([start, coarse]), np.concatenate([truth, truth]))[0]
+        chosen = np.where((both[n:] < both[:n])[:, None, None], coarse, start)
+        chosen = refine(env, chosen, truth, refine_radius, refine_sweeps) if refine_radius and refine_sweeps else chosen
         errors[:, t], placements[:, t] = env.reconstruction_error(chosen, truth)[0], chosen
     return {"per_slot_mse": errors, "cumulative_mse": errors.sum(axis=1),
             "cumulative_mse_mean": float(errors.sum(axis=1).mean()), "placements": placements,
-            "candidate_step": int(candidate_step)}
+            "candidate_step": int(candidate_step), "refine_radius": int(refine_radius),
+            "refine_sweeps": int(refine_sweeps)}
 
 
 def room_captured(random: float, planner: float, floor: float) -> float:
-    """(Random − planner) / (Random − floor): 0 = no better than random moves, 1 = the placement floor."""
+    """(Random − planner) / (Random − floor): 0 = no better than random moves, 1 = the placement floor;
+    over 1: the planner got below the floor, which is then not a bound here."""
     if random - floor <= 0:
         raise ValueError(f"no room: Random {random} is not above the floor {floor}")
     return (random - planner) / (random - floor)
+
+
+def room_share(random: float, planner, floor: float):
+    """room_captured, or None where there is no planner or no room (the floor's search not below Random)."""
+    if planner is None or random - floor <= 0:
+        return None
+    return room_captured(random, planner, floor)
+
+
+def room_text(share) -> str:
+    """A share of the room as a table shows it: "–" (no room), "not a bound here" (over 100 %), else "83%"."""
+    if share is None:
+        return "–"
+    return "not a bound here" if share > 1 else f"{share:.0%}"

@@ -1,0 +1,48 @@
+"""The ground-truth yardsticks bound what they claim under a deterministic reward (issue 23 item 3)."""
+import numpy as np
+import pytest
+
+from laeutils.planning.planners import StaticOnly, evaluate_planner
+from laeutils.planning.yardsticks import OneStepOracle, local_moves, placement_floor, room_share, room_text
+from tests.test_env import make_env, scenarios
+
+
+def test_local_moves_stay_first():
+    m = local_moves(1)
+    assert m[0].tolist() == [0, 0] and len(m) == 9 and len({tuple(x) for x in m}) == 9
+
+
+def test_the_oracle_never_does_worse_than_staying():
+    """Staying is one of the oracle's candidates: with a deterministic reward, at every step its error is at
+    most the error all UAVs would have had by staying where they were."""
+    env = make_env(maps=scenarios(e=3, n_t=5, size=16, seed=4))
+    oracle = OneStepOracle()
+    obs, rng = env.reset([0, 1, 2]), np.random.default_rng(0)
+    while not env.done:
+        before = env.positions.copy()
+        stay = env.reconstruction_error(before, np.asarray(env.maps[env.episodes, env.t + 1], np.float64))[0]
+        obs, _, _ = env.step(oracle.act(env, obs, rng))
+        assert (env.errors[:, env.t] <= stay + 1e-9).all()
+
+
+@pytest.mark.parametrize("step,radius,sweeps", [(8, 0, 0), (8, 1, 2), (16, 2, 1)])
+def test_the_floor_is_at_most_static_uavs_in_every_slot(step, radius, sweeps):
+    env = make_env(maps=scenarios(e=3, n_t=4, size=16, seed=5))
+    floor = placement_floor(env, [0, 1, 2], step, radius, sweeps, progress=False)
+    static = evaluate_planner(StaticOnly(), env, [0, 1, 2], repeats=1, progress=False)["per_slot_mse"][0]
+    assert (floor["per_slot_mse"] <= static + 1e-9).all()
+    assert floor["refine_radius"] == radius and floor["refine_sweeps"] == sweeps
+
+
+def test_refinement_never_raises_the_floor():
+    env = make_env(maps=scenarios(e=2, n_t=3, size=16, seed=6))
+    coarse = placement_floor(env, [0, 1], 8, progress=False)["per_slot_mse"]
+    refined = placement_floor(env, [0, 1], 8, 2, 3, progress=False)["per_slot_mse"]
+    assert (refined <= coarse + 1e-9).all()
+    with pytest.raises(ValueError, match="refine_radius"):
+        placement_floor(env, [0], 8, -1, 1, progress=False)
+
+
+def test_a_share_over_one_says_the_floor_is_not_a_bound():
+    assert room_share(10.0, 4.0, 6.0) == pytest.approx(1.5) and room_text(1.5) == "not a bound here"
+    assert room_text(room_share(10.0, 8.0, 6.0)) == "50%" and room_text(room_share(5.0, 4.0, 6.0)) == "–"
