@@ -113,7 +113,7 @@ class RecMAE(nn.Module):
         """h: [B, n_keep, D] -> patch values [B, N, P_t·P_h·P_w]; mask tokens fill the dropped indices.
         extra [B, N, D]: added to every token with the positions (RecMAE-TPS: the spline's embedding)."""
         b, _, d = h.shape
-        full = self.mask_token.expand(b, self.n_tokens, d).clone()
+        full = self.mask_token.to(h.dtype).expand(b, self.n_tokens, d).clone()  # bf16 under autocast
         full.scatter_(1, ids_keep[..., None].expand(-1, -1, d), h)
         full = full + self.pos
         if extra is not None:
