@@ -15,6 +15,8 @@ The planners' networks stay on the CPU (they are small); their reward reconstruc
 """
 from __future__ import annotations
 
+import contextlib
+
 import os
 
 import torch
@@ -67,6 +69,20 @@ def _map(obj, fn):
 def _to_cpu(t: torch.Tensor) -> torch.Tensor:
     t = t.to("cpu")
     return t.float() if t.is_floating_point() else t
+
+
+@contextlib.contextmanager
+def without_mha_fastpath():
+    """Inference through nn.TransformerEncoderLayer's regular path (scaled_dot_product_attention), not its
+    fused inference fast path: on this CPU the fast path is ~1.5-2x slower at batch >= 8 and faster at
+    batch 1 (benchmarks/planning_speed.py), and the two round differently (~1e-6), so one path for every
+    batch size keeps a reconstruction independent of the batch it is in."""
+    before = torch.backends.mha.get_fastpath_enabled()
+    torch.backends.mha.set_fastpath_enabled(False)
+    try:
+        yield
+    finally:
+        torch.backends.mha.set_fastpath_enabled(before)
 
 
 class OnDevice:

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from laeutils.device import OnDevice
+from laeutils.device import OnDevice, without_mha_fastpath
 from laeutils.io import sha256_file
 from laeutils.reconstruction.api import Reconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
@@ -100,23 +100,25 @@ def inference_draws(model: RecMAE, r_patch: float, patch_draws: int, seed: int) 
 def mean_over_draws(run, x: torch.Tensor, draws: torch.Tensor | None) -> torch.Tensor:
     """run(x, r_patch, ids_keep=...) -> pred [B, N, P], averaged over the shared masks `draws` [K, n_keep]
     (Algorithm 1's expectation over the inference patch mask, estimated by K draws); one pass when None."""
-    if draws is None:
-        return run(x, 0.0)[0]
-    return sum(run(x, 0.0, ids_keep=ids)[0] for ids in draws) / len(draws)
+    with without_mha_fastpath():
+        if draws is None:
+            return run(x, 0.0)[0]
+        return sum(run(x, 0.0, ids_keep=ids)[0] for ids in draws) / len(draws)
 
 
 class RecMAEReconstructor(Reconstructor):
     """RecMAE behind the shared API. r_patch: patch-mask ratio at inference (Algorithm 1 uses r_patch > 0).
     The reconstruction is the mean over `patch_draws` inference patch masks drawn once from `seed` and shared
     by every slot, so a slot's output is a function of its own (observed, mask): the same at any row of any
-    call. keep_observed: put the sensed values back into the output (the reconstruction honours the readings)."""
+    call. keep_observed: put the sensed values back into the output (the reconstruction honours the readings);
+    precision: 'bf16' runs the forward under bf16 autocast (about 2x faster on this CPU's AMX)."""
 
     name = "RecMAE"
 
     def __init__(self, model: RecMAE, norm: Normaliser, *, r_patch: float, patch_draws: int = 1,
-                 batch_size: int = 16, seed: int = 0, keep_observed: bool = True):
+                 batch_size: int = 16, seed: int = 0, keep_observed: bool = True, precision: str = "fp32"):
         self.model, self.norm, self.r_patch = model.eval(), norm, float(r_patch)
-        self.batch_size, self.seed, self.keep_observed = batch_size, seed, keep_observed
+        self.batch_size, self.seed, self.keep_observed, self.precision = batch_size, seed, keep_observed, precision
         self.draws = inference_draws(self.model, self.r_patch, patch_draws, seed)
 
     @classmethod
@@ -133,7 +135,7 @@ class RecMAEReconstructor(Reconstructor):
         want = (self.model.frames, *self.model.size)
         if observed.shape[1:] != want:
             raise ValueError(f"this RecMAE was trained on slots of [T, H, W] = {list(want)}, got {list(observed.shape[1:])}")
-        run = OnDevice(self.model)
+        run = OnDevice(self.model, precision=self.precision)
         out = np.empty_like(observed)
         with torch.inference_mode():
             for s in range(0, len(observed), self.batch_size):
