@@ -120,7 +120,7 @@ planner_training:
   lr_decay_from: 0.65
   explore_sigma: 0.3
   explore_fraction: 0.25
-  explore_sigma_min: 0.02
+  explore_sigma_min: 0.15
   batch_size: 64
   buffer_size: 10000
   updates_per_step: 1
@@ -132,6 +132,15 @@ planner_training:
   hidden: 128
   diffusion_steps: 6
   bc_weight: 0.0
+  twin_critics: true
+  policy_delay: 2
+  target_noise: 0.2
+  target_noise_clip: 0.5
+  actor_starts: 1024
+  max_grad_norm: 1.0
+  pretanh_penalty: 0.001
+  reward_baseline: static
+  position_inputs: true
   checkpoint_every: 25
 planner_runs:
   madp-stage1-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4}

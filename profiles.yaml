@@ -126,7 +126,7 @@ paper:
     lr_decay_from: 0.65        # learning rates decay linearly to 0 from here (the paper: epoch 1300 of 2000)
     explore_sigma: 0.3         # Gaussian exploration std on actions in [-1, 1] (ours)
     explore_fraction: 0.25     # exploration decays over this share of the episodes (the paper: 500 of 2000)
-    explore_sigma_min: 0.02    # (ours)
+    explore_sigma_min: 0.15    # keeps changing moves: at max_move 2 a move rounds to the next cell past 0.25 (ours)
     batch_size: 64             # transitions per update (ours)
     buffer_size: 10000         # replay capacity in transitions (ours; 2000 episodes give 18000)
     updates_per_step: 1        # gradient updates per step of n_envs episodes (ours)
@@ -137,7 +137,16 @@ paper:
     dim: 64                    # state feature width D (ours)
     hidden: 128                # MLP width (ours)
     diffusion_steps: 6         # T denoising steps (the paper: 6)
-    bc_weight: 0.0             # η of Diffusion-QL's behaviour-cloning term; 0 = the paper's actor loss (Eq. actor_loss)
+    bc_weight: 0.0             # η of the denoising loss in MADP's actor loss (-Q/|Q| + η L_diffusion); 0 = -Q only
+    twin_critics: true         # TD3's twin critics, the smaller target (ours: the paper's MADDPG has one)
+    policy_delay: 2            # critic updates per actor update (TD3; ours)
+    target_noise: 0.2          # target policy smoothing std (TD3; ours)
+    target_noise_clip: 0.5
+    actor_starts: 1024         # transitions before the actor updates: the critic warms up alone (ours)
+    max_grad_norm: 1.0         # gradient clipping of the actor and the critics (ours)
+    pretanh_penalty: 1.0e-3    # penalty on the squared pre-tanh actions, against saturation (ours)
+    reward_baseline: static    # learn from E_t^Static - E_t (same optimum as -E_t, no action-independent part; ours)
+    position_inputs: true      # every UAV's (row, col) into the actors and critics (pooling blurs positions; ours)
     checkpoint_every: 25       # training iterations between resume checkpoints
   planner_runs:                # one training run each (notebook 07, DVC stage train_planner@<name>)
     madp-stage1-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4}
@@ -268,6 +277,7 @@ smoke:                         # precision and device as the cpu profile, so the
     batch_size: 8
     buffer_size: 64
     learning_starts: 8
+    actor_starts: 16
     width: 4
     dim: 8
     hidden: 16

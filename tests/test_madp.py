@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from laeutils.planning.diffusion import DiffusionHead, linear_beta_schedule
-from laeutils.planning.maddpg import MADDPG, MADDPGConfig, schedules, train
+from laeutils.planning.maddpg import coords_of, MADDPG, MADDPGConfig, schedules, train
 from laeutils.planning.networks import pool
 
 
@@ -69,7 +69,11 @@ class ToyReach:
     target cell) / 8 after each move. The optimum walks straight to the target; observations mimic the
     cartography environment's channels (1: the target cell, 2: own position, 4: the clock)."""
 
-    shape, n_uavs, n_slots, target = (16, 16), 1, 5, np.array([12, 3])
+    shape, n_uavs, n_slots, max_move, target = (16, 16), 1, 5, 2, np.array([12, 3])
+
+    @property
+    def positions(self):
+        return self.pos[:, None]
 
     def reset(self, episodes):
         self.n, self.t = len(episodes), 0
@@ -118,11 +122,12 @@ def _final_distance(agent, env, repeats=4):
 def test_a_tiny_run_on_the_toy_task_beats_random(head):
     cfg = MADDPGConfig(encoder="cnn", actor_head=head, diffusion_steps=3, episodes=240, n_envs=8, pool=1, width=8,
                        dim=32, hidden=64, batch_size=64, learning_starts=64, buffer_size=4000, gamma=0.9, tau=0.05,
-                       lr_actor=1e-3, lr_critic=2e-3, explore_sigma=0.5, reward_scale=1.0, seed=0, updates_per_step=4)
+                       lr_actor=1e-3, lr_critic=2e-3, explore_sigma=0.5, reward_scale=1.0, seed=0, updates_per_step=4,
+                       reward_baseline="none", actor_starts=64)
     env = ToyReach()
     agent, log = train(env, np.arange(8), cfg, progress=False)
     random = _final_distance(lambda o, rng: rng.uniform(-1, 1, (len(o), 1, 2)), env)
-    learned = _final_distance(lambda o, rng: agent.act(pool(o, 1), 0.0, rng), env)
+    learned = _final_distance(lambda o, rng: agent.act(pool(o, 1), 0.0, rng, coords_of(env)), env)
     # the optimum reaches the target (distance 0) in 5 moves; random walks end ~8 cells away
     assert learned < 0.5 * random, (head, learned, random, log[-1])
 
@@ -139,7 +144,7 @@ def _batch(b=6, m=3, done=0.0):
     return {"o": torch.randn(b, m, 2, 5, 8, 8, generator=g), "s": torch.randn(b, 2, 4, 8, 8, generator=g),
             "a": torch.rand(b, m, 2, generator=g) * 2 - 1, "r": torch.randn(b, generator=g),
             "o2": torch.randn(b, m, 2, 5, 8, 8, generator=g), "s2": torch.randn(b, 2, 4, 8, 8, generator=g),
-            "d": torch.full((b,), done)}
+            "d": torch.full((b,), done), "c": torch.rand(b, m, 2, generator=g), "c2": torch.rand(b, m, 2, generator=g)}
 
 
 def test_no_bootstrap_past_the_last_slot():
@@ -154,19 +159,35 @@ def test_agent_is_critic_value_depends_on_the_other_agents_actions():
     agent = _agent()
     b = _batch()
     ids = agent.ids[0].expand(6, -1)
-    q = agent.critic(b["s"], b["a"], ids)
+    c = b["c"].flatten(1)
+    q = agent.critic(b["s"], b["a"], ids, c)
     changed = b["a"].clone()
     changed[:, 2] = -changed[:, 2]  # agent 2 moves the other way
-    assert not torch.allclose(q, agent.critic(b["s"], changed, ids))
+    assert not torch.allclose(q, agent.critic(b["s"], changed, ids, c))
+    swapped = b["c"][:, [1, 0, 2]].flatten(1)  # UAVs 0 and 1 trade places: the state's summed channel cannot tell
+    assert not torch.allclose(q, agent.critic(b["s"], b["a"], ids, swapped))
 
 
 def test_an_update_changes_actor_and_critic_and_moves_the_targets_by_tau():
+    """TD3's delay: the first update trains the critics only; the second (policy_delay 2) the actor and targets."""
     agent = _agent()
-    before = [p.clone() for p in agent.actor.parameters()], [p.clone() for p in agent.critic_t.parameters()]
+    before = [p.clone() for p in agent.actor.parameters()], [p.clone() for p in agent.critics_t.parameters()]
+    first = agent.update(_batch())
+    assert set(first) == {"losses/qf_loss", "losses/td_rms", "losses/qf_values", "losses/critic_grad_norm"}
+    assert all(torch.equal(a, p) for a, p in zip(before[0], agent.actor.parameters()))
     out = agent.update(_batch())
-    assert set(out) == {"losses/qf_loss", "losses/actor_loss", "losses/qf_values"}
+    assert {"losses/actor_loss", "losses/actor_grad_norm"} <= set(out)
     assert any(not torch.equal(a, p) for a, p in zip(before[0], agent.actor.parameters()))
-    assert any(not torch.equal(a, p) for a, p in zip(before[1], agent.critic_t.parameters()))
+    assert any(not torch.equal(a, p) for a, p in zip(before[1], agent.critics_t.parameters()))
+    assert len(agent.critics) == 2 and agent.updates == 2
+
+
+def test_gradients_are_clipped_to_max_grad_norm():
+    agent = _agent()
+    agent.cfg = MADDPGConfig(**{**agent.cfg.__dict__, "max_grad_norm": 1e-3})
+    agent.update(_batch())
+    norm = torch.sqrt(sum((p.grad ** 2).sum() for p in agent.critics.parameters() if p.grad is not None))
+    assert float(norm) == pytest.approx(1e-3, rel=1e-3)
 
 
 def test_schedules_follow_the_paper():
@@ -280,7 +301,7 @@ def test_an_interrupted_run_resumes_bit_identically(tmp_path, head):
     assert [r.get("losses/qf_loss") for r in resumed.log] == [r.get("losses/qf_loss") for r in straight.log]
     for a, b in zip(straight.agent.actor.state_dict().values(), resumed.agent.actor.state_dict().values()):
         assert torch.equal(a, b)
-    for a, b in zip(straight.agent.critic_t.state_dict().values(), resumed.agent.critic_t.state_dict().values()):
+    for a, b in zip(straight.agent.critics_t.state_dict().values(), resumed.agent.critics_t.state_dict().values()):
         assert torch.equal(a, b)
 
 

@@ -73,13 +73,18 @@ class DiffusionHead(nn.Module):
         mean = (x - (1 - a) / torch.sqrt(1 - ab) * eps) / torch.sqrt(a)
         return mean + torch.sqrt(1 - a) * z if (n > 1 or self.final_noise) else mean
 
-    def sample(self, h: torch.Tensor, differentiable: bool, generator: torch.Generator | None = None) -> torch.Tensor:
-        """Actions [B, A] in [−1, 1]: x_T ~ N(0, I), T reverse steps, tanh. differentiable: keep the graph."""
+    def sample_pretanh(self, h: torch.Tensor, differentiable: bool,
+                       generator: torch.Generator | None = None) -> torch.Tensor:
+        """x_0 [B, A] before the tanh: x_T ~ N(0, I), T reverse steps. differentiable: keep the graph."""
         with torch.set_grad_enabled(differentiable and torch.is_grad_enabled()):
             x = torch.randn(len(h), self.action_dim, generator=generator)
             for n in range(self.steps, 0, -1):
                 x = self.reverse_step(x, h, n, torch.randn(x.shape, generator=generator))
-            return torch.tanh(x)
+            return x
+
+    def sample(self, h: torch.Tensor, differentiable: bool, generator: torch.Generator | None = None) -> torch.Tensor:
+        """Actions [B, A] in [−1, 1]: tanh of `sample_pretanh`."""
+        return torch.tanh(self.sample_pretanh(h, differentiable, generator))
 
     def loss(self, h: torch.Tensor, a0: torch.Tensor, generator: torch.Generator | None = None) -> torch.Tensor:
         """Eq. (diffusion_loss) on actions a0 [B, A] in [−1, 1] (the behaviour-cloning term of Diffusion-QL).

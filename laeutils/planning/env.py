@@ -129,6 +129,15 @@ class CartographyVecEnv:
         recon = self.rec.reconstruct(np.where(mask[:, None], truth, np.nan).astype(np.float32), mask)
         return ((recon.astype(np.float64) - truth) ** 2).mean(axis=(1, 2, 3)), recon, mask
 
+    def static_errors(self, episodes) -> np.ndarray:
+        """E_t [n, n_T] (dB²) of the given episodes with every UAV at its start cell in every slot (Static UAVs),
+        in one batched reconstruction; does not touch the running episodes."""
+        episodes = np.asarray(episodes)
+        n = len(episodes)
+        truth = np.asarray(self.maps[episodes], np.float64).reshape(n * self.n_slots, *self.maps.shape[2:])
+        start = np.repeat(self.init[None], n * self.n_slots, axis=0)
+        return self.reconstruction_error(start, truth)[0].reshape(n, self.n_slots)
+
     def _sense(self) -> np.ndarray:
         err, recon, mask = self.reconstruction_error(self.positions, self.maps[self.episodes, self.t])
         self.errors[:, self.t] = err

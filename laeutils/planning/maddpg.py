@@ -2,21 +2,29 @@
 paper's baselines MADDPG-CNN and MADDPG-CNN-Attention (deterministic heads), readable top to bottom.
 
 Centralised training, decentralised execution: agents share the actor and the critic and get their
-one-hot id; the critic Q_i(s, a_1..a_M) sees the global state and the joint action. Per update:
+one-hot id (and, with `position_inputs`, every UAV's coordinates); the critic Q_i(s, a_1..a_M) sees the
+global state and the joint action. Per update, with TD3's stabilisers where enabled:
 
-    y   = r + γ (1 − done) Q'_i(s', π'(o'_1), …, π'(o'_M))          (no bootstrap past the n_T-th slot)
-    L_Q = (Q_i(s, a) − y)²                                           Eq. (critic_loss)
-    L_π = −Q_i(s, a_1, …, π(o_i), …, a_M) [+ η·L_diffusion(o_i, a_i)]  Eq. (actor_loss) [+ Diffusion-QL's BC term]
-    θ' ← τ θ + (1 − τ) θ'                                            soft target updates
+    ã'  = clip(π'(o') + clip(N(0, σ_tgt²), ±c), ±1)                  target policy smoothing (target_noise)
+    y   = r + γ (1 − done) min_j Q'_j(s', ã'_1, …, ã'_M)              twin critics (no bootstrap past the n_T-th slot)
+    L_Q = Σ_j (Q_j(s, a) − y)²                                        Eq. (critic_loss), per critic
+    every `policy_delay` updates, once `actor_starts` transitions are stored:
+    L_π = −Q_1(s, a_1, …, π(o_i), …, a_M) + λ·mean(pretanh²)          Eq. (actor_loss) + a pre-tanh penalty
+          (MADP with η > 0: −Q_1/mean|Q_1| + η·L_diffusion(o_i, a_i), Eq. diffusion_loss on replayed actions)
+    θ' ← τ θ + (1 − τ) θ'                                             soft target updates
+    gradients clipped to `max_grad_norm` (their norms before clipping are logged)
 
-The reward is the environment's 30 − E_t times `reward_scale`. Exploration noise decays linearly over
-the first `explore_fraction` of the episodes, the learning rate linearly to 0 from `lr_decay_from`
-(the paper: 500 and 1300 of 2000 episodes). Logs are namespaced like CleanRL's
-(`charts/episodic_return`, `losses/qf_loss`, `losses/actor_loss`).
+The reward the agents learn from is `reward_scale` × (E_t^Static − E_t) with reward_baseline "static" (the
+error Static UAVs would have in that slot, minus ours: the same optimum as −E_t without the part no action
+changes), or × (30 − E_t), the environment's, with "none". The first `learning_starts` transitions use
+uniform random actions; exploration noise then decays linearly over `explore_fraction` of the episodes, the
+learning rate linearly to 0 from `lr_decay_from` (the paper: 500 and 1300 of 2000 episodes). Logs are
+namespaced like CleanRL's (`charts/episodic_return`, `losses/qf_loss`, `diagnostics/saturated_share`).
 """
 from __future__ import annotations
 
 import copy
+import math
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -24,13 +32,19 @@ from pathlib import Path
 import numpy as np
 import torch
 import torch.nn.functional as F
+from torch import nn
 
 from laeutils.params import SCHEMA, ParamError, check_values
+from laeutils.planning.diagnostics import (discounted_returns, rollout_stats, value_stats,
+                                          write_csv)
 from laeutils.planning.networks import ACTOR_HEADS, ENCODERS, Actor, Critic, pool
 from laeutils.planning.planners import Planner
 from laeutils.paths import rel
 from laeutils.progress import bar
 from laeutils.reconstruction.training import DIGEST_KEY, CheckpointError, save_checkpoint, state_digest
+
+
+REWARD_BASELINES = ("static", "none")
 
 
 @dataclass(frozen=True)
@@ -44,7 +58,7 @@ class MADDPGConfig:
     diffusion_steps: int = 6
     """T, denoising steps (the paper: 6)"""
     bc_weight: float = 0.0
-    """η of Diffusion-QL's behaviour-cloning term; 0 = the paper's actor loss, −Q only"""
+    """η of the denoising loss in MADP's actor loss (−Q/mean|Q| + η·L_diffusion, Diffusion-QL's form); 0 = −Q only"""
     episodes: int = 2000
     """training episodes (the paper: 2000)"""
     n_envs: int = 8
@@ -63,7 +77,7 @@ class MADDPGConfig:
     """initial std of the Gaussian exploration noise on actions in [−1, 1]"""
     explore_fraction: float = 0.25
     """fraction of the episodes over which the exploration noise decays linearly to `explore_sigma_min`"""
-    explore_sigma_min: float = 0.02
+    explore_sigma_min: float = 0.15
     """exploration std after the decay"""
     batch_size: int = 64
     """transitions per update"""
@@ -83,6 +97,24 @@ class MADDPGConfig:
     """state feature width D"""
     hidden: int = 128
     """MLP width of the heads and the critic"""
+    twin_critics: bool = True
+    """TD3's two critics, the target the smaller of their targets (ours)"""
+    policy_delay: int = 2
+    """critic updates per actor (and target) update; 1 = every update (TD3: 2)"""
+    target_noise: float = 0.2
+    """std of the noise on the target actions (TD3's target policy smoothing); 0 = none"""
+    target_noise_clip: float = 0.5
+    """the target noise is clipped to ± this"""
+    actor_starts: int = 1024
+    """transitions stored before the actor updates (the critic alone learns before: warm-up)"""
+    max_grad_norm: float = 1.0
+    """gradients of the actor and the critics clipped to this norm; 0 = no clipping"""
+    pretanh_penalty: float = 1e-3
+    """λ of the penalty λ·mean(pretanh²) on the actor's actions before their tanh (keeps it off saturation)"""
+    reward_baseline: str = "static"
+    """"static": learn from E_t^Static − E_t (the error Static UAVs would have minus ours); "none": 30 − E_t"""
+    position_inputs: bool = True
+    """every UAV's (row, col) / grid size, in agent order, as an input of the actors and the critics"""
     seed: int = 0
     """seed of the networks, the episode draw, the exploration and the buffer sampling"""
 
@@ -94,6 +126,9 @@ class MADDPGConfig:
         if self.actor_head not in ACTOR_HEADS:
             raise ParamError(f"parameter 'MADDPGConfig.actor_head' = {self.actor_head!r} is not allowed: expected one "
                              f"of {list(ACTOR_HEADS)}")
+        if self.reward_baseline not in REWARD_BASELINES:
+            raise ParamError(f"parameter 'MADDPGConfig.reward_baseline' = {self.reward_baseline!r} is not allowed: "
+                             f"expected one of {list(REWARD_BASELINES)}")
         ruled = SCHEMA["planner_training"]
         check_values("planner_training", {k: v for k, v in asdict(self).items() if k in ruled})
         if self.seed < 0 or isinstance(self.seed, bool) or not isinstance(self.seed, int):
@@ -122,6 +157,7 @@ class ReplayBuffer:
             self.arrays["shared" + tag] = np.zeros((capacity, k, 3, h, w), np.float32)
             self.arrays["opos" + tag] = np.zeros((capacity, n_agents, k, 2, h, w), np.uint8)
             self.arrays["spos" + tag] = np.zeros((capacity, k, h, w), np.uint8)
+            self.arrays["c" + tag] = np.zeros((capacity, n_agents, 2), np.float32)  # UAV coordinates / grid size
         self.arrays["a"] = np.zeros((capacity, n_agents, action_dim), np.float32)
         self.arrays["r"] = np.zeros(capacity, np.float32)
         self.arrays["d"] = np.zeros(capacity, np.float32)
@@ -137,13 +173,15 @@ class ReplayBuffer:
         return (o[:, 0][:, :, self.SHARED], self._counts(o[:, :, :, 2:4], "observation channels 2-3"),
                 self._counts(s[:, :, 2], "state channel 2"))
 
-    def add(self, o, s, a, r, o2, s2, done) -> None:
-        """Add a batch of n transitions (leading axis n), overwriting the oldest when full."""
+    def add(self, o, s, a, r, o2, s2, done, c=None, c2=None) -> None:
+        """Add a batch of n transitions (leading axis n), overwriting the oldest when full. c, c2: the UAVs'
+        coordinates [n, M, 2] before and after (zeros when not given)."""
         n = len(r)
         j = (self.next + np.arange(n)) % self.capacity
-        for tag, (oo, ss) in (("", (o, s)), ("2", (o2, s2))):
+        for tag, (oo, ss, cc) in (("", (o, s, c)), ("2", (o2, s2, c2))):
             shared, opos, spos = self._split(np.asarray(oo, np.float32), np.asarray(ss, np.float32))
             self.arrays["shared" + tag][j], self.arrays["opos" + tag][j], self.arrays["spos" + tag][j] = shared, opos, spos
+            self.arrays["c" + tag][j] = 0.0 if cc is None else cc
         self.arrays["a"][j], self.arrays["r"][j], self.arrays["d"][j] = a, r, done
         self.next, self.size = (self.next + n) % self.capacity, min(self.size + n, self.capacity)
 
@@ -159,7 +197,7 @@ class ReplayBuffer:
     def sample(self, rng: np.random.Generator, n: int) -> dict[str, torch.Tensor]:
         idx = rng.integers(0, self.size, n)
         (o, s), (o2, s2) = self._rebuild(idx, ""), self._rebuild(idx, "2")
-        out = {"o": o, "s": s, "o2": o2, "s2": s2, **{k: self.arrays[k][idx] for k in ("a", "r", "d")}}
+        out = {"o": o, "s": s, "o2": o2, "s2": s2, **{k: self.arrays[k][idx] for k in ("a", "r", "d", "c", "c2")}}
         return {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in out.items()}
 
     def state_dict(self) -> dict:
@@ -175,82 +213,131 @@ class ReplayBuffer:
 
 
 class MADDPG:
-    """Shared actor and critic (with target copies) for M agents; `act` for rollouts, `update` for learning."""
+    """Shared actor and critic(s) (with target copies) for M agents; `act` for rollouts, `update` for learning."""
 
     def __init__(self, cfg: MADDPGConfig, obs_shape, state_shape, n_agents: int, action_dim: int = 2):
         torch.manual_seed(cfg.seed)
         self.cfg, self.m, self.action_dim = cfg, n_agents, action_dim
         k, c = obs_shape[0], obs_shape[1]
+        coord_dim = 2 * n_agents if cfg.position_inputs else 0
         enc = ENCODERS[cfg.encoder](c, cfg.width, cfg.dim, k)
-        self.actor = Actor(enc, n_agents, action_dim, cfg.actor_head, cfg.hidden, cfg.diffusion_steps)
-        self.critic = Critic(state_shape[1], k, n_agents, action_dim, cfg.width, cfg.dim, cfg.hidden)
-        self.actor_t, self.critic_t = copy.deepcopy(self.actor), copy.deepcopy(self.critic)
-        for p in (*self.actor_t.parameters(), *self.critic_t.parameters()):
+        self.actor = Actor(enc, n_agents, action_dim, cfg.actor_head, cfg.hidden, cfg.diffusion_steps, coord_dim)
+        self.critics = nn.ModuleList(Critic(state_shape[1], k, n_agents, action_dim, cfg.width, cfg.dim, cfg.hidden,
+                                            coord_dim) for _ in range(2 if cfg.twin_critics else 1))
+        self.actor_t, self.critics_t = copy.deepcopy(self.actor), copy.deepcopy(self.critics)
+        for p in (*self.actor_t.parameters(), *self.critics_t.parameters()):
             p.requires_grad_(False)
         self.opt_actor = torch.optim.AdamW(self.actor.parameters(), lr=cfg.lr_actor, weight_decay=0.0)
-        self.opt_critic = torch.optim.AdamW(self.critic.parameters(), lr=cfg.lr_critic, weight_decay=0.0)
+        self.opt_critic = torch.optim.AdamW(self.critics.parameters(), lr=cfg.lr_critic, weight_decay=0.0)
         self.ids = torch.eye(n_agents)
+        self.updates = 0
 
-    def _actions(self, actor, o: torch.Tensor, differentiable: bool, generator=None) -> torch.Tensor:
-        """o [B, M, K, C, h, w] -> [B, M, A], every agent through the shared actor."""
+    @property
+    def critic(self) -> Critic:
+        """The first critic (the one the actor follows)."""
+        return self.critics[0]
+
+    def _coords(self, c: torch.Tensor | None, b: int) -> torch.Tensor | None:
+        """[B, M, 2] coordinates -> [B, 2M] (None without position inputs)."""
+        if not self.cfg.position_inputs:
+            return None
+        if c is None:
+            raise ValueError("this agent takes the UAVs' coordinates (position_inputs=True): pass them (coords_of(env))")
+        return c.reshape(b, -1)
+
+    def _pretanh(self, actor, o: torch.Tensor, c: torch.Tensor | None, differentiable: bool,
+                 generator=None) -> torch.Tensor:
+        """o [B, M, K, C, h, w] -> pre-tanh actions [B, M, A], every agent through the shared actor."""
         b = o.shape[0]
         ids = self.ids.repeat(b, 1)
-        return actor(o.flatten(0, 1), ids, differentiable=differentiable, generator=generator).reshape(b, self.m, -1)
+        cc = self._coords(c, b)
+        cc = None if cc is None else cc.repeat_interleave(self.m, dim=0)
+        return actor.pretanh(o.flatten(0, 1), ids, cc, differentiable=differentiable,
+                             generator=generator).reshape(b, self.m, -1)
 
-    def _q_each(self, critic, s, joints) -> torch.Tensor:
+    def _q_each(self, critic, s, joints, c=None) -> torch.Tensor:
         """Q_i(s, joints[:, i]) for every agent i, in one critic call: joints [B, M, M, A] -> [B, M]."""
         b = s.shape[0]
-        return critic(s.repeat_interleave(self.m, dim=0), joints.flatten(0, 1), self.ids.repeat(b, 1)).reshape(b, self.m)
+        cc = self._coords(c, b)
+        cc = None if cc is None else cc.repeat_interleave(self.m, dim=0)
+        return critic(s.repeat_interleave(self.m, dim=0), joints.flatten(0, 1), self.ids.repeat(b, 1), cc).reshape(b, self.m)
 
-    def _q_all(self, critic, s, joint) -> torch.Tensor:
+    def _q_all(self, critic, s, joint, c=None) -> torch.Tensor:
         """Q_i(s, joint) for every agent i, the same joint action [B, M, A] for all: [B, M]."""
-        return self._q_each(critic, s, joint[:, None].expand(-1, self.m, -1, -1))
+        return self._q_each(critic, s, joint[:, None].expand(-1, self.m, -1, -1), c)
 
-    def act(self, o: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
-        """Pooled observations [n, M, K, C, h, w] -> actions [n, M, A] with N(0, σ²) exploration, clipped."""
+    def policy(self, o: np.ndarray, rng: np.random.Generator, c: np.ndarray | None = None):
+        """Pooled observations [n, M, K, C, h, w] (and coordinates [n, M, 2]) -> (noiseless actions, pre-tanh) [n, M, A]."""
         gen = torch.Generator().manual_seed(int(rng.integers(2**31 - 1)))
         with torch.no_grad():
-            a = self._actions(self.actor, torch.from_numpy(o), differentiable=False, generator=gen).numpy()
+            pre = self._pretanh(self.actor, torch.from_numpy(o), None if c is None else torch.from_numpy(c),
+                                differentiable=False, generator=gen)
+        return torch.tanh(pre).numpy(), pre.numpy()
+
+    def act(self, o: np.ndarray, sigma: float, rng: np.random.Generator, c: np.ndarray | None = None) -> np.ndarray:
+        """Actions [n, M, A]: the policy's with N(0, σ²) exploration, clipped to [−1, 1]."""
+        a, _ = self.policy(o, rng, c)
         if sigma > 0:
             a = a + rng.normal(0.0, sigma, a.shape)
         return np.clip(a, -1.0, 1.0)
 
     def critic_target(self, batch: dict) -> torch.Tensor:
-        """y = r + γ (1 − done) Q'_i(s', π'(o')), [B, M]; done = the n_T-th slot (no bootstrap)."""
+        """y = r + γ (1 − done) min_j Q'_j(s', ã'), [B, M]; done = the n_T-th slot (no bootstrap)."""
+        cfg = self.cfg
         with torch.no_grad():
-            a2 = self._actions(self.actor_t, batch["o2"], differentiable=False)
-            q2 = self._q_all(self.critic_t, batch["s2"], a2)
-            return batch["r"][:, None] + self.cfg.gamma * (1 - batch["d"])[:, None] * q2
+            a2 = torch.tanh(self._pretanh(self.actor_t, batch["o2"], batch.get("c2"), differentiable=False))
+            if cfg.target_noise > 0:
+                noise = (torch.randn_like(a2) * cfg.target_noise).clamp(-cfg.target_noise_clip, cfg.target_noise_clip)
+                a2 = (a2 + noise).clamp(-1.0, 1.0)
+            q2 = torch.stack([self._q_all(q, batch["s2"], a2, batch.get("c2")) for q in self.critics_t]).min(dim=0).values
+            return batch["r"][:, None] + cfg.gamma * (1 - batch["d"])[:, None] * q2
 
-    def update(self, batch: dict, lr_factor: float = 1.0) -> dict:
-        for opt, lr in ((self.opt_actor, self.cfg.lr_actor), (self.opt_critic, self.cfg.lr_critic)):
+    def _step(self, opt, params, loss) -> float:
+        """Backward, clip to max_grad_norm, step; -> the gradient norm before clipping."""
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        norm = torch.nn.utils.clip_grad_norm_(params, self.cfg.max_grad_norm if self.cfg.max_grad_norm > 0 else math.inf)
+        opt.step()
+        return float(norm)
+
+    def update(self, batch: dict, lr_factor: float = 1.0, actor: bool = True) -> dict:
+        """One critic update, and (every `policy_delay` updates, when `actor`) one actor and target update."""
+        cfg = self.cfg
+        for opt, lr in ((self.opt_actor, cfg.lr_actor), (self.opt_critic, cfg.lr_critic)):
             for g in opt.param_groups:
                 g["lr"] = lr * lr_factor
         y = self.critic_target(batch)
-        q = self._q_all(self.critic, batch["s"], batch["a"])
-        qf_loss = F.mse_loss(q, y)
-        self.opt_critic.zero_grad(set_to_none=True)
-        qf_loss.backward()
-        self.opt_critic.step()
-
+        qs = [self._q_all(q, batch["s"], batch["a"], batch.get("c")) for q in self.critics]
+        losses = [F.mse_loss(q, y) for q in qs]
+        critic_norm = self._step(self.opt_critic, self.critics.parameters(), sum(losses))
+        self.updates += 1
+        out = {"losses/qf_loss": losses[0].item(), "losses/td_rms": float(np.sqrt(losses[0].item())),
+               "losses/qf_values": qs[0].mean().item(), "losses/critic_grad_norm": critic_norm}
+        if not actor or self.updates % cfg.policy_delay:
+            return out
         b = batch["s"].shape[0]
-        new = self._actions(self.actor, batch["o"], differentiable=True)  # [B, M, A], graph through all T steps
+        pre = self._pretanh(self.actor, batch["o"], batch.get("c"), differentiable=True)  # graph through all T steps
+        new = torch.tanh(pre)
         own = self.ids.bool()[None, :, :, None]  # joints[:, i]: agent i's action from the actor, the others' from the buffer
         joints = torch.where(own, new[:, None], batch["a"][:, None])
-        q_pi = self._q_each(self.critic, batch["s"], joints)
+        q_pi = self._q_each(self.critic, batch["s"], joints, batch.get("c"))
         actor_loss = -q_pi.mean()
-        if self.cfg.actor_head == "diffusion" and self.cfg.bc_weight > 0:  # Diffusion-QL: L_d − η Q / |Q|
-            bc = self.actor.head.loss(self.actor.features(batch["o"].flatten(0, 1), self.ids.repeat(b, 1)),
-                                      batch["a"].flatten(0, 1))
-            actor_loss = bc - self.cfg.bc_weight * q_pi.mean() / q_pi.abs().mean().detach().clamp_min(1e-6)
-        self.opt_actor.zero_grad(set_to_none=True)
-        actor_loss.backward()
-        self.opt_actor.step()
+        if cfg.actor_head == "diffusion" and cfg.bc_weight > 0:  # Diffusion-QL: −Q/|Q| + η L_d on replayed actions
+            cc = self._coords(batch.get("c"), b)
+            feats = self.actor.features(batch["o"].flatten(0, 1), self.ids.repeat(b, 1),
+                                        None if cc is None else cc.repeat_interleave(self.m, dim=0))
+            bc = self.actor.head.loss(feats, batch["a"].flatten(0, 1))
+            actor_loss = -q_pi.mean() / q_pi.abs().mean().detach().clamp_min(1e-6) + cfg.bc_weight * bc
+            out["losses/bc_loss"] = bc.item()
+        if cfg.pretanh_penalty > 0:
+            actor_loss = actor_loss + cfg.pretanh_penalty * (pre ** 2).mean()
+        out["losses/actor_grad_norm"] = self._step(self.opt_actor, self.actor.parameters(), actor_loss)
+        out["losses/actor_loss"] = actor_loss.item()
         with torch.no_grad():
-            for net, tgt in ((self.actor, self.actor_t), (self.critic, self.critic_t)):
+            for net, tgt in ((self.actor, self.actor_t), (self.critics, self.critics_t)):
                 for p, pt in zip(net.parameters(), tgt.parameters()):
-                    pt.lerp_(p, self.cfg.tau)
-        return {"losses/qf_loss": qf_loss.item(), "losses/actor_loss": actor_loss.item(), "losses/qf_values": q.mean().item()}
+                    pt.lerp_(p, cfg.tau)
+        return out
 
 
 def schedules(cfg: MADDPGConfig, episode: int) -> tuple[float, float]:
@@ -261,23 +348,31 @@ def schedules(cfg: MADDPGConfig, episode: int) -> tuple[float, float]:
     return sigma, lr
 
 
+def coords_of(env) -> np.ndarray:
+    """The UAVs' cells as coordinates in [0, 1]: positions [n, M, 2] / (grid size − 1), float32."""
+    return (np.asarray(env.positions, np.float32) / (np.asarray(env.shape, np.float32) - 1)).astype(np.float32)
+
+
 class Trainer:
     """One resumable training run on `env` (CartographyVecEnv-like: reset(episodes), step(actions),
-    observations(), state(), done, cumulative_mse()) with episodes drawn from `episodes_pool` (the
-    training split's indices).
+    observations(), state(), done, cumulative_mse(), positions, shape, and static_errors(episodes) for the
+    "static" reward baseline) with episodes drawn from `episodes_pool` (the training split's indices).
 
-    An iteration draws `n_envs` episodes, steps them to their n_T-th slot (one update per step once the
-    buffer holds `learning_starts` transitions) and logs a row. Every random draw comes from the run's
-    numpy generator and torch's global generator, and both are in `state_dict`, so a run interrupted and
-    resumed from a checkpoint (written between iterations) is bit-identical to an uninterrupted one.
-    meta: plain values the run depends on beyond `cfg` (the reward checkpoint's digest); a checkpoint with
-    other meta is not resumed."""
+    An iteration draws `n_envs` episodes, steps them to their n_T-th slot (updates once the buffer holds
+    `learning_starts` transitions) and logs a row, diagnostics included (laeutils.planning.diagnostics).
+    Every random draw comes from the run's numpy generator and torch's global generator, and both are in
+    `state_dict`, so a run interrupted and resumed from a checkpoint (written between iterations) is
+    bit-identical to an uninterrupted one. meta: plain values the run depends on beyond `cfg` (the reward
+    checkpoint's digest); a checkpoint with other meta is not resumed."""
 
     def __init__(self, env, episodes_pool, cfg: MADDPGConfig, meta: dict | None = None):
         self.env, self.cfg, self.meta = env, cfg, dict(meta or {})
         self.pool_ids = np.asarray(episodes_pool)
         if self.pool_ids.ndim != 1 or len(self.pool_ids) == 0:
             raise ValueError(f"episodes_pool must be a non-empty 1-D list of training episodes, got {self.pool_ids.tolist()}")
+        if cfg.reward_baseline == "static" and not hasattr(env, "static_errors"):
+            raise ValueError("reward_baseline='static' needs an environment with static_errors(episodes); "
+                             f"{type(env).__name__} has none: use reward_baseline='none'")
         self.rng = np.random.default_rng(cfg.seed)
         obs = pool(env.reset(self.pool_ids[:1]), cfg.pool)  # a probe for the shapes (draws nothing)
         state = pool(env.state(), cfg.pool)
@@ -287,27 +382,49 @@ class Trainer:
         self.log: list[dict] = []
         self.iteration, self.episodes_done, self.train_s = 0, 0, 0.0
         self.iterations = -(-cfg.episodes // cfg.n_envs)
+        self._static: dict[int, np.ndarray] = {}  # episode -> Static UAVs' E_t per slot (a deterministic reward)
 
     @property
     def finished(self) -> bool:
         return self.iteration >= self.iterations
 
+    def static_errors(self, episodes: np.ndarray) -> np.ndarray:
+        """E_t^Static [n, n_T] (dB²) of the episodes, computed once per episode."""
+        todo = [e for e in dict.fromkeys(episodes.tolist()) if e not in self._static]
+        if todo:
+            for e, row in zip(todo, self.env.static_errors(np.asarray(todo))):
+                self._static[e] = row
+        return np.stack([self._static[e] for e in episodes.tolist()])
+
     def run_iteration(self) -> dict:
-        """Train on one batch of n_envs episodes; -> its log row (CleanRL-style keys)."""
+        """Train on one batch of n_envs episodes; -> its log row (CleanRL-style keys, and diagnostics/*)."""
         cfg, env, t0 = self.cfg, self.env, time.perf_counter()
-        obs = pool(env.reset(self.rng.choice(self.pool_ids, cfg.n_envs)), cfg.pool)
+        episodes = self.rng.choice(self.pool_ids, cfg.n_envs)
+        obs = pool(env.reset(episodes), cfg.pool)
         state = pool(env.state(), cfg.pool)  # the state's channels 2 (positions) and 3 (clock) pool as the observations' do
+        coords = coords_of(env) if cfg.position_inputs else None
+        static = self.static_errors(episodes) if cfg.reward_baseline == "static" else None
         sigma, lr = schedules(cfg, self.episodes_done)
         ret, losses, steps = np.zeros(cfg.n_envs), [], 0
+        noiseless, pretanh, executed, rewards, transitions = [], [], [], [], []
         while not env.done:
-            a = self.agent.act(obs, sigma, self.rng)
+            a0, pre = self.agent.policy(obs, self.rng, coords)
+            if self.buffer.size < cfg.learning_starts:  # warm-up: uniform random moves
+                a = self.rng.uniform(-1.0, 1.0, a0.shape)
+            else:
+                a = np.clip(a0 + self.rng.normal(0.0, sigma, a0.shape), -1.0, 1.0) if sigma > 0 else a0
             obs2, r, done = env.step(a)
             obs2, state2 = pool(obs2, cfg.pool), pool(env.state(), cfg.pool)
-            self.buffer.add(obs, state, a, cfg.reward_scale * r, obs2, state2, np.full(len(r), done))
-            ret, obs, state, steps = ret + r, obs2, state2, steps + 1
+            coords2 = coords_of(env) if cfg.position_inputs else None
+            learn_r = cfg.reward_scale * (static[:, env.t] - env.errors[:, env.t] if static is not None else r)
+            self.buffer.add(obs, state, a, learn_r, obs2, state2, np.full(len(r), done), coords, coords2)
+            noiseless.append(a0), pretanh.append(pre), executed.append(a), rewards.append(learn_r)
+            transitions.append((state, a, coords))
+            ret, obs, state, coords, steps = ret + r, obs2, state2, coords2, steps + 1
             if self.buffer.size >= max(cfg.learning_starts, 1):
                 for _ in range(cfg.updates_per_step):
-                    losses.append(self.agent.update(self.buffer.sample(self.rng, cfg.batch_size), lr))
+                    losses.append(self.agent.update(self.buffer.sample(self.rng, cfg.batch_size), lr,
+                                                    actor=self.buffer.size >= cfg.actor_starts))
         self.iteration += 1
         self.episodes_done += cfg.n_envs
         dt = time.perf_counter() - t0
@@ -316,17 +433,30 @@ class Trainer:
                "charts/cumulative_mse_db2": float(env.cumulative_mse().mean()), "charts/explore_sigma": sigma,
                "charts/lr_factor": lr, "charts/slot_steps_per_s": steps * cfg.n_envs / dt,
                "charts/updates_per_s": len(losses) / dt}
-        for k in losses[0] if losses else ():
-            row[k] = float(np.mean([x[k] for x in losses]))
+        if static is not None:
+            row["charts/static_cumulative_mse_db2"] = float(static.sum(axis=1).mean())
+        row.update(rollout_stats(np.stack(noiseless), np.stack(pretanh), np.stack(executed), getattr(env, "max_move", 1)))
+        row.update(value_stats(self._q_executed(transitions), discounted_returns(np.stack(rewards), cfg.gamma)))
+        for k in dict.fromkeys(k for x in losses for k in x):
+            row[k] = float(np.mean([x[k] for x in losses if k in x]))
         self.log.append(row)
         return row
 
+    def _q_executed(self, transitions) -> np.ndarray:
+        """Q_1(s_t, a_t) (mean over the agents) of this iteration's executed transitions, [S, n]."""
+        with torch.no_grad():
+            return np.stack([self.agent._q_all(self.agent.critic, torch.from_numpy(s), torch.from_numpy(a).float(),
+                                               None if c is None else torch.from_numpy(c)).mean(dim=1).numpy()
+                             for s, a, c in transitions])
+
     def train(self, checkpoint: Path | None = None, checkpoint_every: int = 25, progress: bool = True,
-              desc: str = "MADDPG", stop_after: int | None = None, on_mismatch: str = "raise") -> "Trainer":
+              desc: str = "MADDPG", stop_after: int | None = None, on_mismatch: str = "raise",
+              live_log: Path | None = None) -> "Trainer":
         """Run the remaining iterations (resuming from `checkpoint` if it exists), writing `checkpoint`
         every `checkpoint_every` iterations and at the end. stop_after: stop after that many iterations
         of this call (to test an interruption). A checkpoint with other `meta` raises CheckpointError
-        (on_mismatch="raise") or is ignored, training from scratch ("restart")."""
+        (on_mismatch="raise") or is ignored, training from scratch ("restart"). live_log: a CSV rewritten
+        after every iteration with the whole log (diagnostics included); the bar shows the episode return."""
         if on_mismatch not in ("raise", "restart"):
             raise ValueError(f"on_mismatch={on_mismatch!r} must be 'raise' or 'restart'")
         if checkpoint is not None and Path(checkpoint).is_file():
@@ -339,9 +469,15 @@ class Trainer:
         todo = range(self.iteration, self.iterations)
         if stop_after is not None:
             todo = todo[:stop_after]
-        for _ in bar(todo, desc=f"{desc}: training iterations ({self.cfg.n_envs} episodes each)", disable=not progress,
-                     initial=self.iteration, total=self.iterations):
-            self.run_iteration()
+        steps = bar(todo, desc=f"{desc}: training iterations ({self.cfg.n_envs} episodes each)", disable=not progress,
+                    initial=self.iteration, total=self.iterations)
+        for _ in steps:
+            row = self.run_iteration()
+            if hasattr(steps, "set_postfix"):
+                steps.set_postfix(ret=f"{row['charts/episodic_return']:.1f}", sat=f"{row['diagnostics/saturated_share']:.0%}",
+                                  refresh=False)
+            if live_log is not None:
+                write_csv(live_log, self.log)
             if checkpoint is not None and (self.iteration % checkpoint_every == 0 or self.finished):
                 save_checkpoint(Path(checkpoint), self.state_dict())
         self.train_s_this_call = self.train_s - resumed_s
@@ -350,8 +486,8 @@ class Trainer:
     def state_dict(self) -> dict:
         a = self.agent
         return {"kind": "maddpg-trainer", "config": asdict(self.cfg), "meta": self.meta, "iteration": self.iteration,
-                "episodes_done": self.episodes_done, "train_s": self.train_s, "log": self.log,
-                "nets": {k: getattr(a, k).state_dict() for k in ("actor", "critic", "actor_t", "critic_t")},
+                "episodes_done": self.episodes_done, "train_s": self.train_s, "log": self.log, "updates": a.updates,
+                "nets": {k: getattr(a, k).state_dict() for k in ("actor", "critics", "actor_t", "critics_t")},
                 "opts": {"actor": a.opt_actor.state_dict(), "critic": a.opt_critic.state_dict()},
                 "rng": {"numpy": self.rng.bit_generator.state, "torch": torch.get_rng_state()},
                 "buffer": self.buffer.state_dict()}
@@ -369,6 +505,7 @@ class Trainer:
             getattr(a, k).load_state_dict(sd)
         a.opt_actor.load_state_dict(state["opts"]["actor"])
         a.opt_critic.load_state_dict(state["opts"]["critic"])
+        a.updates = int(state["updates"])
         self.rng.bit_generator.state = state["rng"]["numpy"]
         torch.set_rng_state(state["rng"]["torch"])
         self.buffer.load_state_dict(state["buffer"])
@@ -412,4 +549,5 @@ class LearnedPlanner(Planner):
         self.agent, self.name, self.slug = agent, name, slug
 
     def act(self, env, obs, rng):
-        return self.agent.act(pool(obs, self.agent.cfg.pool), 0.0, rng)
+        return self.agent.act(pool(obs, self.agent.cfg.pool), 0.0, rng,
+                              coords_of(env) if self.agent.cfg.position_inputs else None)

@@ -86,40 +86,57 @@ ACTOR_HEADS = ("deterministic", "diffusion")
 
 
 class Actor(nn.Module):
-    """π(o_i, i) -> a_i in [−1, 1]^A. head: "deterministic" or "diffusion" (kwargs: steps, hidden)."""
+    """π(o_i, i[, c]) -> a_i in [−1, 1]^A. head: "deterministic" or "diffusion" (kwargs: steps, hidden).
+    coord_dim: width of an extra input of UAV coordinates (every agent's (row, col) / grid size, in agent
+    order; 0 = none), given beside the encoder's features because pooling blurs positions."""
 
-    def __init__(self, encoder: nn.Module, n_agents: int, action_dim: int, head: str, hidden: int, steps: int = 6):
+    def __init__(self, encoder: nn.Module, n_agents: int, action_dim: int, head: str, hidden: int, steps: int = 6,
+                 coord_dim: int = 0):
         super().__init__()
-        self.encoder, self.n_agents, self.head_kind = encoder, n_agents, head
-        feat = encoder.dim + n_agents
-        if head == "deterministic":
-            self.head = nn.Sequential(nn.Linear(feat, hidden), nn.ReLU(), nn.Linear(hidden, action_dim), nn.Tanh())
+        self.encoder, self.n_agents, self.head_kind, self.coord_dim = encoder, n_agents, head, coord_dim
+        feat = encoder.dim + n_agents + coord_dim
+        if head == "deterministic":  # the tanh is applied in forward, so the pre-tanh value can be read
+            self.head = nn.Sequential(nn.Linear(feat, hidden), nn.ReLU(), nn.Linear(hidden, action_dim))
         elif head == "diffusion":
             self.head = DiffusionHead(feature_dim=feat, action_dim=action_dim, steps=steps, hidden=hidden)
         else:
             raise ValueError(f"actor head {head!r} must be one of {list(ACTOR_HEADS)}")
 
-    def features(self, o: torch.Tensor, agent_id: torch.Tensor) -> torch.Tensor:
-        return torch.cat([self.encoder(o), agent_id], dim=1)
+    def features(self, o: torch.Tensor, agent_id: torch.Tensor, coords: torch.Tensor | None = None) -> torch.Tensor:
+        parts = [self.encoder(o), agent_id]
+        if self.coord_dim:
+            parts.append(coords)
+        return torch.cat(parts, dim=1)
 
-    def forward(self, o: torch.Tensor, agent_id: torch.Tensor, differentiable: bool = True,
-                generator: torch.Generator | None = None) -> torch.Tensor:
-        """o [B, K, C, h, w], agent_id [B, M] one-hot -> actions [B, A]."""
-        h = self.features(o, agent_id)
+    def pretanh(self, o: torch.Tensor, agent_id: torch.Tensor, coords: torch.Tensor | None = None,
+                differentiable: bool = True, generator: torch.Generator | None = None) -> torch.Tensor:
+        """o [B, K, C, h, w], agent_id [B, M] one-hot, coords [B, coord_dim] -> the action before its tanh [B, A]."""
+        h = self.features(o, agent_id, coords)
         if self.head_kind == "deterministic":
             return self.head(h)
-        return self.head.sample(h, differentiable=differentiable, generator=generator)
+        return self.head.sample_pretanh(h, differentiable=differentiable, generator=generator)
+
+    def forward(self, o: torch.Tensor, agent_id: torch.Tensor, coords: torch.Tensor | None = None,
+                differentiable: bool = True, generator: torch.Generator | None = None) -> torch.Tensor:
+        """-> actions [B, A] = tanh(pretanh)."""
+        return torch.tanh(self.pretanh(o, agent_id, coords, differentiable, generator))
 
 
 class Critic(nn.Module):
-    """Q_i(s, a_1..a_M): s [B, K, C_s, h, w], joint action [B, M, A], agent id [B, M] -> [B]."""
+    """Q_i(s, a_1..a_M[, c]): s [B, K, C_s, h, w], joint action [B, M, A], agent id [B, M], coordinates
+    [B, coord_dim] (every UAV's, in agent order: the state's position channel sums the UAVs) -> [B]."""
 
-    def __init__(self, state_ch: int, history: int, n_agents: int, action_dim: int, width: int, dim: int, hidden: int):
+    def __init__(self, state_ch: int, history: int, n_agents: int, action_dim: int, width: int, dim: int, hidden: int,
+                 coord_dim: int = 0):
         super().__init__()
+        self.coord_dim = coord_dim
         self.cnn = SlotCNN(state_ch * history, width, dim)
-        self.mlp = nn.Sequential(nn.Linear(dim + n_agents * action_dim + n_agents, hidden), nn.ReLU(),
+        self.mlp = nn.Sequential(nn.Linear(dim + n_agents * action_dim + n_agents + coord_dim, hidden), nn.ReLU(),
                                  nn.Linear(hidden, hidden), nn.ReLU(), nn.Linear(hidden, 1))
 
-    def forward(self, s: torch.Tensor, joint_action: torch.Tensor, agent_id: torch.Tensor) -> torch.Tensor:
-        h = self.cnn(s.flatten(1, 2))
-        return self.mlp(torch.cat([h, joint_action.flatten(1), agent_id], dim=1)).squeeze(1)
+    def forward(self, s: torch.Tensor, joint_action: torch.Tensor, agent_id: torch.Tensor,
+                coords: torch.Tensor | None = None) -> torch.Tensor:
+        parts = [self.cnn(s.flatten(1, 2)), joint_action.flatten(1), agent_id]
+        if self.coord_dim:
+            parts.append(coords)
+        return self.mlp(torch.cat(parts, dim=1)).squeeze(1)

@@ -22,6 +22,7 @@ import numpy as np
 from laeutils.io import load_json, sha256_file
 from laeutils.params import run_episodes
 from laeutils.paths import input_dir, rel, seed_from_pipeline
+from laeutils.planning.diagnostics import curve_rows  # noqa: F401 (notebook 07)
 from laeutils.planning.maddpg import MADDPG, LearnedPlanner, MADDPGConfig, Trainer, load_verified
 from laeutils.planning.planners import evaluate_planner
 from laeutils.planning.rewards import CHECKPOINTS, make_env
@@ -135,13 +136,6 @@ def evaluate_run(params: dict, run: dict, planner, maps: np.ndarray, data: Path,
         out[kind] = evaluate_planner(planner, env, np.arange(len(maps)), rp["planning"]["repeats"],
                                      rp["planning"]["seed"], progress=progress)
     return out
-
-
-def curve_rows(log: list[dict]) -> list[dict]:
-    """The training log as table rows: every row with every key (None before the first update has losses to log),
-    '/' in the CleanRL-style keys replaced by '_' (CSV column names)."""
-    keys = list(dict.fromkeys(k for row in log for k in row))
-    return [{k.replace("/", "_"): row.get(k) for k in keys} for row in log]
 
 
 def collect(runs_dir: Path, names) -> dict:
