@@ -356,6 +356,7 @@ stages:
         - laeutils/params.py
         - laeutils/paths.py
         - laeutils/planning/__init__.py
+        - laeutils/planning/diagnostics.py
         - laeutils/planning/diffusion.py
         - laeutils/planning/env.py
         - laeutils/planning/maddpg.py
@@ -426,6 +427,7 @@ stages:
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/planning/__init__.py
+      - laeutils/planning/diagnostics.py
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
       - laeutils/planning/figures.py
@@ -495,6 +497,7 @@ stages:
       - laeutils/paths.py
       - laeutils/planning/__init__.py
       - laeutils/planning/ablations.py
+      - laeutils/planning/diagnostics.py
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
       - laeutils/planning/figures.py
@@ -565,6 +568,7 @@ stages:
       - laeutils/paths.py
       - laeutils/planning/__init__.py
       - laeutils/planning/ablations.py
+      - laeutils/planning/diagnostics.py
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
       - laeutils/planning/figures.py
