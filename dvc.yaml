@@ -409,6 +409,13 @@ stages:
         - results/planners/${key}/curve.md: {cache: false}
       metrics:
         - results/planners/${key}/metrics.json: {cache: false}
+      plots:   # rewritten every iteration while the run trains: `dvc plots show` shows a collapse as it happens
+        - results/planners/${key}/diagnostics.csv:
+            cache: false
+            x: episodes
+            y: diagnostics_saturated_share
+            title: share of saturated actions (|a| > 0.99) while training
+            y_label: share of the noiseless actions
 
   planning_comparison:   # every run of train_planner beside the heuristics: Fig. ex2_1, Fig. ex2, the planning claims
     cmd: ${nb} notebooks/08_planning_comparison.ipynb results/notebooks/08_planning_comparison.ipynb

@@ -141,6 +141,7 @@ planner_training:
   pretanh_penalty: 0.001
   reward_baseline: static
   position_inputs: true
+  reward_normalise: true
   checkpoint_every: 25
 planner_runs:
   madp-stage1-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4}

@@ -147,6 +147,7 @@ paper:
     pretanh_penalty: 1.0e-3    # penalty on the squared pre-tanh actions, against saturation (ours)
     reward_baseline: static    # learn from E_t^Static - E_t (same optimum as -E_t, no action-independent part; ours)
     position_inputs: true      # every UAV's (row, col) into the actors and critics (pooling blurs positions; ours)
+    reward_normalise: true     # learning rewards divided by their std over the random warm-up (ours)
     checkpoint_every: 25       # training iterations between resume checkpoints
   planner_runs:                # one training run each (notebook 07, DVC stage train_planner@<name>)
     madp-stage1-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4}

@@ -115,6 +115,9 @@ class MADDPGConfig:
     """"static": learn from E_t^Static − E_t (the error Static UAVs would have minus ours); "none": 30 − E_t"""
     position_inputs: bool = True
     """every UAV's (row, col) / grid size, in agent order, as an input of the actors and the critics"""
+    reward_normalise: bool = True
+    """divide the learning rewards by their std over the uniform random warm-up (fixed from then on: the optimum
+    is unchanged, the critic sees unit-scale rewards whatever the reward reconstructor)"""
     seed: int = 0
     """seed of the networks, the episode draw, the exploration and the buffer sampling"""
 
@@ -383,6 +386,7 @@ class Trainer:
         self.iteration, self.episodes_done, self.train_s = 0, 0, 0.0
         self.iterations = -(-cfg.episodes // cfg.n_envs)
         self._static: dict[int, np.ndarray] = {}  # episode -> Static UAVs' E_t per slot (a deterministic reward)
+        self.reward_std: float | None = None  # the warm-up's reward std (reward_normalise), fixed once measured
 
     @property
     def finished(self) -> bool:
@@ -417,7 +421,11 @@ class Trainer:
             obs2, state2 = pool(obs2, cfg.pool), pool(env.state(), cfg.pool)
             coords2 = coords_of(env) if cfg.position_inputs else None
             learn_r = cfg.reward_scale * (static[:, env.t] - env.errors[:, env.t] if static is not None else r)
+            if self.reward_std is not None:
+                learn_r = learn_r / self.reward_std
             self.buffer.add(obs, state, a, learn_r, obs2, state2, np.full(len(r), done), coords, coords2)
+            if cfg.reward_normalise and self.reward_std is None and self.buffer.size >= cfg.learning_starts:
+                self._normalise_rewards()
             noiseless.append(a0), pretanh.append(pre), executed.append(a), rewards.append(learn_r)
             transitions.append((state, a, coords))
             ret, obs, state, coords, steps = ret + r, obs2, state2, coords2, steps + 1
@@ -435,12 +443,20 @@ class Trainer:
                "charts/updates_per_s": len(losses) / dt}
         if static is not None:
             row["charts/static_cumulative_mse_db2"] = float(static.sum(axis=1).mean())
+        if self.reward_std is not None:
+            row["charts/reward_std"] = self.reward_std
         row.update(rollout_stats(np.stack(noiseless), np.stack(pretanh), np.stack(executed), getattr(env, "max_move", 1)))
         row.update(value_stats(self._q_executed(transitions), discounted_returns(np.stack(rewards), cfg.gamma)))
         for k in dict.fromkeys(k for x in losses for k in x):
             row[k] = float(np.mean([x[k] for x in losses if k in x]))
         self.log.append(row)
         return row
+
+    def _normalise_rewards(self) -> None:
+        """Fix the reward std from the warm-up's transitions and rescale those already stored."""
+        stored = self.buffer.arrays["r"][: self.buffer.size]
+        self.reward_std = float(stored.std()) if stored.std() > 0 else 1.0
+        stored /= self.reward_std
 
     def _q_executed(self, transitions) -> np.ndarray:
         """Q_1(s_t, a_t) (mean over the agents) of this iteration's executed transitions, [S, n]."""
@@ -487,6 +503,7 @@ class Trainer:
         a = self.agent
         return {"kind": "maddpg-trainer", "config": asdict(self.cfg), "meta": self.meta, "iteration": self.iteration,
                 "episodes_done": self.episodes_done, "train_s": self.train_s, "log": self.log, "updates": a.updates,
+                "reward_std": self.reward_std,
                 "nets": {k: getattr(a, k).state_dict() for k in ("actor", "critics", "actor_t", "critics_t")},
                 "opts": {"actor": a.opt_actor.state_dict(), "critic": a.opt_critic.state_dict()},
                 "rng": {"numpy": self.rng.bit_generator.state, "torch": torch.get_rng_state()},
@@ -506,6 +523,7 @@ class Trainer:
         a.opt_actor.load_state_dict(state["opts"]["actor"])
         a.opt_critic.load_state_dict(state["opts"]["critic"])
         a.updates = int(state["updates"])
+        self.reward_std = state["reward_std"]
         self.rng.bit_generator.state = state["rng"]["numpy"]
         torch.set_rng_state(state["rng"]["torch"])
         self.buffer.load_state_dict(state["buffer"])

@@ -89,7 +89,7 @@ def load_policy(path: Path) -> LearnedPlanner:
     return _planner_from(_load_policy_state(path))
 
 
-def train_run(params: dict, name: str, data: Path, progress: bool = True) -> dict:
+def train_run(params: dict, name: str, data: Path, progress: bool = True, live_log: Path | None = None) -> dict:
     """Train `planner_runs[name]` on the training split and save its policy to data/planners/<name>/policy.pt.
 
     A finished policy there with the same run, settings and reward checkpoint (reward_identity) is reused (no
@@ -97,6 +97,8 @@ def train_run(params: dict, name: str, data: Path, progress: bool = True) -> dic
     (data = scratch/data) starts from a copy of the pipeline's. An interrupted run resumes from
     data/planner_checkpoints/<name>/resume.pt if it was written against the same reward checkpoint (else it
     starts afresh); the file is dropped once the policy is saved (it holds the replay buffer: hundreds of MB).
+    live_log: a CSV of the log (diagnostics included) rewritten after every iteration (results/planners/<run>/
+    diagnostics.csv in the pipeline, for `dvc plots show` while it trains).
     -> {"planner", "log", "train_s", "train_s_this_run", "episodes", "reused"}."""
     from laeutils.world import dataset as D
 
@@ -116,7 +118,7 @@ def train_run(params: dict, name: str, data: Path, progress: bool = True) -> dic
     resume = Path(data) / "planner_checkpoints" / name / "resume.pt"
     label = f"{PLANNERS[run['planner']][0]} seed {run['seed']} ({run['reward']} reward)"
     trainer.train(resume, params["planner_training"]["checkpoint_every"], progress=progress, desc=label,
-                  on_mismatch="restart")
+                  on_mismatch="restart", live_log=live_log)
     save_policy(policy, trainer, run, reward)
     resume.unlink(missing_ok=True)
     if resume.parent.is_dir() and not any(resume.parent.iterdir()):

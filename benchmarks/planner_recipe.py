@@ -1,0 +1,98 @@
+"""Does the trainer learn? Short runs of the learned planners beside the heuristics (issue 24).
+
+    .venv/bin/python benchmarks/planner_recipe.py [--reward tps] [--episodes 400] [--seeds 0 1]
+        [--planners madp cnn] [--without twin_critics ...] [--test-episodes 10] [--threads 1]
+
+Trains each planner (planning section's main setting; `planner_training` with `--episodes`) on the training
+split under one reward, then scores it on the first test episodes beside Random and Static UAVs, and reports
+the diagnostics of its last iterations (saturation, state dependence). `--without K ...` adds one run per
+named change with that change undone (twin_critics, policy_delay, target_noise, max_grad_norm,
+pretanh_penalty, reward_baseline, position_inputs, actor_starts, explore_sigma_min): what each buys.
+
+Needs data/dataset (and the reward's checkpoint for stage1 / tuned). Writes
+results/benchmarks/planner_recipe_<reward>.json (each run's final diagnostics and test cumulative MSE, dB²).
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+
+import numpy as np
+
+from laeutils import io, params as P, runtime
+from laeutils.paths import project_root
+from laeutils.planning.diagnostics import collapse_flags
+from laeutils.planning.maddpg import LearnedPlanner, Trainer
+from laeutils.planning.planners import RandomMoves, StaticOnly, evaluate_planner
+from laeutils.planning.rewards import make_env
+from laeutils.planning.runs import PLANNERS, config_for
+from laeutils.world import dataset as D
+
+UNDO = {"twin_critics": False, "policy_delay": 1, "target_noise": 0.0, "max_grad_norm": 0.0, "pretanh_penalty": 0.0,
+        "reward_baseline": "none", "position_inputs": False, "actor_starts": 0, "explore_sigma_min": 0.02}
+
+
+def main(argv=None):
+    params = P.load()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reward", default="tps")
+    ap.add_argument("--episodes", type=int, default=400)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0])
+    ap.add_argument("--planners", nargs="+", default=["madp", "cnn"], choices=list(PLANNERS))
+    ap.add_argument("--without", nargs="*", default=[], choices=list(UNDO))
+    ap.add_argument("--test-episodes", type=int, default=10)
+    ap.add_argument("--threads", type=int, default=1)
+    args = ap.parse_args(argv)
+    runtime.configure(args.threads, seed=0)
+    root = project_root()
+    data = root / "data"
+    pl = params["planning"]
+    train = np.asarray(D.load_split(data / "dataset", "train", params).maps)
+    test = np.asarray(D.load_split(data / "dataset", "test", params).maps)[: args.test_episodes]
+    out_path = root / "results" / "benchmarks" / f"planner_recipe_{args.reward}.json"
+    out = io.load_json(out_path) if out_path.is_file() else {}
+    out.update(profile=params["profile"], reward=args.reward, threads=args.threads, test_episodes=len(test),
+               setting={k: pl[k] for k in ("n_uavs", "static_spacing", "init_positions", "max_move")},
+               reward_r_patch=pl["reward_r_patch"])
+    test_env = make_env(params, test, args.reward, data)
+    eps = np.arange(len(test))
+    out["heuristics"] = {
+        "random": evaluate_planner(RandomMoves(), test_env, eps, pl["repeats"], pl["seed"], False)["cumulative_mse_mean"],
+        "static": evaluate_planner(StaticOnly(), test_env, eps, 1, pl["seed"], False)["cumulative_mse_mean"]}
+    runs = out.setdefault("runs", {})
+    for planner in args.planners:
+        for variant in ["recipe", *[f"without_{k}" for k in args.without]]:
+            for seed in args.seeds:
+                cfg = config_for(params, {"planner": planner, "reward": args.reward, "seed": seed,
+                                          "episodes": args.episodes, "static_spacing": pl["static_spacing"],
+                                          "n_uavs": pl["n_uavs"]})
+                if variant != "recipe":
+                    key = variant.removeprefix("without_")
+                    cfg = dataclasses.replace(cfg, **{key: UNDO[key]})
+                env = make_env(params, train, args.reward, data)
+                t0 = time.perf_counter()
+                tr = Trainer(env, np.arange(len(train)), cfg).train(progress=True, desc=f"{planner} {variant} s{seed}")
+                res = evaluate_planner(LearnedPlanner(tr.agent, planner, planner), test_env, eps, pl["repeats"],
+                                       pl["seed"], False)
+                last = tr.log[-5:]
+                diag = {k: float(np.mean([r[k] for r in last])) for k in last[-1] if k.startswith("diagnostics/")}
+                traj = res["trajectories"][0]  # [E, n_T, M, 2]: the first repeat
+                moves = np.diff(traj, axis=1)
+                runs[f"{planner}/{variant}/s{seed}"] = {
+                    "test_cumulative_mse_db2": res["cumulative_mse_mean"], "test_std_over_repeats": res["cumulative_mse_std"],
+                    "test_move_std_across_episodes": float(moves.std(axis=0).mean()),
+                    "test_distinct_trajectories": len({t.tobytes() for t in traj}),
+                    "train_min": (time.perf_counter() - t0) / 60, "final_diagnostics": diag,
+                    "final_flags": collapse_flags(tr.log[-1]),
+                    "curve": [{k: r.get(k) for k in ("episodes", "charts/cumulative_mse_db2",
+                                                     "charts/static_cumulative_mse_db2", "diagnostics/saturated_share",
+                                                     "diagnostics/action_std_mean", "losses/td_rms")} for r in tr.log]}
+                io.save_json(out_path, out)
+                r = runs[f"{planner}/{variant}/s{seed}"]
+                print(json.dumps({k: v for k, v in r.items() if k != "curve"}, indent=1), out["heuristics"])
+
+
+if __name__ == "__main__":
+    main()
