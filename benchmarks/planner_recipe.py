@@ -26,6 +26,7 @@ from laeutils.paths import project_root
 from laeutils.planning.diagnostics import collapse_flags
 from laeutils.planning.maddpg import LearnedPlanner, Trainer
 from laeutils.planning.planners import RandomMoves, StaticOnly, evaluate_planner
+from laeutils.planning.yardsticks import OneStepOracle, OpenLoop, search_open_loop
 from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import PLANNERS, config_for
 from laeutils.world import dataset as D
@@ -44,6 +45,7 @@ def main(argv=None):
     ap.add_argument("--without", nargs="*", default=[], choices=list(UNDO))
     ap.add_argument("--test-episodes", type=int, default=10)
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--open-loop-episodes", type=int, default=16, help="training episodes the open loop is searched on")
     args = ap.parse_args(argv)
     runtime.configure(args.threads, seed=0)
     root = project_root()
@@ -58,9 +60,15 @@ def main(argv=None):
                reward_r_patch=pl["reward_r_patch"])
     test_env = make_env(params, test, args.reward, data)
     eps = np.arange(len(test))
-    out["heuristics"] = {
-        "random": evaluate_planner(RandomMoves(), test_env, eps, pl["repeats"], pl["seed"], False)["cumulative_mse_mean"],
-        "static": evaluate_planner(StaticOnly(), test_env, eps, 1, pl["seed"], False)["cumulative_mse_mean"]}
+    if "open_loop" not in out.get("heuristics", {}):  # deterministic given the reward and the data: once per file
+        open_loop = search_open_loop(make_env(params, train, args.reward, data), np.arange(args.open_loop_episodes))
+        out["heuristics"] = {
+            "random": evaluate_planner(RandomMoves(), test_env, eps, pl["repeats"], pl["seed"], False)["cumulative_mse_mean"],
+            "static": evaluate_planner(StaticOnly(), test_env, eps, 1, pl["seed"], False)["cumulative_mse_mean"],
+            "open_loop": evaluate_planner(OpenLoop(open_loop), test_env, eps, 1, pl["seed"], False)["cumulative_mse_mean"],
+            "oracle": evaluate_planner(OneStepOracle(), test_env, eps, 1, pl["seed"], False)["cumulative_mse_mean"],
+            "open_loop_episodes": args.open_loop_episodes}
+        io.save_json(out_path, out)
     runs = out.setdefault("runs", {})
     for planner in args.planners:
         for variant in ["recipe", *[f"without_{k}" for k in args.without]]:

@@ -46,3 +46,20 @@ def test_refinement_never_raises_the_floor():
 def test_a_share_over_one_says_the_floor_is_not_a_bound():
     assert room_share(10.0, 4.0, 6.0) == pytest.approx(1.5) and room_text(1.5) == "not a bound here"
     assert room_text(room_share(10.0, 8.0, 6.0)) == "50%" and room_text(room_share(5.0, 4.0, 6.0)) == "–"
+
+
+def test_the_open_loop_yardstick_flies_its_moves_in_every_episode():
+    from laeutils.planning.yardsticks import OpenLoop, search_open_loop
+
+    env = make_env(maps=scenarios(e=4, n_t=4, size=16, seed=7))
+    moves = search_open_loop(env, [0, 1, 2, 3], progress=False)
+    assert moves.shape == (3, 2, 2) and np.abs(moves).max() <= env.max_move
+    res = evaluate_planner(OpenLoop(moves), env, [0, 1, 2, 3], repeats=1, progress=False)
+    traj = res["trajectories"][0]
+    assert (traj == traj[0]).all()  # the same trajectory in every episode
+    np.testing.assert_array_equal(np.diff(traj[0], axis=0), moves)  # no clipping here: the moves as searched
+    static = evaluate_planner(StaticOnly(), env, [0, 1, 2, 3], repeats=1, progress=False)
+    # in slot 1 every UAV starts at its start cell and staying is its first candidate: no worse than Static UAVs
+    assert res["per_slot_mse"][0, :, 1].mean() <= static["per_slot_mse"][0, :, 1].mean() + 1e-9
+    with pytest.raises(ValueError, match="do not fit"):
+        evaluate_planner(OpenLoop(moves[:1]), env, [0], repeats=1, progress=False)

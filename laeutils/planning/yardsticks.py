@@ -13,6 +13,10 @@ tell how much room the move limit leaves.
                        search it bounds every planner from below; with a deterministic reward it is at most
                        Static UAVs' error in every slot (the start placement is its first candidate).
 
+    OpenLoop           the best fixed move sequence per UAV (the same in every episode), searched on the
+                       training episodes and scored on the test ones: a policy that does not beat it has
+                       not learnt to use what it observes (`search_open_loop`).
+
 Share of the room a planner captures: (Random − planner) / (Random − floor); over 1 where a planner gets
 below the floor: the floor is "not a bound here" (its search missed a better placement).
 """
@@ -75,6 +79,46 @@ class OneStepOracle(Planner):
         truth = np.asarray(env.maps[env.episodes, env.t + 1], np.float64)
         chosen = _greedy(env, env.positions, candidates, truth)
         return (chosen - env.positions) / m
+
+
+class OpenLoop(Planner):
+    """A fixed move sequence [n_T − 1, M, 2] (cells), flown in every episode whatever it observes."""
+
+    name = "Open loop (best fixed moves, training split)"
+    slug = "open_loop"
+
+    def __init__(self, moves: np.ndarray):
+        self.moves = np.asarray(moves, np.int64)
+
+    def act(self, env: CartographyVecEnv, obs, rng):
+        if len(self.moves) != env.n_slots - 1 or self.moves.shape[1] != env.n_uavs:
+            raise ValueError(f"open-loop moves {list(self.moves.shape)} do not fit {env.n_slots} slots and "
+                             f"{env.n_uavs} UAVs")
+        if np.abs(self.moves).max(initial=0) > env.max_move:
+            raise ValueError(f"open-loop moves exceed max_move = {env.max_move} cells")
+        return np.broadcast_to(self.moves[env.t] / env.max_move, env.positions.shape).astype(np.float64)
+
+
+def search_open_loop(env: CartographyVecEnv, episodes, progress: bool = True) -> np.ndarray:
+    """The open-loop yardstick's moves [n_T − 1, M, 2]: slot by slot, each UAV in turn takes the move (within
+    ±max_move, clipped to the grid) with the lowest mean E_t over `episodes` (a reconstruction of slot t depends
+    on the cells sensed in slot t only), the others at their chosen cells. Costs (n_T − 1) · M ·
+    (2·max_move + 1)² · len(episodes) reconstructions."""
+    episodes = np.asarray(episodes)
+    n, (h, w), moves = len(episodes), env.shape, local_moves(env.max_move)
+    pos = env.init.copy()
+    out = np.zeros((env.n_slots - 1, env.n_uavs, 2), np.int64)
+    for t in bar(range(1, env.n_slots), desc="open-loop yardstick: slots", disable=not progress):
+        truth = np.asarray(env.maps[episodes, t], np.float64)
+        new = pos.copy()
+        for i in range(env.n_uavs):
+            cand = np.clip(pos[i] + moves, 0, [h - 1, w - 1])                     # [C, 2], staying first
+            trial = np.repeat(new[None], len(cand), axis=0)
+            trial[:, i] = cand
+            err = env.reconstruction_error(np.repeat(trial, n, axis=0), np.tile(truth, (len(cand), 1, 1, 1)))[0]
+            new[i] = cand[int(err.reshape(len(cand), n).mean(axis=1).argmin())]
+        out[t - 1], pos = new - pos, new
+    return out
 
 
 def local_moves(radius: int) -> np.ndarray:
