@@ -7,6 +7,7 @@ import sys
 import time
 
 import numpy as np
+from threadpoolctl import threadpool_info, threadpool_limits
 
 _THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 
@@ -18,12 +19,7 @@ def configure(threads: int, seed: int | None = None) -> dict:
     for var in _THREAD_VARS:
         os.environ[var] = str(threads)
     info = {"threads": threads}
-    try:
-        from threadpoolctl import threadpool_limits  # optional; present with scipy stacks
-
-        threadpool_limits(threads)
-    except ImportError:
-        pass
+    threadpool_limits(threads)  # numpy's and scipy's BLAS and OpenMP pools, already loaded: the env vars come too late
     try:
         import torch
 
@@ -38,6 +34,11 @@ def configure(threads: int, seed: int | None = None) -> dict:
         np.random.seed(seed)
         info["seed"] = seed
     return info
+
+
+def pool_threads() -> dict[str, int]:
+    """{library: threads} of every BLAS / OpenMP pool loaded in this process (threadpoolctl)."""
+    return {f"{p['internal_api']}:{p.get('filepath', '').rsplit('/', 1)[-1]}": p["num_threads"] for p in threadpool_info()}
 
 
 def threads_for(params: dict) -> int:
