@@ -33,7 +33,8 @@ env: $(STAMP)  ## build .venv from environment.lock (once; again when the lock c
 repro: env  ## run the whole pipeline (dvc repro) with the profile in params.yaml (cpu by default)
 	$(BIN)/dvc repro
 
-test: env  ## run the test suite (includes every notebook under papermill, smoke profile)
+test: env  ## lint (ruff: line length, import order, pyflakes), then the test suite (every notebook under papermill, smoke profile)
+	$(BIN)/ruff check laeutils tests benchmarks
 	$(BIN)/python -m pytest
 
 verify: env  ## rebuild (or reuse) the pipeline's outputs, then compare every metric with the committed one

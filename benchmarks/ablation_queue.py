@@ -19,7 +19,8 @@ import subprocess
 import sys
 import time
 
-from laeutils import io, params as P
+from laeutils import io
+from laeutils import params as P
 from laeutils.paths import project_root
 from laeutils.queue import ablation_runs, commands
 

@@ -15,11 +15,12 @@ import time
 import numpy as np
 import torch
 
-from laeutils import io, params as P, runtime
-from laeutils.world import dataset as D
+from laeutils import io, runtime
+from laeutils import params as P
 from laeutils.paths import project_root
 from laeutils.planning.planners import RandomMoves
 from laeutils.planning.rewards import REWARD_RECONSTRUCTORS, make_env
+from laeutils.world import dataset as D
 
 
 def run(env, episodes, rng):

@@ -16,7 +16,8 @@ import time
 import numpy as np
 import torch
 
-from laeutils import io, params as P, runtime
+from laeutils import io, runtime
+from laeutils import params as P
 from laeutils.paths import project_root
 from laeutils.planning.maddpg import MADDPGConfig, train
 from laeutils.planning.rewards import REWARD_RECONSTRUCTORS, make_env

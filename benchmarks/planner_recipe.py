@@ -21,14 +21,15 @@ import time
 
 import numpy as np
 
-from laeutils import io, params as P, runtime
+from laeutils import io, runtime
+from laeutils import params as P
 from laeutils.paths import project_root
 from laeutils.planning.diagnostics import collapse_flags
 from laeutils.planning.maddpg import LearnedPlanner, Trainer
 from laeutils.planning.planners import RandomMoves, StaticOnly, evaluate_planner
-from laeutils.planning.yardsticks import OneStepOracle, OpenLoop, search_open_loop
 from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import PLANNERS, config_for
+from laeutils.planning.yardsticks import OneStepOracle, OpenLoop, search_open_loop
 from laeutils.world import dataset as D
 
 UNDO = {"twin_critics": False, "policy_delay": 1, "target_noise": 0.0, "max_grad_norm": 0.0, "pretanh_penalty": 0.0,

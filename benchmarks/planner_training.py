@@ -13,7 +13,8 @@ import json
 
 import numpy as np
 
-from laeutils import io, params as P
+from laeutils import io
+from laeutils import params as P
 from laeutils.paths import project_root
 from laeutils.planning.runs import collect
 

@@ -18,14 +18,20 @@ import time
 import numpy as np
 import torch
 
-from laeutils import io, params as P, runtime
-from laeutils.world import dataset as D
+from laeutils import io, runtime
+from laeutils import params as P
+from laeutils.paths import project_root
 from laeutils.reconstruction.ae import AEReconstructor
 from laeutils.reconstruction.api import cell_centres_xy
-from laeutils.reconstruction.kriging import KrigingReconstructor, PyKrigeReconstructor, fit_exponential_variogram, krige_slot
+from laeutils.reconstruction.kriging import (
+    KrigingReconstructor,
+    PyKrigeReconstructor,
+    fit_exponential_variogram,
+    krige_slot,
+)
 from laeutils.reconstruction.masks import evaluation_masks
-from laeutils.paths import project_root
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor
+from laeutils.world import dataset as D
 
 
 def timed(rec, obs, mask, repeats=1):

@@ -3,7 +3,8 @@
     .venv/bin/python benchmarks/reconstruction_training.py [--steps 20] [--accuracy]
 
 Speed (always): seconds per training step on real training slots (forward, backward, AdamW) for the
-configured model (params.yaml), the fastest of `--rounds` interleaved rounds, under each lever: fp32 at run.threads (the reference), fp32 at 1 thread,
+configured model (params.yaml), the fastest of `--rounds` interleaved rounds, under each lever: fp32 at run.threads
+(the reference), fp32 at 1 thread,
 bf16 autocast (torch.autocast("cpu", dtype=torch.bfloat16)), 4x the batch (learning rate x2, square-root
 scaling), both, and torch.compile; seconds per epoch = steps per epoch x step time.
 
@@ -12,7 +13,8 @@ changes the arithmetic (bf16, batch) trains the configured model for the configu
 folder; the test MSE at every ρ (the evaluation masks of Table II) is compared with the reference, the
 pipeline's own checkpoint (data/recmae, data/ae). The verdict uses the training-seed spread of notebook 12
 (results/metrics/training_seeds.json) where it exists: a lever keeps the accuracy when its MSE is at most
-2 training-seed stds above the reference at every ρ (one seed per lever: a screen, not a proof). Threads and compile change only the order of float
+2 training-seed stds above the reference at every ρ (one seed per lever: a screen, not a proof). Threads and compile
+change only the order of float
 operations, so they are timed, not retrained.
 
 Writes results/benchmarks/reconstruction_training.json. Not part of the tests.
@@ -32,7 +34,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from laeutils import io, params as P, runtime
+from laeutils import io, runtime
+from laeutils import params as P
 from laeutils.paths import project_root, rel
 from laeutils.progress import bar
 from laeutils.reconstruction import evaluation as E

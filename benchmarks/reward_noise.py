@@ -24,7 +24,8 @@ import time
 import numpy as np
 import torch
 
-from laeutils import io, params as P, runtime
+from laeutils import io, runtime
+from laeutils import params as P
 from laeutils.device import OnDevice
 from laeutils.paths import project_root
 from laeutils.planning import reward_noise as RN

@@ -91,7 +91,8 @@ def _md_table(rows: list[dict], floatfmt: str = ".3f") -> list[str]:
 
 def render_markdown(params: dict, rows: list[dict], claims: list[str], others: list[str], kriging_check: dict,
                     reported: dict, variant: list[str] | None = None) -> str:
-    """results/comparison/reconstruction.md (Table II; the summary stage joins it into results/paper_comparison.md); every paper figure comes from `reported` (docs/paper_reported.yaml)."""
+    """results/comparison/reconstruction.md (Table II; the summary stage joins it into results/paper_comparison.md);
+    every paper figure comes from `reported` (docs/paper_reported.yaml)."""
     rm, settings = params["recmae"], reported["table_I_settings"]
     kr_times = [v["Kriging"]["time_s"] for k, v in reported["table_II_reconstruction"].items()
                 if k.startswith("rho_") and "Kriging" in v]

@@ -16,7 +16,6 @@ The planners' networks stay on the CPU (they are small); their reward reconstruc
 from __future__ import annotations
 
 import contextlib
-
 import os
 
 import torch

@@ -144,7 +144,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "epochs": Spec("list_int", lambda v: len(v) >= 2 and all(e >= 1 for e in v),
                        "a list of at least two training budgets >= 1 epoch (one run each)"),
         "warmup_fraction": Spec("float", _unit_open, "a share of each run's epochs in [0, 1) (at least one epoch)"),
-        "fit_from_epochs": Spec("int", _pos, "an integer >= 1: the power law is fitted on the budgets of at least this many epochs"),
+        "fit_from_epochs": Spec("int", _pos,
+                                "an integer >= 1: the power law is fitted on the budgets of at least this many epochs"),
         "extrapolate_to": Spec("int", _pos, "an integer >= 1 (epochs; the paper trains 2000)"),
         "seed": Spec("int", _nonneg, "an integer >= 0"),
     },
@@ -296,7 +297,8 @@ def _type_ok(kind: str, v: Any) -> bool:
 _KIND_WORDS = {"int": "an integer", "float": "a number", "bool": "true or false", "str": "a string",
                "range_int": "a list of two integers", "range_float": "a list of two numbers",
                "list_int": "a list of integers", "list_float": "a list of numbers", "opt_int": "an integer or null",
-               "list_opt_int": "a list of integers or nulls", "list_str": "a list of strings", "formation": "a formation name or a list of [row, col] pairs"}
+               "list_opt_int": "a list of integers or nulls", "list_str": "a list of strings",
+               "formation": "a formation name or a list of [row, col] pairs"}
 
 
 def _fail(key: str, value: Any, allowed: str) -> None:

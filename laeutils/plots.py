@@ -138,7 +138,8 @@ def slots_comparison(truth, recons: dict, mask, area_m: float, title: str = "", 
         for i, (name, rec) in enumerate(recons.items()):
             axes[1 + 2 * i, j].imshow(rec[j], origin="lower", extent=ext, vmin=vmin, vmax=vmax, cmap=DBM_CMAP)
             ime = axes[2 + 2 * i, j].imshow(errs[name][j], origin="lower", extent=ext, vmin=0, vmax=emax, cmap=ERR_CMAP)
-            axes[2 + 2 * i, j].text(0.03, 0.04, f"MSE {np.mean(errs[name][j] ** 2):.2f} dB²", transform=axes[2 + 2 * i, j].transAxes,
+            axes[2 + 2 * i, j].text(0.03, 0.04, f"MSE {np.mean(errs[name][j] ** 2):.2f} dB²",
+                                    transform=axes[2 + 2 * i, j].transAxes,
                                     fontsize=6, color="k", bbox={"facecolor": "w", "alpha": 0.8, "pad": 1, "lw": 0})
     labels = ["truth + sensors"] + [x for n in recons for x in (n, f"|error| {n}")]
     for i, lab in enumerate(labels):
@@ -226,7 +227,8 @@ def planner_curves(curves: dict, explore_fraction: float, lr_decay_from: float, 
         if len(seeds) > 1:
             ax.fill_between(x, y.min(axis=0), y.max(axis=0), color=line.get_color(), alpha=0.2, lw=0)
     ymin, ymax = ax.get_ylim()
-    ax.text(explore_fraction * episodes / 2, ymin + 0.02 * (ymax - ymin), "exploration\ndecays", ha="center", va="bottom", fontsize=7)
+    ax.text(explore_fraction * episodes / 2, ymin + 0.02 * (ymax - ymin), "exploration\ndecays", ha="center",
+            va="bottom", fontsize=7)
     ax.text((lr_decay_from + 1) * episodes / 2, ymin + 0.02 * (ymax - ymin), "learning rate\ndecays", ha="center", va="bottom",
             fontsize=7)
     ax.set(xlabel="training episode", ylabel="team reward per episode (dB²)\nΣ over the moves of 30 − E_t")

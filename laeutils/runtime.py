@@ -79,7 +79,8 @@ def setup(namespace: dict, seed_section: str | None = None, extra: tuple[str, ..
     extra: the notebook's own parameters besides NOTEBOOK_PARAMETERS (notebook 07: `run`).
 
     -> (params, results dir, data dir)."""
-    from laeutils import params as P, plots
+    from laeutils import params as P
+    from laeutils import plots
     from laeutils.paths import resolve_dirs
 
     p = check_parameters(namespace, NOTEBOOK_PARAMETERS + tuple(extra))

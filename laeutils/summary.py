@@ -67,12 +67,13 @@ def headline(results: str | Path) -> str:
                       "each run's mean over mask seeds, dB²; `results/metrics/training_seeds.json`):", "",
                   "| method | " + " | ".join(f"ρ = {r.split('_')[1]} %" for r in rhos) + " |", "|---|" + "---|" * len(rhos)]
         for name, per in seeds["spread"].items():
-            lines.append(f"| {name} | " + " | ".join(f"{_fmt(_get(per, r, 'mse_db2'))} ± {_fmt(_get(per, r, 'training_seed_std'))}"
-                                                      for r in rhos) + " |")
+            lines.append(f"| {name} | " + " | ".join(
+                f"{_fmt(_get(per, r, 'mse_db2'))} ± {_fmt(_get(per, r, 'training_seed_std'))}" for r in rhos) + " |")
         claims = seeds.get("claims", [])
         if claims:
             lines += ["", f"RecMAE-TPS below Kriging and TPS: holds at {sum(c['holds'] for c in claims)} and is established "
-                          f"(≥ 2 training-seed stds) at {sum(c['established'] for c in claims)} of {len(claims)} (baseline, ρ) pairs."]
+                          f"(≥ 2 training-seed stds) at {sum(c['established'] for c in claims)} of {len(claims)} "
+                          "(baseline, ρ) pairs."]
     scal = m.get("recmae_scaling", {})
     if scal.get("fits"):
         to = scal["extrapolate_to"]
@@ -81,7 +82,8 @@ def headline(results: str | Path) -> str:
                   "| fit | " + f"MSE at {to} epochs | b | epochs to Kriging | epochs to TPS |", "|---|---|---|---|---|"]
         for key, f in scal["fits"].items():
             e = lambda k: "never" if f.get(k) is None else f"{f[k]:,.0f}"  # noqa: E731
-            lines.append(f"| {key} | {_fmt(f.get(f'mse_at_{to}_db2'))} ({_fmt(f.get('band_lo_db2'))} – {_fmt(f.get('band_hi_db2'))}) | "
+            band = f"({_fmt(f.get('band_lo_db2'))} – {_fmt(f.get('band_hi_db2'))})"
+            lines.append(f"| {key} | {_fmt(f.get(f'mse_at_{to}_db2'))} {band} | "
                          f"{_fmt(f.get('b'), '.2f')} | {e('epochs_to_Kriging')} | {e('epochs_to_TPS')} |")
         held = scal.get("held_out") or {}
         if held:

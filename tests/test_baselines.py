@@ -2,10 +2,16 @@
 import numpy as np
 import pytest
 
-from laeutils.reconstruction.interpolators import IDWReconstructor, NearestReconstructor, TPSReconstructor
-from laeutils.reconstruction.kriging import (KrigingReconstructor, PyKrigeReconstructor, empirical_semivariogram,
-                              exponential_variogram, fit_exponential_variogram, krige_slot)
 from laeutils.reconstruction.api import cell_centres_xy
+from laeutils.reconstruction.interpolators import IDWReconstructor, NearestReconstructor, TPSReconstructor
+from laeutils.reconstruction.kriging import (
+    KrigingReconstructor,
+    PyKrigeReconstructor,
+    empirical_semivariogram,
+    exponential_variogram,
+    fit_exponential_variogram,
+    krige_slot,
+)
 from laeutils.reconstruction.masks import random_sensor_masks
 
 
@@ -100,8 +106,8 @@ def test_bad_input(rec):
 def test_genie_is_exact_without_shadowing_and_never_reads_unsensed_truth(params):
     import dataclasses
 
-    from laeutils.world.channel import ChannelModel
     from laeutils.reconstruction.kriging import GenieKriging
+    from laeutils.world.channel import ChannelModel
 
     ch = dataclasses.replace(ChannelModel.from_params(params), area_m=64.0)  # 16 x 16 cells of 4 m
     rng = np.random.default_rng(0)

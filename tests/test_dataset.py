@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from laeutils.world import dataset as D
 from laeutils.io import sha256_file
+from laeutils.world import dataset as D
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,8 @@
 import pytest
 import torch
 
-from laeutils import device as D, params as P
+from laeutils import device as D
+from laeutils import params as P
 from laeutils.reconstruction.training import TrainConfig, fit, load_checkpoint, save_checkpoint, saved_config
 
 

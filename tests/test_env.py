@@ -4,8 +4,8 @@ import pytest
 
 from laeutils.planning.env import CartographyParallelEnv, CartographyVecEnv, default_init_positions
 from laeutils.planning.planners import GreedyInformative, Lawnmower, RandomMoves, StaticOnly, evaluate_planner
-from laeutils.reconstruction.api import Reconstructor
 from laeutils.planning.sensors import apply_moves, footprint_mask, static_grid
+from laeutils.reconstruction.api import Reconstructor
 
 
 class MeanOfSensed(Reconstructor):

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from laeutils.planning.diffusion import DiffusionHead, linear_beta_schedule
-from laeutils.planning.maddpg import coords_of, MADDPG, MADDPGConfig, schedules, train
+from laeutils.planning.maddpg import MADDPG, MADDPGConfig, coords_of, schedules, train
 from laeutils.planning.networks import pool
 
 
@@ -332,7 +332,8 @@ def test_a_resume_checkpoint_of_another_reward_is_refused_or_restarted(tmp_path)
     from laeutils.reconstruction.training import CheckpointError
 
     ckpt, old, new = tmp_path / "resume.pt", {"reward_identity": {"sha": "a"}}, {"reward_identity": {"sha": "b"}}
-    Trainer(_cartography_env(), np.arange(3), _small_cfg(), meta=old).train(ckpt, checkpoint_every=1, progress=False, stop_after=1)
+    Trainer(_cartography_env(), np.arange(3), _small_cfg(), meta=old).train(ckpt, checkpoint_every=1, progress=False,
+                                                                           stop_after=1)
     with pytest.raises(CheckpointError, match="other meta"):
         Trainer(_cartography_env(), np.arange(3), _small_cfg(), meta=new).train(ckpt, progress=False)
     fresh = Trainer(_cartography_env(), np.arange(3), _small_cfg(), meta=new).train(

@@ -24,7 +24,8 @@ def test_the_paper_size_recmae_trains_one_step_and_reconstructs_a_batch():
     opt = torch.optim.AdamW(model.parameters(), lr=params["recmae"]["lr"])
     before = [p.detach().clone() for p in model.parameters()][:3]
     assert params["recmae"]["precision"] == "bf16" and params["run"]["device"] == "auto"
-    loss, info = recmae_loss(OnDevice(model, "cpu", params["recmae"]["precision"]), slots, torch.arange(2), torch.Generator().manual_seed(0),
+    loss, info = recmae_loss(OnDevice(model, "cpu", params["recmae"]["precision"]), slots, torch.arange(2),
+                             torch.Generator().manual_seed(0),
                              params["recmae"]["train_sensing_ratio"], params["recmae"]["r_patch"], std_db=10.0)
     loss.backward()
     opt.step()

@@ -86,7 +86,8 @@ def test_pixel_mask_is_identical_along_time():
 
 def test_tiny_model_overfits_one_batch():
     m = tiny(dim=32)
-    slots = torch.randn(4, 4, 16, 16, generator=torch.Generator().manual_seed(0)) * 0.5 + torch.linspace(-1, 1, 16)[None, None, :, None]
+    slots = (torch.randn(4, 4, 16, 16, generator=torch.Generator().manual_seed(0)) * 0.5
+             + torch.linspace(-1, 1, 16)[None, None, :, None])
     opt = torch.optim.AdamW(m.parameters(), lr=3e-3)
     losses = []
     for step in range(300):

@@ -5,9 +5,8 @@ import numpy as np
 import pytest
 
 from laeutils import params as P
-
-from laeutils.reconstruction.masks import evaluation_masks, expand_time, n_sensed, random_sensor_masks
 from laeutils.reconstruction.api import Reconstructor, metrics, validate_inputs
+from laeutils.reconstruction.masks import evaluation_masks, expand_time, n_sensed, random_sensor_masks
 
 
 class MeanOfSensed(Reconstructor):
@@ -22,12 +21,12 @@ class MeanOfSensed(Reconstructor):
 
 def reconstructors():
     from laeutils.reconstruction.ae import AEReconstructor, CompletionAE
-    from laeutils.world.channel import ChannelModel
     from laeutils.reconstruction.interpolators import IDWReconstructor, NearestReconstructor, TPSReconstructor
     from laeutils.reconstruction.kriging import GenieKriging, KrigingReconstructor
-    from laeutils.reconstruction.recmae import RecMAE
     from laeutils.reconstruction.learned import Normaliser
+    from laeutils.reconstruction.recmae import RecMAE
     from laeutils.reconstruction.recmae_fit import RecMAEReconstructor
+    from laeutils.world.channel import ChannelModel
 
     norm = Normaliser(-70.0, 10.0)
     model = RecMAE(frames=4, size=(16, 16), patch=(2, 4, 4), dim=16, encoder_layers=1, decoder_layers=1, heads=2,

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from laeutils.reconstruction import scaling as S, seeds as SD
+from laeutils.reconstruction import scaling as S
+from laeutils.reconstruction import seeds as SD
 
 
 @pytest.mark.parametrize("epochs, fraction, want", [(1, 0.06, 0), (2, 0.06, 1), (16, 0.06, 1), (32, 0.06, 2),

@@ -164,7 +164,8 @@ def spec_for(params: dict, data: Path, maps: np.ndarray, kind: str, what: str, *
 
 def _summary(res: dict) -> dict:
     return {"cumulative_mse_db2": res["cumulative_mse_mean"], "std": res["cumulative_mse_std"],
-            "per_slot_mse_db2": np.asarray(res["per_slot_mse"]).mean(axis=tuple(range(np.ndim(res["per_slot_mse"]) - 1))).tolist()}
+            "per_slot_mse_db2": np.asarray(res["per_slot_mse"]).mean(
+                axis=tuple(range(np.ndim(res["per_slot_mse"]) - 1))).tolist()}
 
 
 def evaluate(params: dict, maps: np.ndarray, data: Path, kind: str, what: str, cache: Cache,
@@ -349,7 +350,8 @@ def ablation_claims(rows: list[dict], reported: dict, kind: str = "stage1") -> l
         falls = all(a > b for a, b in zip(v, v[1:])) if sweep == "uavs" else all(a < b for a, b in zip(v, v[1:]))
         rnd = [r["random_db2"] for r in rs]
         rnd_falls = all(a > b for a, b in zip(rnd, rnd[1:])) if sweep == "uavs" else all(a < b for a, b in zip(rnd, rnd[1:]))
-        lines.append(f"- MADP's cumulative MSE falls monotonically with {words} (the paper's Fig. {'ex2_2' if sweep == 'spacing' else 'ex2_3'}) "
+        fig = "ex2_2" if sweep == "spacing" else "ex2_3"
+        lines.append(f"- MADP's cumulative MSE falls monotonically with {words} (the paper's Fig. {fig}) "
                      f"— {_verdict(falls)} (ours by {order} " + ", ".join(f"{r['value']}: {r['madp_db2']:.2f}" for r in rs)
                      + f" dB²; Random: {_verdict(rnd_falls)}).")
     rep_s, rep_u = reported["fig_ex2_2_static_spacing"], reported["fig_ex2_3_uav_count"]

@@ -28,8 +28,8 @@ import functools
 
 import numpy as np
 
-from laeutils.reconstruction.api import Reconstructor
 from laeutils.planning.sensors import apply_moves, footprint_mask, static_grid
+from laeutils.reconstruction.api import Reconstructor
 
 
 class CartographyVecEnv:

@@ -35,14 +35,12 @@ import torch.nn.functional as F
 from torch import nn
 
 from laeutils.params import SCHEMA, ParamError, check_values
-from laeutils.planning.diagnostics import (discounted_returns, rollout_stats, value_stats,
-                                          write_csv)
+from laeutils.paths import rel
+from laeutils.planning.diagnostics import discounted_returns, rollout_stats, value_stats, write_csv
 from laeutils.planning.networks import ACTOR_HEADS, ENCODERS, Actor, Critic, pool
 from laeutils.planning.planners import Planner
-from laeutils.paths import rel
 from laeutils.progress import bar
 from laeutils.reconstruction.training import DIGEST_KEY, CheckpointError, save_checkpoint, state_digest
-
 
 REWARD_BASELINES = ("static", "none")
 

@@ -1,7 +1,8 @@
 """Yardsticks that use the ground truth (issue 10): not planners a UAV could run, but references that
 tell how much room the move limit leaves.
 
-    OneStepOracle      each UAV in turn takes, among its (2·max_move + 1)² moves (or a k × k lattice of them), the one whose sensed map
+    OneStepOracle      each UAV in turn takes, among its (2·max_move + 1)² moves (or a k × k lattice of them),
+                       the one whose sensed map
                        gives the lowest error against the truth of the next slot, given the choices of the
                        UAVs before it (the later ones stay put while it chooses). Myopic: a far-sighted
                        planner can beat it.

@@ -16,7 +16,6 @@ import numpy as np
 from laeutils.progress import bar
 from laeutils.reconstruction.masks import expand_time
 
-
 # Sensed values outside this range (dBm) are rejected: no received power of a phone is above +60 dBm
 # (1 kW) or below -200 dBm (far under thermal noise); anything there is a unit or data error.
 # Change per reconstructor by setting its `plausible_dbm` attribute.

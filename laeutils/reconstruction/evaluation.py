@@ -10,8 +10,8 @@ import time
 
 import numpy as np
 
-from laeutils.reconstruction.masks import evaluation_masks
 from laeutils.reconstruction.api import Reconstructor, metrics
+from laeutils.reconstruction.masks import evaluation_masks
 
 METRICS = ("mse_db2", "mse_unobserved_db2", "rmse_db", "nmse")
 

@@ -27,8 +27,13 @@ from laeutils.reconstruction.api import Reconstructor, cell_centres_xy
 from laeutils.reconstruction.interpolators import TPSReconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
 from laeutils.reconstruction.recmae import RecMAE, model_config, patchify, unpatchify
-from laeutils.reconstruction.recmae_fit import MODEL_KEYS, inference_draws, mean_over_draws  # RecMAE's model keys and inference
+from laeutils.reconstruction.recmae_fit import (  # RecMAE's model keys and inference
+    MODEL_KEYS,
+    inference_draws,
+    mean_over_draws,
+)
 from laeutils.reconstruction.training import TrainConfig, check_complete, fit, load_checkpoint
+
 
 @lru_cache(maxsize=4)
 def _kernel_table(h: int, w: int) -> torch.Tensor:

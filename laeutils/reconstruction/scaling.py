@@ -225,7 +225,8 @@ def render_markdown(rows: list[dict], fit_rows: list[dict], sc: dict, references
     for n in references:
         reach = [f for f in fit_rows if np.isfinite(f[f"epochs_to_{n}"]) and f[f"epochs_to_{n}"] <= to]
         lines.append(f"- {n}: the fitted curve reaches it within {to:,} epochs for {len(reach)} of {len(fit_rows)} "
-                     "(D, ρ) pairs" + (": " + ", ".join(f"D {f['embed_dim']} at ρ {f['rho']:.0%}" for f in reach) if reach else "") + ".")
+                     "(D, ρ) pairs"
+                     + (": " + ", ".join(f"D {f['embed_dim']} at ρ {f['rho']:.0%}" for f in reach) if reach else "") + ".")
     flat = [f for f in fit_rows if f["b_last"] < f["b"] - 2 * f["b_std"]]
     if flat:
         lines.append(f"- The curve flattens: for {len(flat)} of {len(fit_rows)} (D, ρ) pairs the exponent of the last doubling "
@@ -238,7 +239,8 @@ def render_markdown(rows: list[dict], fit_rows: list[dict], sc: dict, references
     if held:
         e = held[0]["epochs"]
         lines += ["", f"## The held-out test: Table II's RecMAE (D {held_dim}, {e} epochs, the same recipe)", "",
-                  f"The fit of D {held_dim} has not seen this run; its prediction at {e} epochs beside what the run measured:", "",
+                  f"The fit of D {held_dim} has not seen this run; its prediction at {e} epochs beside what the run "
+                  "measured:", "",
                   "| ρ | predicted (dB², 95 % band) | measured (dB²) | measured / predicted | inside the band |",
                   "|---|---|---|---|---|"]
         lines += [f"| {h['rho']:.0%} | {h['predicted_db2']:.3f} ({h['band_lo_db2']:.3f} – {h['band_hi_db2']:.3f}) | "

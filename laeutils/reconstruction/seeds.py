@@ -147,7 +147,8 @@ def render_markdown(spread_rows: list[dict], claim_rows: list[dict], seeds: list
               "| variant | baseline | ρ | variant (dB²) | baseline (dB²) | margin (std) | holds | established |",
               "|---|---|---|---|---|---|---|---|"]
     for c in claim_rows:
-        lines.append(f"| {c['variant']} | {c['baseline']} | {c['rho']:.0%} | {c['variant_db2']:.3f} ± {c['variant_std_db2']:.3f} | "
+        lines.append(f"| {c['variant']} | {c['baseline']} | {c['rho']:.0%} | "
+                     f"{c['variant_db2']:.3f} ± {c['variant_std_db2']:.3f} | "
                      f"{c['baseline_db2']:.3f} | {c['margin_in_std']:.1f} | {'yes' if c['holds'] else 'no'} | "
                      f"{'yes' if c['established'] else 'no'} |")
     if claim_rows:

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Callable
 
 import torch
+
 from laeutils import device as D
 from laeutils.io import atomic_open
 from laeutils.progress import bar as progress_bar

@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
-from laeutils.world.channel import ChannelModel
 from laeutils.io import load_json, save_json, save_npy, sha256_file
-from laeutils.world.mobility import Crossroad
 from laeutils.params import grid_shape
 from laeutils.progress import bar
+from laeutils.world.channel import ChannelModel
+from laeutils.world.mobility import Crossroad
 from laeutils.world.shadowing import GudmundsonField
 
 SPLIT_CODES = {"train": 0, "test": 1}
@@ -146,7 +146,8 @@ def load_split(data_dir: str | Path, split: str, params: dict | None = None, ver
     if params is not None:
         want = {k: params[k] for k in PARAM_SECTIONS}
         if meta.get("params") != want:
-            diff = sorted(f"{sec}.{k}" for sec in PARAM_SECTIONS for k in set(want[sec]) | set(meta.get("params", {}).get(sec, {}))
+            diff = sorted(f"{sec}.{k}" for sec in PARAM_SECTIONS
+                          for k in set(want[sec]) | set(meta.get("params", {}).get(sec, {}))
                           if want[sec].get(k) != meta.get("params", {}).get(sec, {}).get(k))
             raise ValueError(f"{sidecar} was generated with other parameters ({', '.join(diff) or 'sections differ'}): "
                              "rerun the dataset stage for this profile")
