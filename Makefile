@@ -26,6 +26,7 @@ $(STAMP): environment.lock pyproject.toml
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r environment.lock
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	$(BIN)/python -m ipykernel install --sys-prefix --name laeutils --display-name "Python (laeutils)" >/dev/null
+	$(BIN)/python -m laeutils.kernel >/dev/null
 	touch $(STAMP)
 
 env: $(STAMP)  ## build .venv from environment.lock (once; again when the lock changes)

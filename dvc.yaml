@@ -5,10 +5,11 @@
 # (`python -m laeutils.deps notebooks/NN_*.ipynb`; tests/test_pipeline.py checks it), so `dvc repro`
 # reruns exactly the stages whose notebook, code, parameters or inputs changed; `dvc dag` draws the flow.
 # Progress: papermill's cell bar, and each notebook's own bars ("RecMAE epochs", "Kriging: slots") in
-# the terminal (LAE_PROGRESS=text writes them to the kernel's stderr, not into the executed notebook).
+# the terminal (LAE_PROGRESS=text writes them to the kernel's stderr, and the kernel laeutils-pipeline, installed by
+# `make env` (laeutils/kernel.py), does not copy its stderr into the executed notebook).
 vars:
   - nb: >-
-      mkdir -p results/notebooks && LAE_PROGRESS=text papermill --progress-bar --log-level WARNING -k python3
+      mkdir -p results/notebooks && LAE_PROGRESS=text papermill --progress-bar --log-level WARNING -k laeutils-pipeline
       -p out_dir results -p data_dir data
 
 stages:

@@ -1,0 +1,35 @@
+"""Progress bars stay out of the notebooks the pipeline executes (the pipeline's kernel has no fd capture)."""
+import json
+
+import nbformat
+import papermill as pm
+import pytest
+
+from laeutils import kernel
+
+CELL = ("import os\nos.environ['LAE_PROGRESS'] = 'text'\nfrom laeutils.progress import bar\n"
+        "for _ in bar(range(3), desc='counted slots', mininterval=0):\n    pass\nimport sys, time\nsys.__stderr__.flush()\ntime.sleep(1.0)\nprint('done')")
+
+
+def _run(tmp_path, kernel_name):
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(CELL)])
+    src, out = tmp_path / "in.ipynb", tmp_path / f"out_{kernel_name}.ipynb"
+    nbformat.write(nb, src)
+    pm.execute_notebook(str(src), str(out), kernel_name=kernel_name, progress_bar=False)
+    return json.dumps(json.loads(out.read_text())["cells"][0]["outputs"])
+
+
+@pytest.mark.notebook
+def test_the_pipeline_kernel_keeps_progress_bars_out_of_the_notebook(tmp_path, monkeypatch):
+    """As `dvc repro` runs it: ipykernel turns its fd capture off by itself under pytest, so the kernels here
+    start without pytest's marker in their environment."""
+    monkeypatch.delenv("PYTEST_CURRENT_TEST", raising=False)
+    kernel.install()
+    text = _run(tmp_path, kernel.NAME)
+    assert "done" in text and "counted slots" not in text
+    # the check can fail: under the default kernel the bar's text lands in the notebook
+    assert "counted slots" in _run(tmp_path, "python3")
+
+
+def test_the_kernelspec_turns_the_capture_off():
+    assert "--IPKernelApp.capture_fd_output=False" in kernel.spec()["argv"]
