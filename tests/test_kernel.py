@@ -8,7 +8,8 @@ import pytest
 from laeutils import kernel
 
 CELL = ("import os\nos.environ['LAE_PROGRESS'] = 'text'\nfrom laeutils.progress import bar\n"
-        "for _ in bar(range(3), desc='counted slots', mininterval=0):\n    pass\nimport sys, time\nsys.__stderr__.flush()\ntime.sleep(1.0)\nprint('done')")
+        "for _ in bar(range(3), desc='counted slots', mininterval=0):\n    pass\n"
+        "import sys, time\nsys.__stderr__.flush()\ntime.sleep(1.0)\nprint('done')")
 
 
 def _run(tmp_path, kernel_name):
