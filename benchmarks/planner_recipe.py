@@ -89,7 +89,7 @@ def main(argv=None):
                 diag = {k: float(np.mean([r[k] for r in last])) for k in last[-1] if k.startswith("diagnostics/")}
                 traj = res["trajectories"][0]  # [E, n_T, M, 2]: the first repeat
                 moves = np.diff(traj, axis=1)
-                runs[f"{planner}/{variant}/s{seed}"] = {
+                runs[f"{planner}/{variant}/episodes_{args.episodes}/s{seed}"] = {
                     "test_cumulative_mse_db2": res["cumulative_mse_mean"], "test_std_over_repeats": res["cumulative_mse_std"],
                     "test_move_std_across_episodes": float(moves.std(axis=0).mean()),
                     "test_distinct_trajectories": len({t.tobytes() for t in traj}),
@@ -99,7 +99,7 @@ def main(argv=None):
                                                      "charts/static_cumulative_mse_db2", "diagnostics/saturated_share",
                                                      "diagnostics/action_std_mean", "losses/td_rms")} for r in tr.log]}
                 io.save_json(out_path, out)
-                r = runs[f"{planner}/{variant}/s{seed}"]
+                r = runs[f"{planner}/{variant}/episodes_{args.episodes}/s{seed}"]
                 print(json.dumps({k: v for k, v in r.items() if k != "curve"}, indent=1), out["heuristics"])
 
 
