@@ -1,7 +1,7 @@
 """Does the trainer learn? Short runs of the learned planners beside the heuristics (issue 24).
 
     .venv/bin/python benchmarks/planner_recipe.py [--reward tps] [--episodes 400] [--seeds 0 1]
-        [--planners madp cnn] [--without twin_critics ...] [--test-episodes 10] [--threads 1]
+        [--planners madp cnn] [--without twin_critics ...] [--set bc_weight=1.0 ...] [--test-episodes 10] [--threads 1]
 
 Trains each planner (planning section's main setting; `planner_training` with `--episodes`) on the training
 split under one reward, then scores it on the first test episodes beside Random and Static UAVs, and reports
@@ -20,6 +20,7 @@ import json
 import time
 
 import numpy as np
+import yaml
 
 from laeutils import io, runtime
 from laeutils import params as P
@@ -36,6 +37,13 @@ UNDO = {"twin_critics": False, "policy_delay": 1, "target_noise": 0.0, "max_grad
         "reward_baseline": "none", "position_inputs": False, "actor_starts": 0, "explore_sigma_min": 0.02}
 
 
+def save(path, out: dict) -> None:
+    """Write `out`, keeping the runs another process wrote to the file meanwhile (runs in parallel share it)."""
+    if path.is_file():
+        out["runs"] = {**io.load_json(path).get("runs", {}), **out.get("runs", {})}
+    io.save_json(path, out)
+
+
 def main(argv=None):
     params = P.load()
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -44,11 +52,14 @@ def main(argv=None):
     ap.add_argument("--seeds", type=int, nargs="+", default=[0])
     ap.add_argument("--planners", nargs="+", default=["madp", "cnn"], choices=list(PLANNERS))
     ap.add_argument("--without", nargs="*", default=[], choices=list(UNDO))
+    ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
+                    help="planner_training overrides of every run (e.g. bc_weight=1.0), recorded in the run's key")
     ap.add_argument("--test-episodes", type=int, default=10)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--open-loop-episodes", type=int, default=16, help="training episodes the open loop is searched on")
     args = ap.parse_args(argv)
     runtime.configure(args.threads, seed=0)
+    overrides = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in args.set)}
     root = project_root()
     data = root / "data"
     pl = params["planning"]
@@ -71,12 +82,14 @@ def main(argv=None):
             "open_loop_episodes": args.open_loop_episodes}
         io.save_json(out_path, out)
     runs = out.setdefault("runs", {})
+    tag = "".join(f"/{k}={v}" for k, v in overrides.items())
     for planner in args.planners:
         for variant in ["recipe", *[f"without_{k}" for k in args.without]]:
             for seed in args.seeds:
                 cfg = config_for(params, {"planner": planner, "reward": args.reward, "seed": seed,
                                           "episodes": args.episodes, "static_spacing": pl["static_spacing"],
                                           "n_uavs": pl["n_uavs"]})
+                cfg = dataclasses.replace(cfg, **overrides)
                 if variant != "recipe":
                     key = variant.removeprefix("without_")
                     cfg = dataclasses.replace(cfg, **{key: UNDO[key]})
@@ -89,7 +102,7 @@ def main(argv=None):
                 diag = {k: float(np.mean([r[k] for r in last])) for k in last[-1] if k.startswith("diagnostics/")}
                 traj = res["trajectories"][0]  # [E, n_T, M, 2]: the first repeat
                 moves = np.diff(traj, axis=1)
-                runs[f"{planner}/{variant}/episodes_{args.episodes}/s{seed}"] = {
+                runs[f"{planner}/{variant}{tag}/episodes_{args.episodes}/s{seed}"] = {
                     "test_cumulative_mse_db2": res["cumulative_mse_mean"], "test_std_over_repeats": res["cumulative_mse_std"],
                     "test_move_std_across_episodes": float(moves.std(axis=0).mean()),
                     "test_distinct_trajectories": len({t.tobytes() for t in traj}),
@@ -98,8 +111,8 @@ def main(argv=None):
                     "curve": [{k: r.get(k) for k in ("episodes", "charts/cumulative_mse_db2",
                                                      "charts/static_cumulative_mse_db2", "diagnostics/saturated_share",
                                                      "diagnostics/action_std_mean", "losses/td_rms")} for r in tr.log]}
-                io.save_json(out_path, out)
-                r = runs[f"{planner}/{variant}/episodes_{args.episodes}/s{seed}"]
+                save(out_path, out)
+                r = runs[f"{planner}/{variant}{tag}/episodes_{args.episodes}/s{seed}"]
                 print(json.dumps({k: v for k, v in r.items() if k != "curve"}, indent=1), out["heuristics"])
 
 

@@ -1,7 +1,8 @@
 """Do the regenerated metrics match the committed ones? (`make verify`)
 
-    python -m laeutils.verify                          # results/metrics against git HEAD's copies
-    python -m laeutils.verify --committed DIR --results DIR
+    python -m laeutils.verify                          # results/metrics and results/planners/*/metrics.json
+                                                       # against git HEAD's copies
+    python -m laeutils.verify --committed DIR --results DIR   # metrics folders (their sibling planners/ too)
 
 A rebuild on another CPU differs from the committed files in the last digits (float32 SIMD sums),
 and training compounds that, so metrics are compared within tolerances by kind (`RULES`, first match
@@ -22,6 +23,10 @@ _RL = "RL training: float differences change the episodes it sees; compare the s
 # (pattern on "file:key/path", relative tolerance, absolute tolerance, why). None = not compared.
 RULES = [
     ("*time*", None, None, "timing: depends on the machine"),
+    ("*per_s", None, None, "a rate: depends on the machine"),
+    ("*per_episode", None, None, "timing: depends on the machine"),
+    ("planners/*:training/final_return", 0.25, 1e-3, _RL),
+    ("planners/*:test/*", 0.25, 1e-3, _RL),
     ("*:*generation_s", None, None, "timing: depends on the machine"),
     ("*_std", 0.5, 0.05, "a spread over 3 seeds: noisy itself"),
     ("*:*/std", 0.5, 0.05, "a spread over repeats: noisy itself"),
@@ -118,16 +123,33 @@ def render(rows: list[dict], width: int = 100) -> str:
     return "\n".join(lines)
 
 
+PLANNERS = "planners"  # results/planners/<run>/metrics.json, named "planners/<run>/metrics.json"
+
+
 def load_dir(folder: Path) -> dict[str, dict]:
-    return {p.name: json.loads(p.read_text()) for p in sorted(Path(folder).glob("*.json"))}
+    """A metrics folder's *.json, and the per-run planner metrics of its sibling planners/ folder if there is one."""
+    folder = Path(folder)
+    out = {p.name: json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))}
+    runs = folder.parent / PLANNERS
+    out.update({f"{PLANNERS}/{p.parent.name}/metrics.json": json.loads(p.read_text())
+                for p in sorted(runs.glob("*/metrics.json"))})
+    return out
 
 
 def load_git(ref: str, folder: str, root: Path) -> dict[str, dict]:
-    names = subprocess.run(["git", "ls-tree", "--name-only", f"{ref}:{folder}"], cwd=root, check=True,
+    """load_dir of `folder` (results/metrics) as committed at `ref`."""
+    planners = str(Path(folder).parent / PLANNERS)
+    names = subprocess.run(["git", "ls-tree", "-r", "--name-only", ref, "--", folder, planners], cwd=root, check=True,
                            capture_output=True, text=True).stdout.split()
-    return {n: json.loads(subprocess.run(["git", "show", f"{ref}:{folder}/{n}"], cwd=root, check=True,
-                                         capture_output=True, text=True).stdout)
-            for n in names if n.endswith(".json")}
+
+    def read(path):
+        return json.loads(subprocess.run(["git", "show", f"{ref}:{path}"], cwd=root, check=True, capture_output=True,
+                                         text=True).stdout)
+
+    out = {Path(n).name: read(n) for n in names if n.endswith(".json") and str(Path(n).parent) == folder}
+    out.update({f"{PLANNERS}/{Path(n).parent.name}/metrics.json": read(n) for n in names
+                if n.startswith(planners + "/") and n.endswith("/metrics.json")})
+    return out
 
 
 def main(argv=None) -> int:

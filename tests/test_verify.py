@@ -63,3 +63,27 @@ def test_verify_passes_on_a_smoke_rebuild_and_catches_a_change(smoke, tmp_path):
     d["kriging"]["rho_10"]["mse_db2"] *= 1.01
     (changed / "reconstruction.json").write_text(json.dumps(d))
     assert V.main(["--committed", str(committed), "--results", str(changed)]) == 1
+
+
+def test_the_per_run_planner_metrics_are_compared(tmp_path):
+    """results/planners/<run>/metrics.json beside results/metrics: a changed test value fails, a timing does not."""
+    run = {"run": {"name": "madp-stage1-s0"}, "training": {"train_s": 10.0, "slot_steps_per_s": 40.0},
+           "test": {"stage1": {"cumulative_mse_db2": 140.0}}}
+    for side in ("a", "b"):
+        _write(tmp_path / side / "metrics", {"planning.json": {"tps": {"random": {"cumulative_mse_db2": 30.0}}}})
+        _write(tmp_path / side / "planners" / "madp-stage1-s0", {"metrics.json": run})
+    args = ["--committed", str(tmp_path / "a" / "metrics"), "--results", str(tmp_path / "b" / "metrics")]
+    assert "planners/madp-stage1-s0/metrics.json" in V.load_dir(tmp_path / "a" / "metrics")
+    _write(tmp_path / "b" / "planners" / "madp-stage1-s0",
+           {"metrics.json": {**run, "training": {"train_s": 99.0, "slot_steps_per_s": 5.0}}})
+    assert V.main(args) == 0  # timings and rates are not compared
+    _write(tmp_path / "b" / "planners" / "madp-stage1-s0",
+           {"metrics.json": {**run, "test": {"stage1": {"cumulative_mse_db2": 200.0}}}})
+    assert V.main(args) == 1
+
+
+def test_the_committed_planner_metrics_are_read_from_git():
+    from laeutils.paths import project_root
+
+    got = V.load_git("HEAD", "results/metrics", project_root())
+    assert "reconstruction.json" in got and any(k.startswith("planners/") for k in got)
