@@ -86,6 +86,9 @@ def main(argv=None):
     for planner in args.planners:
         for variant in ["recipe", *[f"without_{k}" for k in args.without]]:
             for seed in args.seeds:
+                key = f"{planner}/{variant}{tag}/episodes_{args.episodes}/s{seed}"
+                if key in runs:  # measured already (delete it from the file to measure again)
+                    continue
                 cfg = config_for(params, {"planner": planner, "reward": args.reward, "seed": seed,
                                           "episodes": args.episodes, "static_spacing": pl["static_spacing"],
                                           "n_uavs": pl["n_uavs"]})
@@ -102,7 +105,7 @@ def main(argv=None):
                 diag = {k: float(np.mean([r[k] for r in last])) for k in last[-1] if k.startswith("diagnostics/")}
                 traj = res["trajectories"][0]  # [E, n_T, M, 2]: the first repeat
                 moves = np.diff(traj, axis=1)
-                runs[f"{planner}/{variant}{tag}/episodes_{args.episodes}/s{seed}"] = {
+                runs[key] = {
                     "test_cumulative_mse_db2": res["cumulative_mse_mean"], "test_std_over_repeats": res["cumulative_mse_std"],
                     "test_move_std_across_episodes": float(moves.std(axis=0).mean()),
                     "test_distinct_trajectories": len({t.tobytes() for t in traj}),
@@ -112,7 +115,7 @@ def main(argv=None):
                                                      "charts/static_cumulative_mse_db2", "diagnostics/saturated_share",
                                                      "diagnostics/action_std_mean", "losses/td_rms")} for r in tr.log]}
                 save(out_path, out)
-                r = runs[f"{planner}/{variant}{tag}/episodes_{args.episodes}/s{seed}"]
+                r = runs[key]
                 print(json.dumps({k: v for k, v in r.items() if k != "curve"}, indent=1), out["heuristics"])
 
 
