@@ -94,8 +94,8 @@ def main(argv=None):
                                           "n_uavs": pl["n_uavs"]})
                 cfg = dataclasses.replace(cfg, **overrides)
                 if variant != "recipe":
-                    key = variant.removeprefix("without_")
-                    cfg = dataclasses.replace(cfg, **{key: UNDO[key]})
+                    undone = variant.removeprefix("without_")
+                    cfg = dataclasses.replace(cfg, **{undone: UNDO[undone]})
                 env = make_env(params, train, args.reward, data)
                 t0 = time.perf_counter()
                 tr = Trainer(env, np.arange(len(train)), cfg).train(progress=True, desc=f"{planner} {variant} s{seed}")
