@@ -39,8 +39,9 @@ UNDO = {"twin_critics": False, "policy_delay": 1, "target_noise": 0.0, "max_grad
 
 def save(path, out: dict) -> None:
     """Write `out`, keeping the runs another process wrote to the file meanwhile (runs in parallel share it)."""
-    if path.is_file():
-        out["runs"] = {**io.load_json(path).get("runs", {}), **out.get("runs", {})}
+    if path.is_file():  # in place: the caller keeps adding to the same dict
+        for key, run in io.load_json(path).get("runs", {}).items():
+            out.setdefault("runs", {}).setdefault(key, run)
     io.save_json(path, out)
 
 
