@@ -239,29 +239,26 @@ class MADDPG:
         return self.critics[0]
 
     def _coords(self, c: torch.Tensor | None, b: int) -> torch.Tensor | None:
-        """[B, M, 2] coordinates -> [B, 2M] (None without position inputs)."""
+        """[B, M, 2] coordinates -> [B·M, 2M], every UAV's for each agent's row (None without position inputs)."""
         if not self.cfg.position_inputs:
             return None
         if c is None:
             raise ValueError("this agent takes the UAVs' coordinates (position_inputs=True): pass them (coords_of(env))")
-        return c.reshape(b, -1)
+        return c.reshape(b, -1).repeat_interleave(self.m, dim=0)
 
     def _pretanh(self, actor, o: torch.Tensor, c: torch.Tensor | None, differentiable: bool,
                  generator=None) -> torch.Tensor:
         """o [B, M, K, C, h, w] -> pre-tanh actions [B, M, A], every agent through the shared actor."""
         b = o.shape[0]
         ids = self.ids.repeat(b, 1)
-        cc = self._coords(c, b)
-        cc = None if cc is None else cc.repeat_interleave(self.m, dim=0)
-        return actor.pretanh(o.flatten(0, 1), ids, cc, differentiable=differentiable,
+        return actor.pretanh(o.flatten(0, 1), ids, self._coords(c, b), differentiable=differentiable,
                              generator=generator).reshape(b, self.m, -1)
 
     def _q_each(self, critic, s, joints, c=None) -> torch.Tensor:
         """Q_i(s, joints[:, i]) for every agent i, in one critic call: joints [B, M, M, A] -> [B, M]."""
         b = s.shape[0]
-        cc = self._coords(c, b)
-        cc = None if cc is None else cc.repeat_interleave(self.m, dim=0)
-        return critic(s.repeat_interleave(self.m, dim=0), joints.flatten(0, 1), self.ids.repeat(b, 1), cc).reshape(b, self.m)
+        return critic(s.repeat_interleave(self.m, dim=0), joints.flatten(0, 1), self.ids.repeat(b, 1),
+                      self._coords(c, b)).reshape(b, self.m)
 
     def _q_all(self, critic, s, joint, c=None) -> torch.Tensor:
         """Q_i(s, joint) for every agent i, the same joint action [B, M, A] for all: [B, M]."""
@@ -324,9 +321,7 @@ class MADDPG:
         q_pi = self._q_each(self.critic, batch["s"], joints, batch.get("c"))
         actor_loss = -q_pi.mean()
         if cfg.actor_head == "diffusion" and cfg.bc_weight > 0:  # Diffusion-QL: −Q/|Q| + η L_d on replayed actions
-            cc = self._coords(batch.get("c"), b)
-            feats = self.actor.features(batch["o"].flatten(0, 1), self.ids.repeat(b, 1),
-                                        None if cc is None else cc.repeat_interleave(self.m, dim=0))
+            feats = self.actor.features(batch["o"].flatten(0, 1), self.ids.repeat(b, 1), self._coords(batch.get("c"), b))
             bc = self.actor.head.loss(feats, batch["a"].flatten(0, 1))
             actor_loss = -q_pi.mean() / q_pi.abs().mean().detach().clamp_min(1e-6) + cfg.bc_weight * bc
             out["losses/bc_loss"] = bc.item()
