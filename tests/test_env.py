@@ -243,3 +243,44 @@ def test_named_formations():
     assert env.init.tolist() == [[4, 4], [12, 12]]  # 16 × 16 grid, 2 UAVs
     with pytest.raises(ValueError, match="init_positions=None"):
         CartographyVecEnv(scenarios(), MeanOfSensed(), init_positions=None, **kw)
+
+
+class _FlownEveryRepeat:
+    """A planner as given, but marked as drawing from rng: evaluate_planner then flies every repeat."""
+
+    uses_rng = True
+
+    def __init__(self, planner):
+        self.planner, self.name, self.slug = planner, planner.name, planner.slug
+
+    def reset(self, env, rng):
+        self.planner.reset(env, rng)
+
+    def act(self, env, obs, rng):
+        return self.planner.act(env, obs, rng)
+
+
+@pytest.mark.parametrize("r_patch", [0.75, 0.0])
+def test_a_planner_that_draws_nothing_is_flown_once_and_repeats_itself_exactly(params, r_patch):
+    """Flying every repeat of a deterministic planner gives bit for bit the result of flying it once, under the
+    RecMAE reward with and without Algorithm 1's inference patch mask: the shortcut changes no number."""
+    import torch
+
+    from laeutils.reconstruction.learned import Normaliser
+    from laeutils.reconstruction.recmae import RecMAE
+    from laeutils.reconstruction.recmae_fit import RecMAEReconstructor
+
+    torch.manual_seed(0)
+    rec = RecMAEReconstructor(RecMAE.from_params(params), Normaliser(-70.0, 5.0), r_patch=r_patch, batch_size=2)
+    t, side = params["dataset"]["frames_per_slot"], int(params["grid"]["area_m"] / params["grid"]["cell_m"])
+    maps = (-70 + 5 * np.random.default_rng(3).standard_normal((3, 3, t, side, side))).astype(np.float32)
+    env = CartographyVecEnv(maps, rec, n_uavs=2, history=2, static_spacing=16, init_positions=[[5, 5], [40, 40]],
+                            max_move=2, uav_footprint=3, static_footprint=1, reward_offset=30.0, norm=(-70.0, 5.0))
+    for planner in (StaticOnly(), Lawnmower(), GreedyInformative()):
+        assert not planner.uses_rng
+        once = evaluate_planner(planner, env, [0, 1, 2], repeats=3, seed=4, progress=False)
+        every = evaluate_planner(_FlownEveryRepeat(planner), env, [0, 1, 2], repeats=3, seed=4, progress=False)
+        for key in ("per_slot_mse", "cumulative_mse", "trajectories"):
+            np.testing.assert_array_equal(once[key], every[key], err_msg=f"{planner.name}: {key}")
+        assert once["cumulative_mse_std"] == every["cumulative_mse_std"] == 0.0
+    assert RandomMoves().uses_rng

@@ -559,6 +559,11 @@ class LearnedPlanner(Planner):
     def __init__(self, agent: MADDPG, name: str, slug: str):
         self.agent, self.name, self.slug = agent, name, slug
 
+    @property
+    def uses_rng(self) -> bool:
+        """MADP's DDPM samples its move from noise drawn from rng; a deterministic actor draws nothing."""
+        return self.agent.cfg.actor_head == "diffusion"
+
     def act(self, env, obs, rng):
         return self.agent.act(pool(obs, self.agent.cfg.pool), 0.0, rng,
                               coords_of(env) if self.agent.cfg.position_inputs else None)

@@ -17,6 +17,7 @@ from laeutils.progress import bar
 class Planner:
     name = "planner"
     slug = "planner"  # short key for metrics files
+    uses_rng = False  # True where act or reset draws from rng; else every repeat flies the same slots
 
     def reset(self, env: CartographyVecEnv, rng: np.random.Generator) -> None:
         pass
@@ -40,6 +41,7 @@ class RandomMoves(Planner):
 
     name = "Random"
     slug = "random"
+    uses_rng = True
 
     def act(self, env, obs, rng):
         return rng.uniform(-1.0, 1.0, env.positions.shape)
@@ -117,6 +119,10 @@ def evaluate_planner(planner: Planner, env: CartographyVecEnv, episodes, repeats
                      progress: bool = True) -> dict:
     """Run `planner` on `episodes` (all stepped together), `repeats` times with seeds (seed, repeat).
 
+    A planner that draws nothing from rng (uses_rng False) flies the same moves in every repeat, and the
+    environment (reset, footprints, the reward reconstructor with its per-call seeded patch draws) is a
+    deterministic function of the moves: it is flown once and its result repeated (bit-identical to flying it
+    `repeats` times: tests/test_env.py).
     Returns per-slot errors [R, E, n_T] (dB²), cumulative MSE per episode [R, E], its mean over
     episodes and repeats, the std over repeats of the per-repeat mean, and trajectories [R, E, n_T, M, 2].
     """
@@ -127,14 +133,16 @@ def evaluate_planner(planner: Planner, env: CartographyVecEnv, episodes, repeats
     traj = np.zeros((repeats, len(episodes), env.n_slots, env.n_uavs, 2), np.int64)
     steps = bar(desc=f"{planner.name}: slots ({env.rec.name} reward)", total=repeats * (env.n_slots - 1),
                 disable=not progress, leave=False)
-    for r in range(repeats):
+    flown = repeats if planner.uses_rng else 1  # the environment is a deterministic function of the moves
+    for r in range(flown):
         rng = np.random.default_rng([seed, r])
         obs = env.reset(episodes)
         planner.reset(env, rng)
         while not env.done:
             obs, _, _ = env.step(planner.act(env, obs, rng))
-            steps.update()
+            steps.update(repeats // flown)
         errors[r], traj[r] = env.errors, env.trajectory
+    errors[flown:], traj[flown:] = errors[0], traj[0]  # a planner that draws nothing repeats itself exactly
     steps.close()
     cum = errors.sum(axis=-1)
     per_repeat = cum.mean(axis=1)
