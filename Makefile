@@ -4,6 +4,7 @@ VENV    := .venv
 BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 PROFILE ?= cpu
+JOBS    ?= 2
 
 # Thread counts are explicit everywhere (the notebooks set them again from params.yaml).
 export OMP_NUM_THREADS ?= 2
@@ -15,7 +16,7 @@ export DVC_NO_UPDATER := 1
 export PYTHONUNBUFFERED := 1
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: help env repro test verify lab profile status bench bench-queue bench-training clean-env
+.PHONY: help env repro repro-scratch studies test verify lab profile status bench bench-queue bench-training clean-env
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
@@ -31,15 +32,26 @@ $(STAMP): environment.lock pyproject.toml
 
 env: $(STAMP)  ## build .venv from environment.lock (once; again when the lock changes)
 
-repro: env  ## run the whole pipeline (dvc repro) with the profile in params.yaml (cpu by default)
-	$(BIN)/dvc repro
+repro: env  ## the whole pipeline with the profile in params.yaml (cpu by default), reusing the shipped checkpoints
+	$(BIN)/dvc repro planning_reconstructor
+	$(BIN)/python -m laeutils.planning.pool --jobs $(JOBS)
+	$(BIN)/dvc repro summary
+
+repro-scratch: env  ## the same, retraining everything: data/ moved to data.previous/, the shipped checkpoints unused
+	rm -rf data.previous
+	if [ -d data ]; then mv data data.previous; fi
+	LAE_SHIPPED=0 $(MAKE) repro
+
+studies: env  ## the two studies beyond the paper (notebooks 11, 12, about 1 h each from scratch; `make repro` skips them)
+	$(BIN)/dvc repro recmae_scaling training_seeds
+	$(BIN)/dvc repro --force --single-item summary
 
 test: env  ## lint (ruff: line length, import order, pyflakes), then the test suite (every notebook under papermill, smoke profile)
 	$(BIN)/ruff check laeutils tests benchmarks
 	$(BIN)/python -m pytest
 
 verify: env  ## rebuild (or reuse) the pipeline's outputs, then compare every metric with the committed one
-	$(BIN)/dvc repro
+	$(MAKE) repro
 	$(BIN)/python -m laeutils.verify
 
 lab: env  ## open JupyterLab at the project root (kernel "Python (laeutils)"); notebooks run by hand write to scratch/

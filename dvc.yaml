@@ -105,6 +105,7 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/runtime.py
+      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -168,6 +169,7 @@ stages:
       - laeutils/reconstruction/recmae_residual.py
       - laeutils/reconstruction/training.py
       - laeutils/runtime.py
+      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -243,6 +245,7 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/runtime.py
+      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -309,6 +312,7 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/runtime.py
+      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -378,6 +382,7 @@ stages:
         - laeutils/reconstruction/recmae_fit.py
         - laeutils/reconstruction/training.py
         - laeutils/runtime.py
+        - laeutils/shipped.py
         - laeutils/world/__init__.py
         - laeutils/world/channel.py
         - laeutils/world/dataset.py
@@ -459,6 +464,7 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/runtime.py
+      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -529,6 +535,7 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/runtime.py
+      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -600,6 +607,7 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/runtime.py
+      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -632,6 +640,8 @@ stages:
     metrics:
       - results/metrics/ablations.json: {cache: false}
 
+  # The two studies write to results/studies/, which no main stage reads: `make repro` (dvc repro summary) skips
+  # them, `make studies` runs them (about 1 h each from scratch). A bare `dvc repro` runs them too.
   recmae_scaling:   # beyond the paper: RecMAE's test MSE against training epochs, a power law per width and ρ (long; nothing depends on it)
     cmd: ${nb} notebooks/11_recmae_scaling.ipynb results/notebooks/11_recmae_scaling.ipynb
     deps:
@@ -657,6 +667,7 @@ stages:
       - laeutils/reconstruction/scaling.py
       - laeutils/reconstruction/training.py
       - laeutils/runtime.py
+      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -672,16 +683,16 @@ stages:
       - data/recmae_scaling:
           persist: true   # one checkpoint per run: an interrupted study resumes
       - results/notebooks/11_recmae_scaling.ipynb: {cache: false}
-      - results/timings/11_recmae_scaling.json: {cache: false}
+      - results/studies/timings/11_recmae_scaling.json: {cache: false}
       - results/tables/11_recmae_scaling.csv: {cache: false}
       - results/tables/11_recmae_scaling.md: {cache: false}
       - results/tables/11_recmae_scaling_fit.csv: {cache: false}
       - results/tables/11_recmae_scaling_fit.md: {cache: false}
       - results/figures/11_recmae_scaling.png: {cache: false}
       - results/figures/11_recmae_scaling.pdf: {cache: false}
-      - results/comparison/recmae_scaling.md: {cache: false}
+      - results/studies/comparison/recmae_scaling.md: {cache: false}
     metrics:
-      - results/metrics/recmae_scaling.json: {cache: false}
+      - results/studies/metrics/recmae_scaling.json: {cache: false}
 
   training_seeds:   # beyond the paper: RecMAE, RecMAE-TPS and the AE over training seeds; the claim check on that spread
     cmd: ${nb} notebooks/12_training_seeds.ipynb results/notebooks/12_training_seeds.ipynb
@@ -713,6 +724,7 @@ stages:
       - laeutils/reconstruction/seeds.py
       - laeutils/reconstruction/training.py
       - laeutils/runtime.py
+      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -731,16 +743,16 @@ stages:
       - data/training_seeds:
           persist: true   # one checkpoint per (model, seed): an interrupted run resumes
       - results/notebooks/12_training_seeds.ipynb: {cache: false}
-      - results/timings/12_training_seeds.json: {cache: false}
+      - results/studies/timings/12_training_seeds.json: {cache: false}
       - results/tables/12_training_seeds.csv: {cache: false}
       - results/tables/12_training_seeds.md: {cache: false}
       - results/tables/12_training_seeds_per_run.csv: {cache: false}
       - results/tables/12_training_seeds_per_run.md: {cache: false}
       - results/figures/12_training_seeds.png: {cache: false}
       - results/figures/12_training_seeds.pdf: {cache: false}
-      - results/comparison/training_seeds.md: {cache: false}
+      - results/studies/comparison/training_seeds.md: {cache: false}
     metrics:
-      - results/metrics/training_seeds.json: {cache: false}
+      - results/studies/metrics/training_seeds.json: {cache: false}
 
   summary:   # results/summary.md (the headline numbers the README quotes) and results/paper_comparison.md (the parts joined)
     cmd: python -m laeutils.summary

@@ -12,7 +12,7 @@ Accuracy (--accuracy): every lever at least MIN_SPEED_UP (1.1x) faster per epoch
 changes the arithmetic (bf16, batch) trains the configured model for the configured epochs, seed as configured, into a temporary
 folder; the test MSE at every ρ (the evaluation masks of Table II) is compared with the reference, the
 pipeline's own checkpoint (data/recmae, data/ae). The verdict uses the training-seed spread of notebook 12
-(results/metrics/training_seeds.json) where it exists: a lever keeps the accuracy when its MSE is at most
+(results/studies/metrics/training_seeds.json) where it exists: a lever keeps the accuracy when its MSE is at most
 2 training-seed stds above the reference at every ρ (one seed per lever: a screen, not a proof). Threads and compile
 change only the order of float
 operations, so they are timed, not retrained.
@@ -148,7 +148,7 @@ def train_with_lever(params: dict, section: str, lever: dict, train_slots: np.nd
 
 def training_seed_std() -> dict:
     """{model: {"rho_10": {"training_seed_std": dB², ...}}} from notebook 12's metrics ({} before it has run)."""
-    path = project_root() / "results" / "metrics" / "training_seeds.json"
+    path = project_root() / "results" / "studies" / "metrics" / "training_seeds.json"
     if not path.exists():
         return {}
     return json.loads(path.read_text()).get("spread", {})

@@ -98,9 +98,13 @@ def setup(namespace: dict, seed_section: str | None = None, extra: tuple[str, ..
     return params, results, data
 
 
-def finish(results, stage: str, training_s: float = 0.0, training_this_run_s: float = 0.0, cache=None) -> dict:
-    """The notebook's last cell: write its wall time (s, since `setup`) to results/timings/<stage>.json.
+def finish(results, stage: str, training_s: float = 0.0, training_this_run_s: float = 0.0, cache=None,
+           folder: str = "timings", training_threads: int | None = None) -> dict:
+    """The notebook's last cell: write its wall time (s, since `setup`) to results/<folder>/<stage>.json (the
+    studies: folder="studies/timings").
 
+    training_threads: the threads the training ran with where it ran apart (a planner run trained by the pool,
+    `laeutils.planning.pool`); `threads` is the notebook's own.
     training_s: the model's whole training time (the checkpoint's history); training_this_run_s: the part
     spent in this run (less when training resumed from a checkpoint). cache: a result cache with `reused_s`
     (seconds its reused results took when computed) and `reused_untimed` (reused results of unknown cost).
@@ -122,9 +126,11 @@ def finish(results, stage: str, training_s: float = 0.0, training_this_run_s: fl
            "wall_s": round(wall, 1),
            "training_s": round(training_s, 1), "training_this_run_s": round(training_this_run_s, 1),
            "from_scratch_s": round(wall - training_this_run_s + training_s + reused, 1)}
+    if training_threads is not None:
+        out["training_threads"] = training_threads
     if cache is not None:
         out.update(cache_reused_s=round(reused, 1), cache_reused_untimed=cache.reused_untimed)
-    save_json(Path(results) / "timings" / f"{stage}.json", out)
+    save_json(Path(results) / folder / f"{stage}.json", out)
     return out
 
 

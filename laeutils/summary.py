@@ -20,6 +20,7 @@ RECON = (("recmae", "RecMAE"), ("recmae_tps", "RecMAE-TPS (ours, beyond the pape
 PLANNERS = (("madp", "MADP"), ("cnn_attention", "MADDPG-CNN-Attention"), ("cnn", "MADDPG-CNN"),
             ("madp_tuned", "MADP trained on the tuned reward"), ("random", "Random"), ("lawnmower", "Lawnmower"),
             ("greedy", "Greedy"), ("static", "Static UAVs"), ("oracle", "One-step oracle (ground truth)"),
+            ("open_loop", "Open loop (best fixed moves, training split)"),
             ("floor", "Placement floor (ground truth)"))
 STAGES = (("01_channel_model", "channel_model"), ("02_dataset", "dataset"), ("03_recmae_training", "recmae"),
           ("04_baselines", "baselines"), ("05_planning_reconstructor", "planning_reconstructor"), ("06_planning", "planning"),
@@ -28,6 +29,15 @@ STAGES = (("01_channel_model", "channel_model"), ("02_dataset", "dataset"), ("03
           ("11_recmae_scaling", "recmae_scaling (study)"), ("12_training_seeds", "training_seeds (study)"))
 # results/comparison/<part>.md, joined into results/paper_comparison.md in this order
 PARTS = ("reconstruction", "training_seeds", "recmae_scaling", "planning", "planning_settings", "ablations")
+
+
+STUDIES = "studies"  # results/studies/{metrics,timings,comparison}: notebooks 11, 12 (`make studies`)
+
+
+def _jsons(results: Path, sub: str) -> dict:
+    """{stem: contents} of results/<sub>/*.json and results/studies/<sub>/*.json (the studies')."""
+    files = sorted((results / sub).glob("*.json")) + sorted((results / STUDIES / sub).glob("*.json"))
+    return {p.stem: load_json(p) for p in files}
 
 
 def _get(d: dict, *keys):
@@ -45,7 +55,7 @@ def _fmt(v, spec=".3f", unit=""):
 def headline(results: str | Path) -> str:
     """The block the README quotes: Table II, the planners' cumulative MSE, stage times."""
     results = Path(results)
-    m = {p.stem: load_json(p) for p in sorted((results / "metrics").glob("*.json"))}
+    m = _jsons(results, "metrics")
     rec, recon, plan = m.get("recmae", {}), m.get("reconstruction", {}), m.get("planning", {})
     rhos = sorted({k for v in recon.values() for k in v}, key=lambda k: -int(k.split("_")[1])) or ["rho_10", "rho_5", "rho_3"]
     lines = [f"Profile of these numbers: `{_profile(results)}`. MSE in dB² over all cells of the 200 test slots, "
@@ -64,7 +74,7 @@ def headline(results: str | Path) -> str:
     seeds = m.get("training_seeds", {})
     if seeds.get("spread"):
         lines += ["", f"Over training seeds {seeds['training_seeds']} (beyond the paper; mean ± std over training seeds of "
-                      "each run's mean over mask seeds, dB²; `results/metrics/training_seeds.json`):", "",
+                      "each run's mean over mask seeds, dB²; `results/studies/metrics/training_seeds.json`, `make studies`):", "",
                   "| method | " + " | ".join(f"ρ = {r.split('_')[1]} %" for r in rhos) + " |", "|---|" + "---|" * len(rhos)]
         for name, per in seeds["spread"].items():
             lines.append(f"| {name} | " + " | ".join(
@@ -78,7 +88,7 @@ def headline(results: str | Path) -> str:
     if scal.get("fits"):
         to = scal["extrapolate_to"]
         lines += ["", f"RecMAE's test MSE extrapolated to {to} epochs by a power law per width (an extrapolation, beyond the "
-                      "paper; dB², 95 % band; `results/comparison/recmae_scaling.md`):", "",
+                      "paper; dB², 95 % band; `results/studies/comparison/recmae_scaling.md`, `make studies`):", "",
                   "| fit | " + f"MSE at {to} epochs | b | epochs to Kriging | epochs to TPS |", "|---|---|---|---|---|"]
         for key, f in scal["fits"].items():
             e = lambda k: "never" if f.get(k) is None else f"{f[k]:,.0f}"  # noqa: E731
@@ -118,10 +128,8 @@ def headline(results: str | Path) -> str:
                   "| | " + " | ".join(values) + " |", "|---|" + "---|" * len(values)]
         for slug, name in (("madp", "MADP"), ("random", "Random"), ("oracle", "One-step oracle"), ("floor", "Placement floor")):
             lines.append(f"| {name} | " + " | ".join(_fmt(_get(abl, sweep, v, "stage1", slug), ".2f") for v in values) + " |")
-    times = {p.stem: load_json(p) for p in sorted((results / "timings").glob("*.json"))}
+    times = _jsons(results, "timings")
     if times:
-        wall = sum(t["wall_s"] for t in times.values())
-        scratch = sum(t.get("from_scratch_s", t["wall_s"]) for t in times.values())
         threads = sorted({t["threads"] for t in times.values()})
         on = (f"{threads[0]} CPU threads" if len(threads) == 1 else
               f"{' or '.join(map(str, threads))} CPU threads (each stage's in its file; a stage run with 1 thread beside "
@@ -135,7 +143,13 @@ def headline(results: str | Path) -> str:
             if group:
                 this, scr = sum(t["wall_s"] for t in group), sum(t.get("from_scratch_s", t["wall_s"]) for t in group)
                 lines.append(f"| `{stage}` | {_minutes(this)} | {_minutes(scr)} |")
-        lines.append(f"| all stages | {_minutes(wall)} | {_minutes(scratch)} |")
+        studies = [t for name, t in times.items() if name[:2] in ("11", "12")]
+        main = [t for name, t in times.items() if name[:2] not in ("11", "12")]
+        lines.append(f"| main pipeline (`make repro`) | {_minutes(sum(t['wall_s'] for t in main))} | "
+                     f"{_minutes(sum(t.get('from_scratch_s', t['wall_s']) for t in main))} |")
+        if studies:
+            lines.append(f"| the two studies (`make studies`) | {_minutes(sum(t['wall_s'] for t in studies))} | "
+                         f"{_minutes(sum(t.get('from_scratch_s', t['wall_s']) for t in studies))} |")
         untimed = {name: t["cache_reused_untimed"] for name, t in times.items() if t.get("cache_reused_untimed")}
         if untimed:
             lines += ["", "From scratch is an underestimate: " + ", ".join(f"{n} reused {k} cached results" for n, k in
@@ -144,7 +158,7 @@ def headline(results: str | Path) -> str:
 
 
 def _profile(results: Path) -> str:
-    times = [load_json(p) for p in (results / "timings").glob("*.json")]
+    times = list(_jsons(results, "timings").values())
     profiles = sorted({t["profile"] for t in times})
     return ", ".join(profiles) if profiles else "unknown"
 
@@ -162,7 +176,8 @@ def render(results: str | Path) -> str:
 def paper_comparison(results: str | Path) -> str:
     """results/paper_comparison.md: the parts the notebooks write (results/comparison/<part>.md), in order."""
     results = Path(results)
-    parts = [(results / "comparison" / f"{p}.md") for p in PARTS]
+    parts = [next((f for f in (results / "comparison" / f"{p}.md", results / STUDIES / "comparison" / f"{p}.md")
+                   if f.is_file()), results / "comparison" / f"{p}.md") for p in PARTS]
     texts = [f.read_text().rstrip("\n") for f in parts if f.is_file()]
     missing = [f.name for f in parts if not f.is_file()]
     head = ("<!-- Joined by `python -m laeutils.summary` from results/comparison/*.md; do not edit by hand. -->\n\n")

@@ -124,12 +124,14 @@ def render(rows: list[dict], width: int = 100) -> str:
 
 
 PLANNERS = "planners"  # results/planners/<run>/metrics.json, named "planners/<run>/metrics.json"
+STUDIES = "studies"  # results/studies/metrics: the two studies (make studies)
 
 
 def load_dir(folder: Path) -> dict[str, dict]:
     """A metrics folder's *.json, and the per-run planner metrics of its sibling planners/ folder if there is one."""
     folder = Path(folder)
     out = {p.name: json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))}
+    out.update({p.name: json.loads(p.read_text()) for p in sorted((folder.parent / STUDIES / folder.name).glob("*.json"))})
     runs = folder.parent / PLANNERS
     out.update({f"{PLANNERS}/{p.parent.name}/metrics.json": json.loads(p.read_text())
                 for p in sorted(runs.glob("*/metrics.json"))})
@@ -138,15 +140,15 @@ def load_dir(folder: Path) -> dict[str, dict]:
 
 def load_git(ref: str, folder: str, root: Path) -> dict[str, dict]:
     """load_dir of `folder` (results/metrics) as committed at `ref`."""
-    planners = str(Path(folder).parent / PLANNERS)
-    names = subprocess.run(["git", "ls-tree", "-r", "--name-only", ref, "--", folder, planners], cwd=root, check=True,
+    planners, studies = str(Path(folder).parent / PLANNERS), str(Path(folder).parent / STUDIES / Path(folder).name)
+    names = subprocess.run(["git", "ls-tree", "-r", "--name-only", ref, "--", folder, studies, planners], cwd=root, check=True,
                            capture_output=True, text=True).stdout.split()
 
     def read(path):
         return json.loads(subprocess.run(["git", "show", f"{ref}:{path}"], cwd=root, check=True, capture_output=True,
                                          text=True).stdout)
 
-    out = {Path(n).name: read(n) for n in names if n.endswith(".json") and str(Path(n).parent) == folder}
+    out = {Path(n).name: read(n) for n in names if n.endswith(".json") and str(Path(n).parent) in (folder, studies)}
     out.update({f"{PLANNERS}/{Path(n).parent.name}/metrics.json": read(n) for n in names
                 if n.startswith(planners + "/") and n.endswith("/metrics.json")})
     return out

@@ -41,9 +41,10 @@ EXPECTED = {  # files each notebook must write under results/
     "10_ablations": ["tables/10_ablations.md", "figures/fig_ex2_2_spacing.png", "figures/fig_ex2_3_uav_count.png",
                      "comparison/ablations.md", "metrics/ablations.json"],
     "11_recmae_scaling": ["tables/11_recmae_scaling.csv", "tables/11_recmae_scaling_fit.md", "figures/11_recmae_scaling.png",
-                          "comparison/recmae_scaling.md", "metrics/recmae_scaling.json"],
+                          "studies/comparison/recmae_scaling.md", "studies/metrics/recmae_scaling.json"],
     "12_training_seeds": ["tables/12_training_seeds.md", "tables/12_training_seeds_per_run.csv",
-                          "figures/12_training_seeds.png", "comparison/training_seeds.md", "metrics/training_seeds.json"],
+                          "figures/12_training_seeds.png", "studies/comparison/training_seeds.md",
+                          "studies/metrics/training_seeds.json"],
 }
 TIMINGS = {"07_planner_training": [f"07_planner_{run}" for run in P.resolve_profile("smoke")["planner_runs"]]}
 
@@ -74,10 +75,11 @@ def test_notebook_runs_with_smoke_profile(nb, smoke):
     missing = [f for f in EXPECTED[nb.stem] if not (smoke.results / f).is_file()]
     assert not missing, f"{nb.name} did not write {missing}"
     for stem in TIMINGS.get(nb.stem, [nb.stem]):
-        timing = json.loads((smoke.results / "timings" / f"{stem}.json").read_text())
+        timings = smoke.results / ("studies/timings" if stem[:2] in ("11", "12") else "timings")
+        timing = json.loads((timings / f"{stem}.json").read_text())
         assert timing["profile"] == "smoke" and timing["wall_s"] > 0
     for f in EXPECTED[nb.stem]:
-        if f.startswith("metrics/"):
+        if f.startswith(("metrics/", "studies/metrics/")):
             for key, v in _numbers(json.loads((smoke.results / f).read_text())):
                 assert math.isfinite(v), f"{f}: {key} = {v}"
                 lo, hi = PLAUSIBLE.get(key.rsplit("/", 1)[-1], (-math.inf, math.inf))

@@ -103,7 +103,30 @@ def test_every_stage_records_its_wall_time():
         if nb:
             outs = [next(iter(o)) if isinstance(o, dict) else o for o in s["outs"]]
             stem = "07_planner_KEY" if name.endswith("@KEY") else nb.stem
-            assert f"results/timings/{stem}.json" in outs, name
+            folder = "results/studies/timings" if name in STUDIES else "results/timings"
+            assert f"{folder}/{stem}.json" in outs, name
+
+
+STUDIES = ("recmae_scaling", "training_seeds")
+
+
+def _paths(entries) -> list[str]:
+    return [next(iter(e)) if isinstance(e, dict) else e for e in entries or []]
+
+
+def test_no_main_stage_reads_what_a_study_writes():
+    """`make repro` is `dvc repro summary`: the studies stay out of it only while no other stage's dependency
+    (a file, or a folder such as results/metrics) holds one of their outputs. DVC links a dependency to every
+    stage whose output lies inside it."""
+    written = [o for name in STUDIES for o in _paths(STAGES[name]["outs"]) + _paths(STAGES[name].get("metrics"))]
+    assert all(o.startswith(("data/", "results/studies/", "results/notebooks/", "results/tables/", "results/figures/"))
+               for o in written)
+    for name, s in STAGES.items():
+        if name in STUDIES:
+            continue
+        for d in _paths(s.get("deps")):
+            hit = [o for o in written if o == d or o.startswith(d.rstrip("/") + "/")]
+            assert not hit, f"stage {name} depends on {d}, which holds the studies' {hit}"
 
 
 # an absolute path of some machine: /home/..., /root/..., /tmp/..., /work/..., /Users/..., C:\...

@@ -2,6 +2,7 @@
 (laeutils.planning.runs.train_run); uses the smoke pipeline's outputs (fixture `smoke`)."""
 import shutil
 
+import pytest
 import torch
 
 from laeutils.planning import runs as R
@@ -30,3 +31,32 @@ def test_a_policy_is_retrained_once_its_reward_checkpoint_changes(smoke, smoke_p
     assert torch.load(data / "planners" / RUN / "policy.pt", weights_only=True)["reward_identity"]["checkpoint_sha256"] \
         == R.reward_identity(smoke_params["planner_runs"][RUN], data)["checkpoint_sha256"]
     assert R.train_run(smoke_params, RUN, data, progress=False)["reused"]
+
+
+def test_the_pool_trains_the_policies_the_stage_would_and_the_stage_reuses_them(smoke, smoke_params, tmp_path):
+    """Two runs in two 1-thread worker processes give bit for bit the policies of a 1-thread in-process training;
+    train_run (what notebook 07 calls) then reuses them."""
+    from laeutils import runtime
+    from laeutils.planning import pool
+
+    smoke.run_through("07_planner_training")
+    names = [RUN, "cnn-stage1-s0"]
+    src, pooled, alone = smoke.workspace / "data", tmp_path / "pooled" / "data", tmp_path / "alone" / "data"
+    for data in (pooled, alone):
+        for name in ("dataset", "recmae", "planning_rec"):
+            shutil.copytree(src / name, data / name)
+    rows = pool.train_all(smoke_params, names, pooled, tmp_path / "results", jobs=2, threads=1)
+    assert sorted(r["run"] for r in rows) == sorted(names) and not any(r["reused"] for r in rows)
+    assert all(r["threads"] == 1 for r in rows)
+    assert (tmp_path / "results" / "planners" / RUN / "diagnostics.csv").is_file()
+    runtime.configure(1)
+    for name in names:
+        R.train_run(smoke_params, name, alone, progress=False)
+        a, b = (torch.load(d / "planners" / name / "policy.pt", weights_only=True) for d in (pooled, alone))
+        assert a["actor"].keys() == b["actor"].keys()
+        assert all(torch.equal(a["actor"][k], b["actor"][k]) for k in a["actor"]), name
+        assert R.train_run(smoke_params, name, pooled, progress=False)["reused"]
+    with pytest.raises(ValueError, match="not entries of planner_runs"):
+        pool.train_all(smoke_params, ["nope"], pooled, tmp_path / "results")
+    with pytest.raises(ValueError, match="jobs=0 is not allowed"):
+        pool.train_all(smoke_params, names, pooled, tmp_path / "results", jobs=0)

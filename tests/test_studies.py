@@ -134,10 +134,12 @@ def test_the_summary_reports_both_studies(tmp_path):
     (tmp_path / "timings").mkdir()
     (tmp_path / "metrics" / "reconstruction.json").write_text(json.dumps(
         {"kriging": {"rho_10": {"mse_db2": 0.4, "mse_db2_std": 0.01}}}))
-    (tmp_path / "metrics" / "training_seeds.json").write_text(json.dumps({
+    (tmp_path / "studies" / "metrics").mkdir(parents=True)
+    (tmp_path / "studies" / "metrics" / "training_seeds.json").write_text(json.dumps({
         "training_seeds": [0, 1, 2], "spread": {"AE": {"rho_10": {"mse_db2": 1.25, "training_seed_std": 0.05}}},
         "claims": [{"holds": True, "established": False}, {"holds": True, "established": True}]}))
-    (tmp_path / "metrics" / "recmae_scaling.json").write_text(json.dumps({"extrapolate_to": 2000, "fits": {"d64_rho_10": {
+    (tmp_path / "studies" / "metrics" / "recmae_scaling.json").write_text(json.dumps({"extrapolate_to": 2000, "fits": {
+        "d64_rho_10": {
         "mse_at_2000_db2": 0.5, "band_lo_db2": 0.25, "band_hi_db2": 1.0, "b": 0.5, "epochs_to_Kriging": 12345.0,
         "epochs_to_TPS": None}}}))
     text = summary.headline(tmp_path)

@@ -6,6 +6,7 @@
     config_for(params, run)       its MADDPGConfig (`planner_training` + the planner's encoder/head + seed)
     reward_identity(run, data)    the reward reconstructor a run trains against: its kind and checkpoint's sha256
     save_policy / load_policy     the trained actor and critic with their settings (sha256-checked)
+    policy_mismatch(state, ...)   why a saved policy is not the active run's finished training (None: it is)
     train_run(params, name, data) train one run (resuming an interrupted one), save its policy
     evaluate_run(...)             its cumulative MSE on the test episodes under each reward reconstructor
     curve_rows(log)               the training log as table rows (results/planners/<run>/curve.csv)
@@ -18,7 +19,9 @@ from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
+import torch
 
+from laeutils import shipped
 from laeutils.io import load_json, sha256_file
 from laeutils.params import run_episodes
 from laeutils.paths import input_dir, rel, seed_from_pipeline
@@ -68,7 +71,7 @@ def save_policy(path: Path, trainer: Trainer, run: dict, reward: dict | None = N
              "shapes": {"obs": list(trainer.obs_shape), "state": list(trainer.state_shape), "n_agents": trainer.n_agents},
              "actor": trainer.agent.actor.state_dict(), "critic": trainer.agent.critic.state_dict(),
              "episodes_done": trainer.episodes_done, "finished": trainer.finished, "train_s": trainer.train_s,
-             "log": trainer.log}
+             "threads": torch.get_num_threads(), "log": trainer.log}
     save_checkpoint(Path(path), state)
 
 
@@ -89,28 +92,39 @@ def load_policy(path: Path) -> LearnedPlanner:
     return _planner_from(_load_policy_state(path))
 
 
+def policy_mismatch(state: dict, run: dict, cfg: MADDPGConfig, reward: dict) -> str | None:
+    """Why a saved policy is not the finished training of `run` with `cfg` against `reward`, or None if it is."""
+    diffs = (shipped.differing(state["run"], dict(run), "run") + shipped.differing(state["config"], asdict(cfg), "config")
+             + shipped.differing(state.get("reward_identity") or {}, reward, "reward"))
+    if not diffs and not state.get("finished"):
+        diffs = [f"its training stopped at episode {state.get('episodes_done')} of {cfg.episodes}"]
+    return shipped.reason(diffs)
+
+
 def train_run(params: dict, name: str, data: Path, progress: bool = True, live_log: Path | None = None) -> dict:
     """Train `planner_runs[name]` on the training split and save its policy to data/planners/<name>/policy.pt.
 
     A finished policy there with the same run, settings and reward checkpoint (reward_identity) is reused (no
-    retraining: like the reconstructors' persisted checkpoints; delete the folder to retrain); a run by hand
+    retraining: like the reconstructors' persisted checkpoints; delete the folder to retrain), and so is a shipped
+    one (`laeutils.shipped`) when there is none; a run by hand
     (data = scratch/data) starts from a copy of the pipeline's. An interrupted run resumes from
     data/planner_checkpoints/<name>/resume.pt if it was written against the same reward checkpoint (else it
     starts afresh); the file is dropped once the policy is saved (it holds the replay buffer: hundreds of MB).
     live_log: a CSV of the log (diagnostics included) rewritten after every iteration (results/planners/<run>/
     diagnostics.csv in the pipeline, for `dvc plots show` while it trains).
-    -> {"planner", "log", "train_s", "train_s_this_run", "episodes", "reused"}."""
+    -> {"planner", "log", "train_s", "train_s_this_run", "episodes", "reused", "threads" (torch's, while it trained)}."""
     from laeutils.world import dataset as D
 
     run, cfg = params["planner_runs"][name], config_for(params, params["planner_runs"][name])
     seed_from_pipeline(Path(data), f"planners/{name}")  # a run by hand reuses the pipeline's finished policy
     policy, reward = Path(data) / "planners" / name / "policy.pt", reward_identity(run, data)
+    shipped.adopt(policy, lambda s: policy_mismatch(s, run, cfg, reward))  # a fresh clone: the shipped policy
     if policy.is_file():
         state = _load_policy_state(policy)
-        if (state["run"] == dict(run) and state["config"] == asdict(cfg) and state.get("finished")
-                and state.get("reward_identity") == reward):
+        if policy_mismatch(state, run, cfg, reward) is None:
             return {"planner": _planner_from(state), "log": state["log"], "train_s": state["train_s"],
-                    "train_s_this_run": 0.0, "episodes": state["episodes_done"], "reused": True}
+                    "train_s_this_run": 0.0, "episodes": state["episodes_done"], "reused": True,
+                    "threads": state.get("threads")}
     train = D.load_split(input_dir(Path(data), "dataset"), "train", params)
     maps = np.asarray(train.maps)
     env = make_env(run_params(params, run), maps, run["reward"], data)
@@ -124,7 +138,8 @@ def train_run(params: dict, name: str, data: Path, progress: bool = True, live_l
     if resume.parent.is_dir() and not any(resume.parent.iterdir()):
         resume.parent.rmdir()
     return {"planner": load_policy(policy), "log": trainer.log, "train_s": trainer.train_s,
-            "train_s_this_run": trainer.train_s_this_call, "episodes": trainer.episodes_done, "reused": False}
+            "train_s_this_run": trainer.train_s_this_call, "episodes": trainer.episodes_done, "reused": False,
+            "threads": torch.get_num_threads()}
 
 
 def evaluate_run(params: dict, run: dict, planner, maps: np.ndarray, data: Path, rewards=("stage1", "tuned"),

@@ -22,6 +22,7 @@ from typing import Callable
 import torch
 
 from laeutils import device as D
+from laeutils import shipped
 from laeutils.io import atomic_open
 from laeutils.progress import bar as progress_bar
 
@@ -144,6 +145,14 @@ def check_complete(state: dict, path: Path, require_complete: bool) -> None:
 LossFn = Callable[[torch.nn.Module, torch.Tensor, torch.Generator], tuple[torch.Tensor, dict]]
 
 
+def settings_mismatch(state: dict, cfg: TrainConfig, meta: dict) -> str | None:
+    """Why a (shipped) checkpoint is not the finished training of `cfg` and `meta`, or None if it is."""
+    diffs = shipped.differing(saved_config(state), asdict(cfg), "config") + shipped.differing(state["meta"], meta, "meta")
+    if not diffs and state["epoch"] < cfg.epochs:
+        diffs = [f"it holds epoch {state['epoch']} of {cfg.epochs}"]
+    return shipped.reason(diffs)
+
+
 def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig, checkpoint: Path,
         meta: dict | None = None, progress: bool = True, stop_after_epochs: int | None = None,
         on_mismatch: str = "raise", desc: str | None = None) -> list[dict]:
@@ -153,6 +162,7 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
     `meta` (plain values: model config, normalisation...) is stored in the checkpoint; a checkpoint
     with another TrainConfig or meta is never continued: on_mismatch="raise" stops with an error,
     "restart" starts afresh (the pipeline's choice: a changed parameter means a new run).
+    A missing checkpoint is first sought among the shipped ones (`laeutils.shipped`: same settings only).
     `stop_after_epochs` ends the call early (as an interruption would), after checkpointing.
     desc labels the progress bar (e.g. "RecMAE epochs"). loss_fn receives the model wrapped in
     `device.OnDevice` (on run.device, with cfg.precision): tensors in and out on the CPU.
@@ -168,6 +178,8 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
         raise ValueError(f"on_mismatch={on_mismatch!r} must be 'raise' or 'restart'")
     if n_train < 1:
         raise ValueError(f"n_train={n_train}: there are no training samples")
+    if not checkpoint.exists():  # a fresh clone: the shipped checkpoint of the same settings, if there is one
+        shipped.adopt(checkpoint, lambda s: settings_mismatch(s, cfg, meta))
     state = load_checkpoint(checkpoint) if checkpoint.exists() else None
     if state is not None and (saved_config(state) != asdict(cfg) or state["meta"] != meta):
         if on_mismatch == "raise":

@@ -1,0 +1,160 @@
+"""Shipped checkpoints: the cpu profile's trained reconstructors and planner policies, committed under
+`checkpoints/`, so that a fresh clone rewrites every table and figure without retraining.
+
+A training that is about to start from nothing in `<data>/<sub>` (the pipeline's `data/`, or a scratch copy)
+first looks for `checkpoints/<sub>`. It adopts that file only if
+
+- its sha256 is the one in `checkpoints/MANIFEST.json` (what was committed is what is read),
+- the settings it was trained with equal the active ones (the caller's `mismatch(state)` returns None): the
+  training configuration, the model and normalisation, the run, the reward checkpoint's sha256;
+
+and else says why and trains from scratch. An adopted checkpoint is the finished file the same training
+would write, so the stage resumes at its last epoch and goes straight to evaluation.
+
+    counterpart(path)         checkpoints/<sub> for a path <data>/<sub> below a folder named `data`, or None
+    adopt(path, mismatch)     copy the shipped counterpart to `path` when it matches (-> True), else False
+    freeze(data, root)        copy data/'s finished checkpoints into checkpoints/ and write the manifest
+
+`LAE_SHIPPED=0` turns adoption off (`make repro-scratch` retrains everything).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import reprlib
+import shutil
+from pathlib import Path
+from typing import Callable
+
+import torch
+
+from laeutils.io import atomic_open, load_json, save_json, sha256_file
+from laeutils.paths import project_root, rel
+
+FOLDER = "checkpoints"
+MANIFEST = "MANIFEST.json"
+SWITCH = "LAE_SHIPPED"  # "0": never adopt
+PATTERNS = ("recmae/checkpoint.pt", "ae/checkpoint.pt", "recmae_tps/checkpoint.pt", "planning_rec/checkpoint.pt",
+            "planners/*/policy.pt")
+
+
+def enabled() -> bool:
+    value = os.environ.get(SWITCH, "1")
+    if value not in ("0", "1"):
+        raise ValueError(f"{SWITCH}={value!r} must be 1 (reuse shipped checkpoints) or 0 (train from scratch)")
+    return value == "1"
+
+
+def counterpart(path: Path, root: Path | None = None) -> Path | None:
+    """checkpoints/<sub> for `path` = .../data/<sub> (the innermost folder named `data`), else None."""
+    parts = Path(path).parts
+    if "data" not in parts:
+        return None
+    cut = len(parts) - 1 - parts[::-1].index("data")
+    sub = Path(*parts[cut + 1:]) if cut + 1 < len(parts) else None
+    if sub is None:
+        return None
+    try:
+        root = root or project_root()
+    except FileNotFoundError:
+        return None
+    return root / FOLDER / sub
+
+
+def _manifest(root: Path) -> dict:
+    f = root / FOLDER / MANIFEST
+    return load_json(f)["files"] if f.is_file() else {}
+
+
+def adopt(path: Path, mismatch: Callable[[dict], str | None], root: Path | None = None) -> bool:
+    """Before training into the missing file `path`: copy its shipped counterpart there if the manifest's
+    sha256 holds and mismatch(state) is None (state: the shipped file, loaded with weights_only=True).
+    Prints what it did and why; -> whether it adopted the file."""
+    path = Path(path)
+    if path.exists() or not enabled():
+        return False
+    src = counterpart(path, root)
+    if src is None or not src.is_file():
+        return False
+    root = _root_of(src)
+    key = src.relative_to(root / FOLDER).as_posix()
+    expected = _manifest(root).get(key, {}).get("sha256")
+    if expected is None or sha256_file(src) != expected:
+        print(f"shipped {rel(src)} is not the committed file (sha256 differs from {FOLDER}/{MANIFEST}): not used")
+        return False
+    why = mismatch(torch.load(src, map_location="cpu", weights_only=True))
+    if why:
+        print(f"shipped {rel(src)} was trained with other settings ({why}): training from scratch")
+        return False
+    with open(src, "rb") as fin, atomic_open(path, "wb") as fout:
+        shutil.copyfileobj(fin, fout)
+    print(f"adopted the shipped {rel(src)} (same settings): no training")
+    return True
+
+
+def _root_of(src: Path) -> Path:
+    for d in src.parents:
+        if d.name == FOLDER:
+            return d.parent
+    raise ValueError(f"{src} does not lie below a {FOLDER}/ folder")
+
+
+def finished(state: dict) -> bool:
+    """A reconstructor's checkpoint at its last epoch, or a planner policy whose training finished."""
+    if state.get("kind") == "maddpg-policy":
+        return bool(state.get("finished"))
+    return state.get("epoch") == state.get("config", {}).get("epochs")
+
+
+def differing(saved: dict, active: dict, what: str) -> list[str]:
+    """The keys of two settings dicts whose values differ, as 'what.key: saved → active'."""
+    keys, r = sorted(set(saved) | set(active)), reprlib.Repr()
+    r.maxstring = r.maxother = 24
+    short = r.repr
+    return [f"{what}.{k}: {short(saved.get(k, '—'))} shipped, {short(active.get(k, '—'))} active"
+            for k in keys if saved.get(k) != active.get(k)]
+
+
+def reason(diffs: list[str], shown: int = 3) -> str | None:
+    """The first `shown` differences joined for a message, or None when there are none."""
+    more = f" and {len(diffs) - shown} more" if len(diffs) > shown else ""
+    return "; ".join(diffs[:shown]) + more if diffs else None
+
+
+def freeze(data: Path, root: Path | None = None) -> dict:
+    """Copy every finished checkpoint of `data` matching PATTERNS into checkpoints/ and write the manifest
+    {sub: {sha256, bytes}}. -> the manifest's files."""
+    root, files = root or project_root(), {}
+    for pattern in PATTERNS:
+        for old in (root / FOLDER).glob(pattern):  # a run no longer in data/ is not shipped any more
+            old.unlink()
+        for src in sorted(Path(data).glob(pattern)):
+            sub = src.relative_to(data).as_posix()
+            if not finished(torch.load(src, map_location="cpu", weights_only=True)):
+                print(f"{rel(src)} is not finished: not shipped")
+                continue
+            dst = root / FOLDER / sub
+            with open(src, "rb") as fin, atomic_open(dst, "wb") as fout:
+                shutil.copyfileobj(fin, fout)
+            files[sub] = {"sha256": sha256_file(dst), "bytes": dst.stat().st_size}
+    save_json(root / FOLDER / MANIFEST, {"about": "trained checkpoints of the pipeline's data/ (python -m laeutils.shipped "
+                                                  "freeze); reused by a training only where its settings match",
+                                         "files": files})
+    return files
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(prog="python -m laeutils.shipped", description=__doc__.split("\n\n")[0])
+    ap.add_argument("command", choices=["freeze", "list"])
+    ap.add_argument("--data", default="data", help="the data folder to freeze (default: data)")
+    a = ap.parse_args(argv)
+    root = project_root()
+    files = freeze(root / a.data, root) if a.command == "freeze" else _manifest(root)
+    total = sum(f["bytes"] for f in files.values())
+    for sub, f in files.items():
+        print(f"{FOLDER}/{sub}  {f['bytes'] / 1e6:.2f} MB  {f['sha256'][:12]}")
+    print(f"{len(files)} files, {total / 1e6:.1f} MB")
+
+
+if __name__ == "__main__":
+    main()

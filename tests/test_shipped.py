@@ -1,0 +1,127 @@
+"""Shipped checkpoints (laeutils.shipped): adopted only when committed unchanged and trained with the active settings."""
+from __future__ import annotations
+
+import pytest
+import torch
+
+from laeutils import shipped
+from laeutils.reconstruction.training import TrainConfig, fit
+
+
+@pytest.fixture
+def project(tmp_path, monkeypatch):
+    """A project root (dvc.yaml) as cwd, its pipeline folder data/, shipping on."""
+    (tmp_path / "dvc.yaml").write_text("stages: {}\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv(shipped.SWITCH, "1")
+    return tmp_path
+
+
+def _cfg(**kw):
+    base = dict(epochs=3, batch_size=4, lr=1e-2, weight_decay=0.0, warmup_epochs=0, checkpoint_every=1, seed=0,
+                precision="fp32")
+    return TrainConfig(**{**base, **kw})
+
+
+def _train(checkpoint, cfg, meta=None):
+    """A tiny regression trained by `fit`; -> (model, history, number of loss evaluations)."""
+    torch.manual_seed(0)
+    model, x, calls = torch.nn.Linear(3, 1), torch.randn(8, 3), []
+
+    def loss_fn(m, idx, gen):
+        calls.append(1)
+        return m(x[idx]).pow(2).mean(), {}
+
+    history = fit(model, loss_fn, 8, cfg, checkpoint, meta or {"model": {"d": 3}}, progress=False)
+    return model, history, len(calls)
+
+
+def _shipped_project(project):
+    """Train into data/m/checkpoint.pt, freeze it, and delete data/: a fresh clone's state."""
+    _, history, _ = _train(project / "data" / "m" / "checkpoint.pt", _cfg())
+    shipped.PATTERNS, saved = ("m/checkpoint.pt",), shipped.PATTERNS
+    try:
+        files = shipped.freeze(project / "data", project)
+    finally:
+        shipped.PATTERNS = saved
+    (project / "data" / "m" / "checkpoint.pt").unlink()
+    return history, files
+
+
+def test_counterpart_is_the_path_below_the_innermost_data_folder(tmp_path):
+    assert shipped.counterpart(tmp_path / "data" / "recmae" / "checkpoint.pt", tmp_path) == \
+        tmp_path / "checkpoints" / "recmae" / "checkpoint.pt"
+    assert shipped.counterpart(tmp_path / "scratch" / "data" / "planners" / "r" / "policy.pt", tmp_path) == \
+        tmp_path / "checkpoints" / "planners" / "r" / "policy.pt"
+    assert shipped.counterpart(tmp_path / "elsewhere" / "checkpoint.pt", tmp_path) is None
+
+
+def test_a_shipped_checkpoint_with_the_same_settings_is_adopted_without_training(project, capsys):
+    history, files = _shipped_project(project)
+    assert list(files) == ["m/checkpoint.pt"]
+    model, again, calls = _train(project / "scratch" / "data" / "m" / "checkpoint.pt", _cfg())
+    assert calls == 0, "an adopted checkpoint is finished: no epoch runs"
+    assert again == history
+    assert "adopted the shipped checkpoints/m/checkpoint.pt" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("change", [{"cfg": {"lr": 2e-2}}, {"cfg": {"epochs": 4}}, {"meta": {"model": {"d": 4}}}])
+def test_a_shipped_checkpoint_trained_with_other_settings_is_refused(project, capsys, change):
+    _shipped_project(project)
+    _, history, calls = _train(project / "data" / "m" / "checkpoint.pt", _cfg(**change.get("cfg", {})), change.get("meta"))
+    assert calls > 0, "trained from scratch"
+    out = capsys.readouterr().out
+    assert "was trained with other settings" in out and "training from scratch" in out
+    key = next(iter(change.get("cfg", change.get("meta"))))
+    assert f".{key}:" in out, "the message names the setting that differs"
+
+
+def test_a_shipped_file_changed_after_it_was_committed_is_refused(project, capsys):
+    _shipped_project(project)
+    f = project / "checkpoints" / "m" / "checkpoint.pt"
+    state = torch.load(f, weights_only=True)
+    state["model"]["bias"] += 1.0  # a consistent, re-digested checkpoint: only the manifest can tell
+    from laeutils.reconstruction.training import save_checkpoint
+    save_checkpoint(f, {k: v for k, v in state.items() if k != "sha256"})
+    _, _, calls = _train(project / "data" / "m" / "checkpoint.pt", _cfg())
+    assert calls > 0
+    assert "is not the committed file" in capsys.readouterr().out
+
+
+def test_the_switch_turns_adoption_off_and_refuses_other_values(project, monkeypatch):
+    _shipped_project(project)
+    monkeypatch.setenv(shipped.SWITCH, "0")
+    _, _, calls = _train(project / "data" / "m" / "checkpoint.pt", _cfg())
+    assert calls > 0
+    monkeypatch.setenv(shipped.SWITCH, "yes")
+    with pytest.raises(ValueError, match="LAE_SHIPPED='yes' must be 1"):
+        shipped.enabled()
+
+
+def test_an_unfinished_checkpoint_is_not_shipped(project):
+    from laeutils.reconstruction.training import fit as fit_
+
+    torch.manual_seed(0)
+    model, x = torch.nn.Linear(3, 1), torch.randn(8, 3)
+    fit_(model, lambda m, idx, g: (m(x[idx]).pow(2).mean(), {}), 8, _cfg(), project / "data" / "m" / "checkpoint.pt",
+         {}, progress=False, stop_after_epochs=1)
+    shipped.PATTERNS, saved = ("m/checkpoint.pt",), shipped.PATTERNS
+    try:
+        assert shipped.freeze(project / "data", project) == {}
+    finally:
+        shipped.PATTERNS = saved
+
+
+def test_policy_mismatch_names_what_differs():
+    from dataclasses import asdict
+
+    from laeutils.planning.maddpg import MADDPGConfig
+    from laeutils.planning.runs import policy_mismatch
+
+    run, cfg = {"planner": "madp", "seed": 0}, MADDPGConfig(episodes=10)
+    reward = {"reward": "stage1", "checkpoint_sha256": "ab"}
+    state = {"run": dict(run), "config": asdict(cfg), "reward_identity": reward, "finished": True, "episodes_done": 10}
+    assert policy_mismatch(state, run, cfg, reward) is None
+    assert "config.episodes: 10 shipped, 20 active" in policy_mismatch(state, run, MADDPGConfig(episodes=20), reward)
+    assert "reward.checkpoint_sha256" in policy_mismatch(state, run, cfg, {**reward, "checkpoint_sha256": "cd"})
+    assert "episode 10 of 10" in policy_mismatch({**state, "finished": False}, run, cfg, reward)
