@@ -110,6 +110,7 @@ planning:
   floor_candidate_step: 16
   floor_refine_radius: 2
   floor_refine_sweeps: 1
+  open_loop_episodes: 8
 planner_training:
   episodes: 2000
   n_envs: 8

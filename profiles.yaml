@@ -116,6 +116,7 @@ paper:
     floor_candidate_step: 4    # placement floor: candidate footprint centres every 4 cells (ours; a yardstick, not in the paper)
     floor_refine_radius: 2     # then coordinate descent: each UAV in turn within ±2 cells while the error falls
     floor_refine_sweeps: 3     # at most 3 sweeps over the UAVs (0: no refinement)
+    open_loop_episodes: 16     # the open-loop yardstick's moves are searched on the first 16 training episodes
   planner_training:            # MADP and the MADDPG baselines (laeutils.planning.maddpg.MADDPGConfig); "ours" = not in the paper
     episodes: 2000             # training episodes (the paper: 2000 epochs)
     n_envs: 8                  # episodes stepped together, one batched reconstruction per slot (ours)
@@ -229,6 +230,7 @@ cpu:
   planning:
     floor_candidate_step: 16   # 16 candidate cells per UAV: ~2 min per reward on 2 cores (step 8: ~8 min)
     floor_refine_sweeps: 1     # one coordinate-descent sweep (±2 cells): 100 more reconstructions per episode slot
+    open_loop_episodes: 8      # 8 training episodes: (n_T − 1) · M · 25 · 8 = 7200 reconstructions per reward
   planner_runs:               # the ablation runs at half the episodes, one seed (budget: ~3.3 min each on 2 cores)
     madp-sp4-s0: {episodes: 1000}
     madp-sp8-s0: {episodes: 1000}
@@ -268,6 +270,7 @@ smoke:                         # precision and device as the cpu profile, so the
     floor_candidate_step: 32
     floor_refine_radius: 1
     floor_refine_sweeps: 1
+    open_loop_episodes: 2
   ablations:
     test_episodes: 2
   planning_settings:

@@ -180,6 +180,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "floor_candidate_step": Spec("int", _pos, "an integer >= 1 (cells between the placement floor's candidates)"),
         "floor_refine_radius": Spec("int", _nonneg, "an integer >= 0 (cells each UAV may move per refinement step)"),
         "floor_refine_sweeps": Spec("int", _nonneg, "an integer >= 0 (coordinate-descent sweeps over the UAVs)"),
+        "open_loop_episodes": Spec("int", _nonneg, "an integer >= 0 (training episodes the open-loop yardstick is "
+                                   "searched on; 0: no open-loop yardstick)"),
     },
     "planner_training": {  # laeutils.planning.maddpg.MADDPGConfig (the run's planner and seed come from planner_runs)
         "episodes": Spec("int", _pos, "an integer >= 1 (training episodes)"),

@@ -23,7 +23,8 @@ def fig_ex2_1(curves: dict, rows: list[dict], kinds, explore_fraction: float, lr
     for ax, kind, letter in zip(axes[1:], kinds, "bcdef"):
         v = np.array([np.nan if r[f"{kind}_db2"] is None else r[f"{kind}_db2"] for r in rows], float)
         e = np.array([0.0 if r[f"{kind}_std"] is None else r[f"{kind}_std"] for r in rows], float)
-        colors = ["C0" if r["seeds"] else ("0.5" if "ground truth" in r["planner"] else "C1") for r in rows]
+        colors = ["C0" if r["seeds"] else ("0.5" if "ground truth" in r["planner"] or "Open loop" in r["planner"] else "C1")
+                  for r in rows]
         ax.barh(y, v, xerr=e, color=colors, capsize=2)
         for yi, vi in zip(y, v):
             if np.isfinite(vi):

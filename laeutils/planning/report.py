@@ -11,7 +11,9 @@ import numpy as np
 
 from laeutils.planning.planners import GreedyInformative, Lawnmower, RandomMoves, StaticOnly, evaluate_planner
 from laeutils.planning.rewards import make_env
-from laeutils.planning.yardsticks import OneStepOracle, placement_floor, room_share, room_text
+from laeutils.planning.yardsticks import OneStepOracle, OpenLoop, placement_floor, room_share, room_text, search_open_loop
+
+YARDSTICKS = ("oracle", "open_loop")  # not heuristics a UAV could fly: the oracle sees the truth, the open loop is searched
 
 
 def with_planning(params: dict, **overrides) -> dict:
@@ -41,16 +43,22 @@ def heuristics() -> list:
 
 
 def evaluate_heuristics(params: dict, maps: np.ndarray, data, formations: dict, kinds, oracle_kinds,
-                        progress: bool = True) -> dict:
+                        progress: bool = True, train_maps: np.ndarray | None = None) -> dict:
     """{(formation, reward, slug): evaluate_planner dict} for the heuristics under every reward in `kinds`
     and the one-step oracle under `oracle_kinds`, from each named start. Only Random draws random numbers:
-    the others (lawnmower, greedy, static, oracle) are deterministic and run once (std 0)."""
+    the others (lawnmower, greedy, static, oracle) are deterministic and run once (std 0).
+    train_maps: also the open-loop yardstick under `oracle_kinds` from the first start (its moves searched on the
+    first planning.open_loop_episodes training episodes; 0 = none)."""
     pl, out = params["planning"], {}
     episodes = np.arange(len(maps))
-    for setting, spec in formations.items():
+    for f, (setting, spec) in enumerate(formations.items()):
         for kind in kinds:
-            env = make_env(with_planning(params, init_positions=spec, reward_reconstructor=kind), maps, kind, data)
+            p = with_planning(params, init_positions=spec, reward_reconstructor=kind)
+            env = make_env(p, maps, kind, data)
             planners = heuristics() + ([OneStepOracle()] if kind in oracle_kinds else [])
+            if train_maps is not None and f == 0 and kind in oracle_kinds and pl["open_loop_episodes"] > 0:
+                search = np.arange(min(pl["open_loop_episodes"], len(train_maps)))
+                planners.append(OpenLoop(search_open_loop(make_env(p, train_maps, kind, data), search, progress)))
             for planner in planners:
                 repeats = pl["repeats"] if isinstance(planner, RandomMoves) else 1
                 out[(setting, kind, planner.slug)] = evaluate_planner(planner, env, episodes, repeats, pl["seed"], progress)
@@ -142,8 +150,10 @@ def comparison_rows(learned: dict, heur: dict, start: str, kinds) -> list[dict]:
                                                 heur["floor"][kind]["cumulative_mse_db2"])
         rows.append(row)
     names = {"random": "Random", "lawnmower": "Lawnmower", "greedy": "Greedy informative", "static": "Static UAVs",
-             "oracle": "One-step oracle (ground truth)"}
+             "oracle": "One-step oracle (ground truth)", "open_loop": "Open loop (best fixed moves, training split)"}
     for slug, label in names.items():
+        if slug in YARDSTICKS and not any(slug in heur[start][kind] for kind in kinds):
+            continue  # a yardstick this run did not compute (open_loop_episodes 0)
         row = {"planner": label, "seeds": 0}
         for kind in kinds:
             h = heur[start][kind].get(slug, {})
@@ -184,7 +194,7 @@ def planning_claims(learned: dict, heur: dict, start: str, reported: dict, kind:
     ratio_p = rep["Random"] / rep["MADP"]
     lines.append(f"- Random ≈ {ratio_p:.1f}× MADP in the paper — ours {rnd / m:.2f}× "
                  f"({_verdict(rnd / m >= 0.8 * ratio_p)} within 20 %).")
-    best_h = min(v["cumulative_mse_db2"] for s, v in heur[start][kind].items() if s != "oracle")
+    best_h = min(v["cumulative_mse_db2"] for s, v in heur[start][kind].items() if s not in YARDSTICKS)
     orc = heur[start][kind].get("oracle", {}).get("cumulative_mse_db2", float("nan"))
     floor = heur["floor"][kind]["cumulative_mse_db2"]
     room = room_share(rnd, m, floor)
@@ -193,6 +203,10 @@ def planning_claims(learned: dict, heur: dict, start: str, reported: dict, kind:
     lines.append(f"- (target, not the paper's) MADP below every heuristic ({best_h:.2f}) and the one-step oracle "
                  f"({orc:.2f}) — {_verdict(m < best_h and m < orc)}; {share}; at least half of it — "
                  f"{_verdict(room is not None and room >= 0.5)}.")
+    if "open_loop" in heur[start][kind]:
+        ol = heur[start][kind]["open_loop"]["cumulative_mse_db2"]
+        lines.append(f"- (target, not the paper's) MADP below the open-loop yardstick ({ol:.2f} dB²: the best fixed moves, "
+                     f"flown whatever the UAVs observe) — {_verdict(m < ol)}: a policy below it uses what it observes.")
     lines.append(f"- The paper's MADP {rep['MADP']:.2f} dB² is {'below' if rep['MADP'] < floor else 'above'} our placement "
                  f"floor ({floor:.2f} dB²), which bounds every planner in this environment from below (up to its search).")
     return lines
