@@ -16,7 +16,7 @@ export DVC_NO_UPDATER := 1
 export PYTHONUNBUFFERED := 1
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: help env repro repro-scratch studies test verify lab profile status bench bench-queue bench-training clean-env
+.PHONY: help env repro repro-scratch studies exp dag test verify lab profile status bench bench-queue bench-training clean-env
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
@@ -61,9 +61,17 @@ profile: env  ## switch params.yaml to PROFILE=smoke|cpu|paper; then `make repro
 	$(BIN)/python -m laeutils.params use $(PROFILE)
 
 status: env  ## what dvc would rerun, and the headline numbers (results/summary.md)
-	@$(BIN)/dvc status
+	@$(BIN)/python -m laeutils.status
 	@echo
 	@$(BIN)/python -m laeutils.summary --print
+
+EXP_COLUMNS := Experiment|Created|recmae\.rho_(10|5|3)\.mse_db2$$|stage1\.(madp|cnn_attention|cnn|random|static|open_loop|oracle|floor)\.cumulative_mse_db2$$
+
+exp: env  ## dvc exp show, only the headline columns (Table II's RecMAE at each ρ, the planners' cumulative MSE under stage1)
+	$(BIN)/dvc exp show --no-pager --drop '.*' --keep '$(EXP_COLUMNS)'
+
+dag: env  ## the pipeline as a Mermaid flowchart (dvc dag --mermaid; paste into a Markdown viewer)
+	$(BIN)/dvc dag --mermaid
 
 bench: env  ## time reconstruction and the planning environment (needs `make repro` first); writes results/benchmarks/
 	$(BIN)/python benchmarks/reconstruction.py
