@@ -125,3 +125,18 @@ def test_policy_mismatch_names_what_differs():
     assert "config.episodes: 10 shipped, 20 active" in policy_mismatch(state, run, MADDPGConfig(episodes=20), reward)
     assert "reward.checkpoint_sha256" in policy_mismatch(state, run, cfg, {**reward, "checkpoint_sha256": "cd"})
     assert "episode 10 of 10" in policy_mismatch({**state, "finished": False}, run, cfg, reward)
+
+
+def test_the_committed_manifest_lists_exactly_the_shipped_files_with_their_sha256():
+    from laeutils.io import load_json, sha256_file
+    from laeutils.paths import project_root
+
+    root = project_root() / shipped.FOLDER
+    if not (root / shipped.MANIFEST).is_file():
+        pytest.skip("no checkpoints shipped in this checkout")
+    files = load_json(root / shipped.MANIFEST)["files"]
+    on_disk = {p.relative_to(root).as_posix() for p in root.rglob("*.pt")}
+    assert set(files) == on_disk
+    for sub, f in files.items():
+        assert sha256_file(root / sub) == f["sha256"] and (root / sub).stat().st_size == f["bytes"], sub
+    assert sum(f["bytes"] for f in files.values()) <= 100e6, "the shipped checkpoints stay within 100 MB"

@@ -1,0 +1,34 @@
+"""`dvc plots show` works offline: the page inlines vega, vega-lite and vega-embed (docs/plots_offline.html, set as
+plots.html_template in .dvc/config), and every Vega plot of the committed results renders to SVG with them (node)."""
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.smoke import ROOT
+
+BIN = Path(sys.executable).parent
+
+
+def test_the_template_inlines_the_three_libraries_and_loads_nothing():
+    page = (ROOT / "docs" / "plots_offline.html").read_text()
+    assert "{plot_divs}" in page and "{scripts}" not in page, "DVC's CDN scripts go into {scripts}: it must be absent"
+    assert all(f"/* {name} " in page for name in ("vega", "vega-lite", "vega-embed"))
+    assert "https://cdn" not in page
+    assert "html_template = ../docs/plots_offline.html" in (ROOT / ".dvc" / "config").read_text()
+
+
+@pytest.mark.skipif(shutil.which("node") is None, reason="node is not installed: the SVG rendering is not checked")
+def test_every_vega_plot_renders_without_a_network(tmp_path):
+    res = subprocess.run([str(BIN / "dvc"), "plots", "show", "-o", str(tmp_path / "plots")], cwd=ROOT,
+                         capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    page = tmp_path / "plots" / "index.html"
+    out = json.loads(subprocess.run(["node", str(ROOT / "tests" / "render_plots.js"), str(page)], capture_output=True,
+                                    text=True, timeout=300, check=True).stdout)
+    assert out["libraries"] == ["vega", "vega-lite", "vega-embed"] and not out["cdn"]
+    assert out["errors"] == []
+    assert out["rendered"] >= 7, out  # the seven plots of dvc.yaml's `plots:`; a missing data file is `empty`
