@@ -773,36 +773,60 @@ plots:
   - RecMAE training loss (training split):
       template: linear
       x: epoch
+      y_label: loss (normalised units)
       y:
         results/tables/03_recmae_training_curve.csv: loss
   - AE training loss (training split):
       template: linear
       x: epoch
+      y_label: loss (normalised units)
       y:
         results/tables/04_ae_training_curve.csv: loss
   - planning RecMAE fine-tuning loss (training split):
       template: linear
       x: epoch
+      y_label: loss (normalised units)
       y:
         results/tables/05_planning_rec_training_curve.csv: loss
-  - Table II, test MSE (dB²) vs sensing ratio:
+  - Table II, test MSE (dB²) vs sensing ratio (one dash per method; colour = revision):
       template: linear
       x: rho
+      x_label: sensing ratio ρ
+      y_label: test MSE (dB²)
       y:
         results/tables/table_II_mse_by_rho.csv: [recmae, ae, kriging, tps, idw, nearest, genie]
-  - heuristics, cumulative MSE (dB²) by reward reconstructor:
+  - heuristics, cumulative MSE (dB²), stage1 reward:
       template: bar_horizontal
       x: stage1
+      x_label: cumulative MSE (dB²)
+      y_label: planner
+      y:
+        results/tables/06_planning_cumulative_mse.csv: planner
+  - heuristics, cumulative MSE (dB²), tuned reward:
+      template: bar_horizontal
+      x: tuned
+      x_label: cumulative MSE (dB²)
+      y_label: planner
+      y:
+        results/tables/06_planning_cumulative_mse.csv: planner
+  - heuristics, cumulative MSE (dB²), tps reward:
+      template: bar_horizontal
+      x: tps
+      x_label: cumulative MSE (dB²)
+      y_label: planner
       y:
         results/tables/06_planning_cumulative_mse.csv: planner
   - every planner, cumulative MSE (dB²), stage1 reward:
       template: bar_horizontal
       x: stage1_db2
+      x_label: cumulative MSE (dB²)
+      y_label: planner
       y:
         results/tables/08_planning_comparison.csv: planner
-  - planners, error per slot (dB²):
+  - planners, error per slot (dB²) (one dash per reward/planner; colour = revision):
       template: linear
       x: slot
+      y_label: E_t, MSE of the slot (dB²)
       y:
         results/tables/06_planning_per_slot_wide.csv: [stage1/random, stage1/lawnmower, stage1/greedy, stage1/static,
           stage1/oracle, tuned/random, tuned/greedy, tuned/oracle, tps/random, tps/greedy]
