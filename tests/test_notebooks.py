@@ -105,3 +105,17 @@ def test_source_notebooks_have_parameters_cell_no_outputs_and_the_project_kernel
         # threads come from runtime.threads_for (LAE_THREADS, else run.threads): a notebook that reads run.threads
         # itself ignores LAE_THREADS, and N such jobs on N cores oversubscribe them (10x slower, measured)
         assert not any('["run"]["threads"]' in c.source for c in code), f"{nb_path.name} reads run.threads itself"
+
+
+@pytest.mark.notebook
+def test_table_ii_shows_as_a_table_in_the_executed_notebook(smoke):
+    """Notebook 04 displays Table II (and its other tables) as Markdown, not as a Python list of dicts."""
+    import nbformat
+
+    executed = nbformat.read(smoke.run_through("04_baselines"), as_version=4)
+    shown = [o["data"]["text/markdown"] for c in executed.cells if c.cell_type == "code" for o in c.get("outputs", [])
+             if "text/markdown" in o.get("data", {})]
+    assert any("| method" in m and "|---" in m.replace(":", "-") for m in shown), shown[:1]
+    reprs = [o["data"].get("text/plain", "") for c in executed.cells if c.cell_type == "code" for o in c.get("outputs", [])
+             if "data" in o]
+    assert not any(r.startswith("[{") for r in reprs), "a table shown as a list of dicts"
