@@ -32,6 +32,7 @@ PARTS = ("reconstruction", "training_seeds", "recmae_scaling", "planning", "plan
 
 
 STUDIES = "studies"  # results/studies/{metrics,timings,comparison}: notebooks 11, 12 (`make studies`)
+STUDY_STAGES = ("11_", "12_")  # their timing files' prefixes
 
 
 def _jsons(results: Path, sub: str) -> dict:
@@ -143,8 +144,8 @@ def headline(results: str | Path) -> str:
             if group:
                 this, scr = sum(t["wall_s"] for t in group), sum(t.get("from_scratch_s", t["wall_s"]) for t in group)
                 lines.append(f"| `{stage}` | {_minutes(this)} | {_minutes(scr)} |")
-        studies = [t for name, t in times.items() if name[:2] in ("11", "12")]
-        main = [t for name, t in times.items() if name[:2] not in ("11", "12")]
+        studies = [t for name, t in times.items() if name.startswith(STUDY_STAGES)]
+        main = [t for name, t in times.items() if not name.startswith(STUDY_STAGES)]
         lines.append(f"| main pipeline (`make repro`) | {_minutes(sum(t['wall_s'] for t in main))} | "
                      f"{_minutes(sum(t.get('from_scratch_s', t['wall_s']) for t in main))} |")
         if studies:
