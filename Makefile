@@ -65,9 +65,9 @@ status: env  ## what dvc would rerun, and the headline numbers (results/summary.
 	@echo
 	@$(BIN)/python -m laeutils.summary --print
 
-EXP_COLUMNS := Experiment|Created|recmae\.rho_(10|5|3)\.mse_db2$$|stage1\.(madp|cnn_attention|cnn|random|static|open_loop|oracle|floor)\.cumulative_mse_db2$$
+EXP_COLUMNS := Experiment|Created|^(table_II|fig_ex2_[123])\.
 
-exp: env  ## dvc exp show, only the headline columns (Table II's RecMAE at each ρ, the planners' cumulative MSE under stage1)
+exp: env  ## dvc exp show, only results/headline.json's columns (Table II, Fig. ex2_1 under stage1, MADP over the ablations)
 	$(BIN)/dvc exp show --no-pager --drop '.*' --keep '$(EXP_COLUMNS)'
 
 dag: env  ## the pipeline as a Mermaid flowchart (dvc dag --mermaid; paste into a Markdown viewer)

@@ -81,7 +81,6 @@ stages:
       - results/figures/02_ue_tracks.pdf: {cache: false}
       - results/figures/02_dbm_histogram.png: {cache: false}
       - results/figures/02_dbm_histogram.pdf: {cache: false}
-    metrics:
       - results/metrics/dataset.json: {cache: false}
 
   recmae:
@@ -138,7 +137,6 @@ stages:
       - results/figures/03_recmae_training_curve.pdf: {cache: false}
       - results/figures/03_recmae_example.png: {cache: false}
       - results/figures/03_recmae_example.pdf: {cache: false}
-    metrics:
       - results/metrics/recmae.json: {cache: false}
 
   baselines:
@@ -216,7 +214,6 @@ stages:
       - results/figures/fig_ex1_reconstruction.png: {cache: false}
       - results/figures/fig_ex1_reconstruction.pdf: {cache: false}
       - results/comparison/reconstruction.md: {cache: false}
-    metrics:
       - results/metrics/reconstruction.json: {cache: false}
 
   planning_reconstructor:
@@ -278,7 +275,6 @@ stages:
       - results/figures/05_planning_rec_training_curve.pdf: {cache: false}
       - results/figures/05_planning_rec_example.png: {cache: false}
       - results/figures/05_planning_rec_example.pdf: {cache: false}
-    metrics:
       - results/metrics/planning_reconstructor.json: {cache: false}
 
   planning:   # heuristics and ground-truth yardsticks (one-step oracle, placement floor) on the test episodes
@@ -342,7 +338,6 @@ stages:
       - results/figures/06_planning_per_slot_mse.pdf: {cache: false}
       - results/figures/06_planning_trajectory.png: {cache: false}
       - results/figures/06_planning_trajectory.pdf: {cache: false}
-    metrics:
       - results/metrics/planning_heuristics.json: {cache: false}
 
   train_planner:   # one training run per entry of planner_runs (params.yaml): stage train_planner@<run>
@@ -413,7 +408,6 @@ stages:
         - results/timings/07_planner_${key}.json: {cache: false}
         - results/planners/${key}/curve.csv: {cache: false}
         - results/planners/${key}/curve.md: {cache: false}
-      metrics:
         - results/planners/${key}/metrics.json: {cache: false}
       plots:   # rewritten every iteration while the run trains: `dvc plots show` shows a collapse as it happens
         - results/planners/${key}/diagnostics.csv:
@@ -491,7 +485,6 @@ stages:
       - results/figures/fig_ex2_trajectories.png: {cache: false}
       - results/figures/fig_ex2_trajectories.pdf: {cache: false}
       - results/comparison/planning.md: {cache: false}
-    metrics:
       - results/metrics/planning.json: {cache: false}
 
   planning_settings:   # where planning matters: Random, Greedy, the oracle and the floor per start, move limit, footprint
@@ -561,7 +554,6 @@ stages:
       - results/figures/09_planning_settings.png: {cache: false}
       - results/figures/09_planning_settings.pdf: {cache: false}
       - results/comparison/planning_settings.md: {cache: false}
-    metrics:
       - results/metrics/planning_settings.json: {cache: false}
 
   ablations:   # MADP vs static spacing and UAV count beside the yardsticks: Figs. ex2_2, ex2_3 (reads 09's cache if there)
@@ -637,7 +629,6 @@ stages:
       - results/figures/fig_ex2_3_uav_count.png: {cache: false}
       - results/figures/fig_ex2_3_uav_count.pdf: {cache: false}
       - results/comparison/ablations.md: {cache: false}
-    metrics:
       - results/metrics/ablations.json: {cache: false}
 
   # The two studies write to results/studies/, which no main stage reads: `make repro` (dvc repro summary) skips
@@ -691,7 +682,6 @@ stages:
       - results/figures/11_recmae_scaling.png: {cache: false}
       - results/figures/11_recmae_scaling.pdf: {cache: false}
       - results/studies/comparison/recmae_scaling.md: {cache: false}
-    metrics:
       - results/studies/metrics/recmae_scaling.json: {cache: false}
 
   training_seeds:   # beyond the paper: RecMAE, RecMAE-TPS and the AE over training seeds; the claim check on that spread
@@ -751,7 +741,6 @@ stages:
       - results/figures/12_training_seeds.png: {cache: false}
       - results/figures/12_training_seeds.pdf: {cache: false}
       - results/studies/comparison/training_seeds.md: {cache: false}
-    metrics:
       - results/studies/metrics/training_seeds.json: {cache: false}
 
   summary:   # results/summary.md (the headline numbers the README quotes) and results/paper_comparison.md (the parts joined)
@@ -767,6 +756,8 @@ stages:
     outs:
       - results/summary.md: {cache: false}
       - results/paper_comparison.md: {cache: false}
+    metrics:   # the only metrics file: ~30 headline numbers for `dvc metrics show` / `dvc exp show` / `make exp`
+      - results/headline.json: {cache: false}
 
 # `dvc plots show` / `dvc plots diff`: training curves, Table II, the planners, and the key figures.
 plots:

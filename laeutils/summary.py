@@ -3,6 +3,10 @@
     python -m laeutils.summary                 # write results/summary.md from results/metrics, results/timings
     python -m laeutils.summary --readme        # also refresh the README's block between the summary markers
 
+It also writes results/headline.json, the ~30 numbers `dvc metrics show` and `dvc exp show` print (the stage's only
+`metrics:`): Table II, Fig. ex2_1 under the stage1 reward, and MADP over the ablations (Figs. ex2_2, ex2_3).
+The detailed metrics files stay outputs of their stages.
+
 The README quotes the block between `<!-- summary:start -->` and `<!-- summary:end -->` verbatim;
 a test checks that it equals what this module writes from the committed metrics.
 """
@@ -10,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import fnmatch
+import json
 from pathlib import Path
 
 from laeutils.io import atomic_write_text, load_json
@@ -51,6 +56,25 @@ def _get(d: dict, *keys):
 
 def _fmt(v, spec=".3f", unit=""):
     return "–" if v is None else f"{v:{spec}}{unit}"
+
+
+HEADLINE_RECON = ("recmae", "recmae_tps", "ae", "kriging", "tps")
+HEADLINE_PLANNERS = ("madp", "cnn_attention", "cnn", "random", "static", "greedy", "open_loop", "oracle", "floor")
+
+
+def headline_metrics(results: str | Path) -> dict:
+    """results/headline.json: {table_II: {method: {rho_P: MSE dB²}}, fig_ex2_1: {planner: cumulative MSE dB², stage1},
+    fig_ex2_2: {static spacing (cells): MADP's cumulative MSE dB², stage1}, fig_ex2_3: {UAVs: the same}}; a number
+    missing from the metrics files is left out, never filled in."""
+    m = _jsons(Path(results), "metrics")
+    recon, plan, abl = m.get("reconstruction", {}), _get(m, "planning", "stage1") or {}, m.get("ablations", {})
+    out = {"table_II": {slug: {rho: v["mse_db2"] for rho, v in recon[slug].items() if "mse_db2" in v}
+                        for slug in HEADLINE_RECON if slug in recon},
+           "fig_ex2_1": {slug: plan[slug]["cumulative_mse_db2"] for slug in HEADLINE_PLANNERS if slug in plan},
+           **{fig: {str(v): abl[sweep][v]["stage1"]["madp"] for v in abl.get(sweep, {})
+                    if _get(abl, sweep, v, "stage1", "madp") is not None}
+              for fig, sweep in (("fig_ex2_2", "spacing"), ("fig_ex2_3", "uavs"))}}
+    return {k: v for k, v in out.items() if v}
 
 
 def headline(results: str | Path) -> str:
@@ -207,6 +231,7 @@ def main(argv=None) -> None:
         print(headline(results))
         return
     atomic_write_text(results / "summary.md", render(results))
+    atomic_write_text(results / "headline.json", json.dumps(headline_metrics(results), indent=1, sort_keys=True) + "\n")
     atomic_write_text(results / "paper_comparison.md", paper_comparison(results))
     print(f"wrote {rel(results / 'summary.md')} and {rel(results / 'paper_comparison.md')}")
     if args.readme:

@@ -1,5 +1,6 @@
 """The README's numbers cannot drift: its results block is generated from the committed metrics,
 and the rest quotes no result (only the paper's numbers, checked against docs/paper_reported.yaml)."""
+import json
 import re
 from pathlib import Path
 
@@ -67,3 +68,28 @@ def test_paper_comparison_joins_the_parts_in_order_and_says_what_is_missing(tmp_
 
 def test_committed_paper_comparison_is_the_join_of_its_parts():
     assert (ROOT / "results" / "paper_comparison.md").read_text() == summary.paper_comparison(ROOT / "results")
+
+
+def test_headline_metrics_are_the_committed_numbers_and_few():
+    """results/headline.json is what `dvc metrics show` prints: the numbers of Table II, Fig. ex2_1 and the ablations,
+    taken from the detailed metrics files (no more than 40 keys, so the view stays readable)."""
+    committed = json.loads((ROOT / "results" / "headline.json").read_text())
+    assert committed == summary.headline_metrics(ROOT / "results"), "results/headline.json is stale: `dvc repro summary`"
+    leaves = [v for group in committed.values() for v in group.values()]
+    n = sum(len(v) if isinstance(v, dict) else 1 for v in leaves)
+    assert 10 <= n <= 40
+    recon = json.loads((ROOT / "results" / "metrics" / "reconstruction.json").read_text())
+    assert committed["table_II"]["kriging"]["rho_3"] == recon["kriging"]["rho_3"]["mse_db2"]
+
+
+def test_headline_metrics_leave_out_what_is_missing(tmp_path):
+    (tmp_path / "metrics").mkdir()
+    (tmp_path / "metrics" / "reconstruction.json").write_text('{"kriging": {"rho_10": {"mse_db2": 0.5}}}')
+    (tmp_path / "metrics" / "ablations.json").write_text('{"uavs": {"2": {"stage1": {"madp": 12.5}}, "3": {"tuned": {}}}}')
+    assert summary.headline_metrics(tmp_path) == {"table_II": {"kriging": {"rho_10": 0.5}}, "fig_ex2_3": {"2": 12.5}}
+
+
+def test_the_headline_is_the_only_metrics_file_dvc_shows():
+    stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    declared = [m for s in stages.values() for m in (s.get("do", s).get("metrics") or [])]
+    assert [next(iter(m)) if isinstance(m, dict) else m for m in declared] == ["results/headline.json"]

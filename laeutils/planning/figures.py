@@ -4,46 +4,78 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter, ScalarFormatter
 
 from laeutils.plots import planner_curves
 
+_KIND_COLOUR = {"learned": "C0", "heuristic": "C1", "yardstick": "0.5"}
+
+
+def _row_kind(row: dict) -> str:
+    """learned (trained over seeds), yardstick (ground truth or open loop: not a planner) or heuristic."""
+    if row["seeds"]:
+        return "learned"
+    return "yardstick" if "ground truth" in row["planner"] or "Open loop" in row["planner"] else "heuristic"
+
 
 def fig_ex2_1(curves: dict, rows: list[dict], kinds, explore_fraction: float, lr_decay_from: float, episodes: int,
               paper: dict | None = None):
-    """Fig. ex2_1: (a) team reward per training episode (mean and band over seeds); (b) cumulative MSE (dB²) per
-    planner under each reward reconstructor, ± std as error bars. rows: report.comparison_rows; paper: {planner: dB²}
-    drawn as markers in the stage1 panel."""
-    fig, axes = plt.subplots(1, 1 + len(kinds), figsize=(5.6 + 4.2 * len(kinds), 4.4), constrained_layout=True,
+    """Fig. ex2_1: (a) team reward per training episode (mean and band over seeds); (b, c, ...) cumulative MSE (dB²)
+    per planner under each reward reconstructor, a dot with ± std over seeds as whiskers, coloured by kind (learned,
+    heuristic, yardstick). The MSE axes fit the data and do not start at 0 (dots, not bars, so no length is read as
+    a value). rows: report.comparison_rows; paper: {planner: dB²} drawn as crosses in the stage1 panel."""
+    fig, axes = plt.subplots(1, 1 + len(kinds), figsize=(5.6 + 4.2 * len(kinds), 4.8), constrained_layout=True,
                              gridspec_kw={"width_ratios": [1.4] + [1] * len(kinds)})
     planner_curves(curves, explore_fraction, lr_decay_from, episodes, ax=axes[0], key="charts_episodic_return")
+    # below the axes, so that it hides neither the curves nor the phase labels at the bottom of the panel
+    axes[0].legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
     axes[0].set_title("(a) training, stage1 reward (training split)", fontsize=9)
     labels = [r["planner"] for r in rows]
     y = np.arange(len(rows))[::-1]
+    colours = [_KIND_COLOUR[_row_kind(r)] for r in rows]
     for ax, kind, letter in zip(axes[1:], kinds, "bcdef"):
         v = np.array([np.nan if r[f"{kind}_db2"] is None else r[f"{kind}_db2"] for r in rows], float)
         e = np.array([0.0 if r[f"{kind}_std"] is None else r[f"{kind}_std"] for r in rows], float)
-        colors = ["C0" if r["seeds"] else ("0.5" if "ground truth" in r["planner"] or "Open loop" in r["planner"] else "C1")
-                  for r in rows]
-        ax.barh(y, v, xerr=e, color=colors, capsize=2)
-        for yi, vi in zip(y, v):
-            if np.isfinite(vi):
-                ax.text(vi, yi, f" {vi:.1f}", va="center", fontsize=6)
+        ax.hlines(y, np.nan_to_num(v - e, nan=0.0), np.nan_to_num(v + e, nan=0.0), colors=colours, lw=1.5)
+        ax.scatter(v, y, c=colours, s=28, zorder=3)
+        lo, hi = np.nanmin(v - e), np.nanmax(v + e)
+        pad = 0.06 * (hi - lo if hi > lo else max(hi, 1.0))
+        for yi, vi, ei in zip(y, v, e):
+            if np.isfinite(vi):  # the value beside the end of its whisker, never on it
+                ax.text(vi + ei + 0.25 * pad, yi + 0.18, f"{vi:.1f}", va="bottom", ha="left", fontsize=6)
         if paper and kind == "stage1":
             py = [yi for yi, r in zip(y, rows) if r["planner"].split(" (trained")[0] in paper and "tuned)" not in r["planner"]]
             pv = [paper[r["planner"].split(" (trained")[0]] for r in rows
                   if r["planner"].split(" (trained")[0] in paper and "tuned)" not in r["planner"]]
             ax.plot(pv, py, "rx", ms=6, label="the paper")
-            ax.legend(fontsize=7, loc="lower right")
+            lo, hi = min(lo, min(pv, default=lo)), max(hi, max(pv, default=hi))
+        ax.set_xlim(lo - pad, hi + 3 * pad)
         ax.set_yticks(y, labels if kind == kinds[0] else [""] * len(y), fontsize=7)
-        ax.set(xlabel="cumulative MSE over the slots (dB²), test episodes", xlim=(0, None))
+        ax.set_xlabel("cumulative MSE over the slots (dB²),\ntest episodes (axis fitted to the data, not from 0)",
+                      fontsize=8)
         ax.set_title(f"({letter}) test, reward reconstructor: {kind}", fontsize=9)
+        ax.grid(alpha=0.3, axis="x")
+    handles = [Line2D([], [], color=c, marker="o", ls="-", label=k) for k, c in _KIND_COLOUR.items()]
+    if paper:
+        handles.append(Line2D([], [], color="r", marker="x", ls="none", label="the paper"))
+    axes[1].legend(handles=handles, fontsize=7, loc="lower right", title="planner kind", title_fontsize=7)
     return fig
 
 
-_MARK = {"madp": ("C0", "o", "MADP (mean ± std over seeds)"), "random": ("C1", "s", "Random"),
+def _seed_label(rows: list[dict]) -> str:
+    """MADP's legend label from the seeds the rows really hold (never "± std" over one seed)."""
+    seeds = sorted({r["seeds"] for r in rows if r.get("seeds")})
+    if not seeds or seeds == [1]:
+        return "MADP (1 seed)"
+    n = str(seeds[0]) if len(seeds) == 1 else f"{seeds[0]}–{seeds[-1]}"
+    return f"MADP (mean ± std over {n} seeds)"
+
+
+_MARK = {"madp": ("C0", "o", "MADP"), "random": ("C1", "s", "Random"),
          "greedy": ("C2", "^", "Greedy"), "static": ("C4", "v", "Static UAVs"),
-         "oracle": ("0.35", "D", "One-step oracle (ground truth)"), "floor": ("k", "_", "Placement floor (ground truth)")}
+         "oracle": ("0.35", "D", "One-step oracle (ground truth)"),
+         "floor": ("k", "_", "Placement floor (ground truth; the best its search found, not a bound)")}
 
 
 def fig_ablation(rows: list[dict], sweep: str, curves: dict, kinds, explore_fraction: float, lr_decay_from: float,
@@ -61,12 +93,13 @@ def fig_ablation(rows: list[dict], sweep: str, curves: dict, kinds, explore_frac
             err = [r["madp_std"] for r in rs] if slug == "madp" else None
             ax.errorbar(x + (k - 2.5) * 0.06, y, yerr=err, color=color, marker=marker, ms=5 if slug != "floor" else 14,
                         lw=1 if slug in ("madp", "floor") else 0.6, ls="-" if slug in ("madp", "floor") else ":",
-                        capsize=2, label=label)
+                        capsize=2, label=_seed_label(rs) if slug == "madp" else label)
         if paper and kind == "stage1":
             pv = [paper.get(r["value"]) for r in rs]
             ax.plot([xi for xi, v in zip(x, pv) if v is not None], [v for v in pv if v is not None], "rx", ms=8, mew=2,
                     label="MADP in the paper")
         ax.set_yscale("log")
+        _span_at_least(ax, 2.0)
         ax.yaxis.set_major_formatter(ScalarFormatter())
         ax.yaxis.set_minor_formatter(FuncFormatter(
             lambda v, _, ax=ax: f"{v:g}" if np.divide(*ax.get_ylim()[::-1]) < 10 or f"{v:g}"[0] in "25" else ""))
@@ -78,6 +111,15 @@ def fig_ablation(rows: list[dict], sweep: str, curves: dict, kinds, explore_frac
     planner_curves(curves, explore_fraction, lr_decay_from, episodes, ax=axes[-1], key="charts_episodic_return")
     axes[-1].set_title(f"({'abcd'[len(kinds)]}) MADP training, by {xlabel.split(' (')[0]}", fontsize=9)
     return fig
+
+
+def _span_at_least(ax, factor: float) -> None:
+    """Widen a log y axis about its geometric centre to span at least `factor` (max/min), so that a difference of
+    a few per cent never fills the panel (the trap of a 33.5–37 axis)."""
+    lo, hi = ax.get_ylim()
+    if hi / lo < factor:
+        mid, half = np.sqrt(lo * hi), np.sqrt(factor)
+        ax.set_ylim(mid / half, mid * half)
 
 
 def fig_planning_settings(rows: list[dict], kinds):
