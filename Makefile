@@ -65,10 +65,10 @@ status: env  ## what dvc would rerun, and the headline numbers (results/summary.
 	@echo
 	@$(BIN)/python -m laeutils.summary --print
 
-EXP_COLUMNS := Experiment|Created|^(table_II|fig_ex2_[123])\.
+EXP_COLUMNS := Experiment|Created|^table_II\.recmae\.|^fig_ex2_1\.(madp|cnn_attention|cnn|random)$$
 
-exp: env  ## dvc exp show, only results/headline.json's columns (Table II, Fig. ex2_1 under stage1, MADP over the ablations)
-	$(BIN)/dvc exp show --no-pager --drop '.*' --keep '$(EXP_COLUMNS)'
+exp: env  ## dvc exp show, a few headline columns (Table II's RecMAE, Fig. ex2_1's planners under stage1; the rest: dvc metrics show)
+	$(BIN)/dvc exp show --no-pager --md --drop '.*' --keep '$(EXP_COLUMNS)'
 
 dag: env  ## the pipeline as a Mermaid flowchart (dvc dag --mermaid; paste into a Markdown viewer)
 	$(BIN)/dvc dag --mermaid

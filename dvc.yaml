@@ -762,25 +762,25 @@ stages:
 # `dvc plots show` / `dvc plots diff`: training curves, Table II, the planners, and the key figures.
 plots:
   - RecMAE training loss (training split):
-      template: linear
+      template: lines
       x: epoch
       y_label: loss (normalised units)
       y:
         results/tables/03_recmae_training_curve.csv: loss
   - AE training loss (training split):
-      template: linear
+      template: lines
       x: epoch
       y_label: loss (normalised units)
       y:
         results/tables/04_ae_training_curve.csv: loss
   - planning RecMAE fine-tuning loss (training split):
-      template: linear
+      template: lines
       x: epoch
       y_label: loss (normalised units)
       y:
         results/tables/05_planning_rec_training_curve.csv: loss
-  - Table II, test MSE (dB²) vs sensing ratio (one dash per method; colour = revision):
-      template: linear
+  - Table II, test MSE (dB²) vs sensing ratio (one colour per method; dash = revision):
+      template: lines
       x: rho
       x_label: sensing ratio ρ
       y_label: test MSE (dB²)
@@ -814,8 +814,8 @@ plots:
       y_label: planner
       y:
         results/tables/08_planning_comparison.csv: planner
-  - planners, error per slot (dB²) (one dash per reward/planner; colour = revision):
-      template: linear
+  - planners, error per slot (dB²) (one colour per reward/planner; dash = revision):
+      template: lines
       x: slot
       y_label: E_t, MSE of the slot (dB²)
       y:

@@ -32,3 +32,19 @@ def test_every_vega_plot_renders_without_a_network(tmp_path):
     assert out["libraries"] == ["vega", "vega-lite", "vega-embed"] and not out["cdn"]
     assert out["errors"] == []
     assert out["rendered"] >= 7, out  # the seven plots of dvc.yaml's `plots:`; a missing data file is `empty`
+
+
+def test_a_line_plot_of_several_columns_colours_each_column(tmp_path):
+    """The project's `lines` template (.dvc/plots/lines.json): Table II's methods get one colour each (DVC's
+    `linear` template coloured by revision only, so all seven lines of one revision looked alike)."""
+    res = subprocess.run([str(BIN / "dvc"), "plots", "show", "--json"], cwd=ROOT, capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0, res.stderr
+    plots = json.loads(res.stdout)["data"]
+    table_ii = [p["content"] for name, ps in plots.items() if name.startswith("Table II") for p in ps
+                if p.get("type") == "vega"]
+    assert table_ii, "the Table II plot is missing"
+    spec = table_ii[0]
+    assert spec["encoding"]["color"]["field"] == "field" and spec["encoding"]["strokeDash"]["field"] == "rev"
+    methods = {d["field"] for d in spec["data"]["values"]}
+    assert {"recmae", "kriging", "tps"} <= methods
