@@ -63,7 +63,7 @@ profile: env  ## switch params.yaml to PROFILE=smoke|cpu|paper; then `make repro
 status: env  ## what dvc would rerun, and the headline numbers (results/summary.md)
 	@$(BIN)/python -m laeutils.status
 	@echo
-	@$(BIN)/python -m laeutils.summary --print
+	@$(BIN)/python -m laeutils.reporting.summary --print
 
 EXP_COLUMNS := Experiment|Created|^table_II\.recmae\.|^fig_ex2_1\.(madp|cnn_attention|cnn|random)$$
 

@@ -147,7 +147,6 @@ stages:
       - data/recmae
       - docs/paper_reported.yaml
       - laeutils/__init__.py
-      - laeutils/comparison.py
       - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
@@ -166,6 +165,10 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/recmae_residual.py
       - laeutils/reconstruction/training.py
+      - laeutils/reporting/__init__.py
+      - laeutils/reporting/paper.py
+      - laeutils/reporting/reconstruction.py
+      - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
@@ -291,8 +294,8 @@ stages:
       - laeutils/paths.py
       - laeutils/planning/__init__.py
       - laeutils/planning/env.py
+      - laeutils/planning/evaluation.py
       - laeutils/planning/planners.py
-      - laeutils/planning/report.py
       - laeutils/planning/rewards.py
       - laeutils/planning/sensors.py
       - laeutils/planning/yardsticks.py
@@ -428,7 +431,6 @@ stages:
       - results/metrics/planning_heuristics.json
       - docs/paper_reported.yaml
       - laeutils/__init__.py
-      - laeutils/comparison.py
       - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
@@ -437,11 +439,10 @@ stages:
       - laeutils/planning/diagnostics.py
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
-      - laeutils/planning/figures.py
+      - laeutils/planning/evaluation.py
       - laeutils/planning/maddpg.py
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py
-      - laeutils/planning/report.py
       - laeutils/planning/rewards.py
       - laeutils/planning/runs.py
       - laeutils/planning/sensors.py
@@ -457,6 +458,11 @@ stages:
       - laeutils/reconstruction/recmae.py
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
+      - laeutils/reporting/__init__.py
+      - laeutils/reporting/figures.py
+      - laeutils/reporting/paper.py
+      - laeutils/reporting/planning.py
+      - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
@@ -496,7 +502,6 @@ stages:
       - data/planning_rec
       - docs/paper_reported.yaml
       - laeutils/__init__.py
-      - laeutils/comparison.py
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
@@ -507,11 +512,10 @@ stages:
       - laeutils/planning/diagnostics.py
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
-      - laeutils/planning/figures.py
+      - laeutils/planning/evaluation.py
       - laeutils/planning/maddpg.py
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py
-      - laeutils/planning/report.py
       - laeutils/planning/rewards.py
       - laeutils/planning/runs.py
       - laeutils/planning/sensors.py
@@ -527,6 +531,11 @@ stages:
       - laeutils/reconstruction/recmae.py
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
+      - laeutils/reporting/__init__.py
+      - laeutils/reporting/figures.py
+      - laeutils/reporting/paper.py
+      - laeutils/reporting/planning.py
+      - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
@@ -567,7 +576,6 @@ stages:
       - results/planners           # their learning curves
       - docs/paper_reported.yaml
       - laeutils/__init__.py
-      - laeutils/comparison.py
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
@@ -578,11 +586,10 @@ stages:
       - laeutils/planning/diagnostics.py
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
-      - laeutils/planning/figures.py
+      - laeutils/planning/evaluation.py
       - laeutils/planning/maddpg.py
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py
-      - laeutils/planning/report.py
       - laeutils/planning/rewards.py
       - laeutils/planning/runs.py
       - laeutils/planning/sensors.py
@@ -598,6 +605,11 @@ stages:
       - laeutils/reconstruction/recmae.py
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
+      - laeutils/reporting/__init__.py
+      - laeutils/reporting/figures.py
+      - laeutils/reporting/paper.py
+      - laeutils/reporting/planning.py
+      - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
@@ -641,7 +653,6 @@ stages:
       - docs/paper_reported.yaml
       - results/metrics/reconstruction.json   # Kriging and TPS of Table II: the levels the curves are compared with
       - laeutils/__init__.py
-      - laeutils/comparison.py
       - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
@@ -657,6 +668,11 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/scaling.py
       - laeutils/reconstruction/training.py
+      - laeutils/reporting/__init__.py
+      - laeutils/reporting/figures.py
+      - laeutils/reporting/paper.py
+      - laeutils/reporting/reconstruction.py
+      - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
@@ -713,6 +729,11 @@ stages:
       - laeutils/reconstruction/scaling.py
       - laeutils/reconstruction/seeds.py
       - laeutils/reconstruction/training.py
+      - laeutils/reporting/__init__.py
+      - laeutils/reporting/figures.py
+      - laeutils/reporting/paper.py
+      - laeutils/reporting/reconstruction.py
+      - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
@@ -744,15 +765,23 @@ stages:
       - results/studies/metrics/training_seeds.json: {cache: false}
 
   summary:   # results/summary.md (the headline numbers the README quotes) and results/paper_comparison.md (the parts joined)
-    cmd: python -m laeutils.summary
+    cmd: python -m laeutils.reporting.summary
     deps:
       - laeutils/__init__.py
       - laeutils/io.py
+      - laeutils/params.py
       - laeutils/paths.py
-      - laeutils/summary.py
+      - laeutils/reporting/__init__.py
+      - laeutils/reporting/summary.py
+      - laeutils/reporting/text.py
       - results/timings       # every stage's wall time (one file per stage and per training run)
       - results/metrics
       - results/comparison    # reconstruction.md (notebook 04), planning.md (notebook 08)
+    params:   # the profile's facts the summary states (test slots, UAVs, spacing)
+      - dataset.test_episodes
+      - dataset.slots_per_episode
+      - ablations.spacing_sweep_uavs
+      - ablations.uav_sweep_spacing
     outs:
       - results/summary.md: {cache: false}
       - results/paper_comparison.md: {cache: false}

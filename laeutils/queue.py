@@ -53,6 +53,7 @@ def commands(params: dict, runs: list[str], seeds: list[int]) -> list[list[str]]
 
 def ablation_runs(params: dict) -> list[str]:
     """The runs of notebook 10's sweeps (laeutils.planning.ablations.ablation_configs), each configuration's first."""
+    # imported on use: the ablation sweep pulls in torch, which the other commands of this CLI never need
     from laeutils.planning.ablations import ablation_configs
 
     configs = ablation_configs(params)

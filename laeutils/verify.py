@@ -18,6 +18,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from laeutils.paths import project_root
+
 _RATIO = "a ratio of differences: amplifies the noise of both"
 _RL = "RL training: float differences change the episodes it sees; compare the seed std"
 # (pattern on "file:key/path", relative tolerance, absolute tolerance, why). None = not compared.
@@ -155,8 +157,6 @@ def load_git(ref: str, folder: str, root: Path) -> dict[str, dict]:
 
 
 def main(argv=None) -> int:
-    from laeutils.paths import project_root
-
     ap = argparse.ArgumentParser(prog="python -m laeutils.verify", description=__doc__.splitlines()[0])
     ap.add_argument("--committed", default="git:HEAD", help="git:<ref> (default git:HEAD) or a metrics folder")
     ap.add_argument("--results", default=None, help="the regenerated metrics folder (default results/metrics)")

@@ -5,6 +5,7 @@ import pytest
 
 from laeutils.planning import ablations
 from laeutils.planning.yardsticks import OneStepOracle
+from laeutils.reporting.planning import ablation_claims, settings_claims
 
 REPORTED = {"fig_ex2_1_cumulative_mse": {"MADP": 50.0, "CNN-Attention": 95.04, "CNN": 153.91, "Random": 361.55},
             "fig_ex2_2_static_spacing": {4: 20.34, 8: 34.10, 16: 50.00, "none": 225.71},
@@ -117,11 +118,11 @@ def test_settings_rows_give_the_room_and_shares_only_where_there_is_room(params)
     assert main["random_over_floor"] == pytest.approx(1.5)
     far = next(r for r in rows if r["value"] == 8)
     assert far["oracle_share"] is None and far["greedy_share"] is None
-    claims = ablations.settings_claims(rows, REPORTED)
+    claims = settings_claims(rows, REPORTED)
     assert "takes 50%–50%" in claims[0] and "reached in no regime (largest 1.50×)" in claims[0]
     assert "no bound where a planner gets below it" not in claims[0]
     res["max_move=8"]["stage1"]["oracle"]["cumulative_mse_db2"] = 290.0  # below the floor's 299
-    claims = ablations.settings_claims(ablations.settings_rows(params, res), REPORTED)
+    claims = settings_claims(ablations.settings_rows(params, res), REPORTED)
     assert "no bound where a planner gets below it: max move (cells) 8." in claims[0]
 
 
@@ -136,7 +137,7 @@ def test_ablation_claims_check_monotone_trends_and_the_papers_ratios():
             _row("spacing", "16", 50.0, 60.0, 30.0), _row("spacing", "none", 230.0, 400.0, 100.0),
             _row("uavs", "1", 600.0, 700.0, 300.0), _row("uavs", "2", 300.0, 310.0, 200.0),
             _row("uavs", "3", 320.0, 300.0, 150.0), _row("uavs", "4", 50.0, 60.0, 30.0)]
-    claims = ablations.ablation_claims(rows, REPORTED)
+    claims = ablation_claims(rows, REPORTED)
     assert "denser static sensors" in claims[0] and "— holds" in claims[0] and "Random: holds" in claims[0]
     assert "more UAVs" in claims[1] and "— does not hold" in claims[1]  # 300 < 320 breaks 1 > 2 > 3 > 4
     # no static sensors vs spacing 16: 230 / 50 = 4.60× vs the paper's 225.71 / 50 = 4.51×: within 20 %

@@ -1,5 +1,6 @@
 """The DVC pipeline tells the truth: every stage depends on exactly the code its notebook runs, and
 committed files carry no paths of the machine they were made on."""
+import ast
 import re
 from pathlib import Path
 
@@ -147,3 +148,24 @@ def test_the_path_scan_catches_what_it_should():
     assert ABSOLUTE.search("PosixPath('/work/main/results/figures/x.png')")
     assert ABSOLUTE.search("/root/.venv/lib/python3.11/site-packages/tqdm/auto.py:21: TqdmWarning")
     assert not ABSOLUTE.search("results/figures/x.png and https://example.org/tmp/x and 10/5/3 %")
+
+
+def test_the_summary_stage_depends_on_the_modules_it_runs():
+    stage = DVC["stages"]["summary"]
+    module = stage["cmd"].split("python -m ")[1].split()[0]
+    assert _code_deps(stage) == set(closure([f"import {module}"], ROOT))
+
+
+SCIENCE = ("world", "reconstruction", "planning")
+
+
+@pytest.mark.parametrize("package", SCIENCE)
+def test_the_science_returns_data_and_leaves_the_words_to_reporting(package):
+    """No science module imports laeutils.reporting, and none writes a claim's verdict or a Markdown table: they
+    return rows and metrics; laeutils/reporting/ turns them into text."""
+    for f in sorted((ROOT / "laeutils" / package).glob("*.py")):
+        src = f.read_text()
+        imported = [n.module for n in ast.walk(ast.parse(src)) if isinstance(n, ast.ImportFrom) and n.module] + \
+                   [a.name for n in ast.walk(ast.parse(src)) if isinstance(n, ast.Import) for a in n.names]
+        assert not [m for m in imported if m.startswith("laeutils.reporting")], f"{f.name} imports reporting"
+        assert '"does not hold"' not in src and '"---|"' not in src, f"{f.name} writes report text"

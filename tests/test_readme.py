@@ -6,8 +6,8 @@ from pathlib import Path
 
 import yaml
 
-from laeutils import summary
 from laeutils.paths import project_root
+from laeutils.reporting import summary
 
 ROOT = project_root(Path(__file__).parent)
 README = (ROOT / "README.md").read_text()
@@ -15,7 +15,7 @@ README = (ROOT / "README.md").read_text()
 
 def test_the_summary_block_is_what_the_committed_metrics_give():
     assert summary.readme_block(README) == summary.headline(ROOT / "results"), \
-        "README summary block is stale: run `.venv/bin/python -m laeutils.summary --readme`"
+        "README summary block is stale: run `.venv/bin/python -m laeutils.reporting.summary --readme`"
     assert (ROOT / "results" / "summary.md").read_text() == summary.render(ROOT / "results"), \
         "results/summary.md is stale: run `dvc repro summary`"
 

@@ -153,7 +153,7 @@ def test_a_recmae_checkpoint_is_not_taken_for_recmae_tps(params, tmp_path):
 
 
 def test_variant_claims_hold_only_below_every_rival():
-    from laeutils.comparison import variant_claims
+    from laeutils.reporting.reconstruction import variant_claims
 
     def row(m, rho, mse):
         return {"method": m, "rho": rho, "mse_db2": mse, "mse_db2_std": 0.01}

@@ -8,6 +8,8 @@ import torch
 
 from laeutils.reconstruction import scaling as S
 from laeutils.reconstruction import seeds as SD
+from laeutils.reporting import figures
+from laeutils.reporting import reconstruction as R
 
 
 @pytest.mark.parametrize("epochs, fraction, want", [(1, 0.06, 0), (2, 0.06, 1), (16, 0.06, 1), (32, 0.06, 2),
@@ -70,7 +72,7 @@ def test_fit_table_fits_only_the_budgets_from_fit_from_and_finds_the_crossings()
     assert row["budgets_fitted"] == 3 and row["b"] == pytest.approx(0.5) and row["b_last"] == pytest.approx(0.5)
     assert row["mse_at_400_db2"] == pytest.approx(0.5)  # 10 / 20
     assert row["epochs_to_Kriging"] == pytest.approx(100.0)
-    text = S.render_markdown(rows, table, {"embed_dims": [8], "epochs": [1, 4, 16, 64], "fit_from_epochs": 4,
+    text = R.render_scaling(rows, table, {"embed_dims": [8], "epochs": [1, 4, 16, 64], "fit_from_epochs": 4,
                                            "extrapolate_to": 400}, {"Kriging": {0.1: 1.0}}, {0.1: 0.39})
     assert "extrapolation" in text and "reaches it within 400 epochs for 1 of 1" in text
     assert "The curve flattens" not in text  # an exact power law does not flatten
@@ -96,11 +98,12 @@ def test_spread_is_over_the_training_seeds_of_the_mask_seed_means():
 
 def test_the_claim_holds_only_if_every_seed_is_below_and_is_established_at_two_stds():
     spread = SD.spread(_rows("V", {0: [1.0], 1: [2.0], 2: [3.0]}))  # 2 ± 1, worst 3
-    c = {x["baseline"]: x for x in SD.claims(spread, "V", {"near": {0.1: 3.5}, "far": {0.1: 5.0}, "below": {0.1: 2.5}})}
+    baselines = {"near": {0.1: 3.5}, "far": {0.1: 5.0}, "below": {0.1: 2.5}}
+    c = {x["baseline"]: x for x in R.training_seed_claims(spread, "V", baselines)}
     assert c["near"]["holds"] and not c["near"]["established"] and c["near"]["margin_in_std"] == pytest.approx(1.5)
     assert c["far"]["holds"] and c["far"]["established"] and c["far"]["margin_in_std"] == pytest.approx(3.0)
     assert not c["below"]["holds"] and not c["below"]["established"]  # seed 2 (3.0) is above 2.5
-    text = SD.render_markdown(spread, list(c.values()), [0, 1, 2])
+    text = R.render_training_seeds(spread, list(c.values()), [0, 1, 2])
     assert "holds at 2 and is established at 1" in text
 
 
@@ -128,7 +131,7 @@ def test_another_training_seed_gives_another_model_and_the_same_seed_the_same(sm
 def test_the_summary_reports_both_studies(tmp_path):
     import json
 
-    from laeutils import summary
+    from laeutils.reporting import summary
 
     (tmp_path / "metrics").mkdir()
     (tmp_path / "timings").mkdir()
@@ -153,7 +156,7 @@ def test_a_flattening_curve_is_flagged():
     rows = [{"embed_dim": 8, "epochs": e, "rho": 0.1, "mse_db2": m} for e, m in mse.items()]
     table, _ = S.fit_table(rows, 6, 2000, {"K": {0.1: 0.5}})
     assert table[0]["b_last"] == pytest.approx(np.log2(1.25))
-    text = S.render_markdown(rows, table, {"embed_dims": [8], "epochs": list(mse), "fit_from_epochs": 6,
+    text = R.render_scaling(rows, table, {"embed_dims": [8], "epochs": list(mse), "fit_from_epochs": 6,
                                            "extrapolate_to": 2000}, {"K": {0.1: 0.5}}, {})
     assert "The curve flattens: for 1 of 1" in text
 
@@ -169,9 +172,9 @@ def test_the_held_out_run_is_compared_with_the_law_at_its_budget():
     assert held[1]["measured_over_predicted"] == pytest.approx(1.5)
     sc = {"embed_dims": [8], "epochs": [4, 16, 64], "fit_from_epochs": 4, "extrapolate_to": 400}
     refs = {"Kriging": {0.1: 0.5, 0.05: 0.5}}
-    text = S.render_markdown(rows, S.fit_table(rows, 4, 400, refs)[0], sc, refs, {}, held, 8)
+    text = R.render_scaling(rows, S.fit_table(rows, 4, 400, refs)[0], sc, refs, {}, held, 8)
     assert "held-out test" in text and "above the band at 1 of 2 ρ" in text
-    fig = S.figure(rows, laws, 400, {}, fit_from=16, held=held)
+    fig = figures.fig_recmae_scaling(rows, laws, 400, {}, fit_from=16, held=held)
     solid = [ln for ln in fig.axes[0].lines if ln.get_linestyle() == "-"]
     assert solid and min(ln.get_xdata().min() for ln in solid) == pytest.approx(16)  # drawn from fit_from only
     assert any(ln.get_marker() == "*" for ln in fig.axes[0].lines)

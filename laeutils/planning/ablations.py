@@ -11,7 +11,8 @@ it is (Random − planner) / room.
     Cache                           results reused while what they depend on is unchanged (so a rerun after a
                                     figure edit, or an interrupted notebook, costs seconds, not the oracle's hour)
     evaluate(...)                   one planner or yardstick, one reward, one environment: through the cache
-    *_rows / *_metrics / *_claims   tables, results/metrics/*.json, the claims checked
+    *_rows / *_metrics              table rows, results/metrics/*.json (laeutils.reporting.planning writes
+                                    the claims and the Markdown)
 """
 from __future__ import annotations
 
@@ -25,15 +26,14 @@ import numpy as np
 
 from laeutils import deps
 from laeutils.io import load_json, save_json, sha256_file
+from laeutils.params import run_episodes
 from laeutils.paths import input_dir, project_root
+from laeutils.planning.evaluation import floor_of, read_curve, with_planning
 from laeutils.planning.planners import GreedyInformative, RandomMoves, StaticOnly, evaluate_planner
-from laeutils.planning.report import floor_of, read_curve, with_planning
 from laeutils.planning.rewards import CHECKPOINTS, make_env
-from laeutils.planning.yardsticks import OneStepOracle, room_share, room_text
+from laeutils.planning.yardsticks import OneStepOracle, room_share_reported
 
 SLUGS = ("random", "greedy", "static", "oracle", "floor")
-NAMES = {"madp": "MADP", "random": "Random", "greedy": "Greedy", "static": "Static UAVs",
-         "oracle": "One-step oracle (ground truth)", "floor": "Placement floor (ground truth)"}
 AXES = (("init_positions", "formations", "start"), ("max_move", "max_moves", "max move (cells)"),
         ("uav_footprint", "uav_footprints", "UAV footprint (cells)"))
 
@@ -62,8 +62,6 @@ def ablation_configs(params: dict) -> dict:
     """{"spacing": [(static_spacing, n_uavs, [runs])], "uavs": [...]}: the `planner_runs` entries of
     ablations.planner / reward / episodes, the spacing sweep at spacing_sweep_uavs UAVs (denser first, none last),
     the UAV sweep at uav_sweep_spacing (fewer UAVs first). A sweep with no runs is an error naming what to add."""
-    from laeutils.params import run_episodes
-
     ab = params["ablations"]
     episodes = ab["episodes"] or params["planner_training"]["episodes"]
     runs = {name: r for name, r in params["planner_runs"].items()
@@ -217,16 +215,9 @@ def evaluate_settings(params: dict, maps: np.ndarray, data: Path, kinds, cache: 
     return out
 
 
-MIN_ROOM = 0.02  # a share of a room below 2 % of Random is a ratio of two small differences: not reported
-
-
-def share(random: float, planner: float, floor: float) -> float | None:
-    """(Random − planner) / (Random − floor), or None where the room is below MIN_ROOM of Random."""
-    return None if random - floor < MIN_ROOM * random else room_share(random, planner, floor)
-
-
 def _share(res: dict, slug: str) -> float | None:
-    return share(res["random"]["cumulative_mse_db2"], res[slug]["cumulative_mse_db2"], res["floor"]["cumulative_mse_db2"])
+    return room_share_reported(res["random"]["cumulative_mse_db2"], res[slug]["cumulative_mse_db2"],
+                               res["floor"]["cumulative_mse_db2"])
 
 
 def settings_rows(params: dict, results: dict) -> list[dict]:
@@ -258,31 +249,6 @@ def settings_metrics(results: dict) -> dict:
             d["oracle_share"] = _share(res, "oracle")
             out.setdefault(name, {})[kind] = d
     return out
-
-
-def settings_claims(rows: list[dict], reported: dict) -> list[str]:
-    """Per reward: where the room is largest, how much of it the oracle takes, and whether any regime could show
-    the paper's Random ≈ 7× MADP (it needs Random / floor ≥ that ratio: the floor bounds every planner)."""
-    rep = reported["fig_ex2_1_cumulative_mse"]
-    ratio = rep["Random"] / rep["MADP"]
-    lines = []
-    for kind in dict.fromkeys(r["reward_reconstructor"] for r in rows):
-        rs = [r for r in rows if r["reward_reconstructor"] == kind]
-        best, main = max(rs, key=lambda r: r["room_share_of_random"]), next(r for r in rs if r["main"])
-        shares = [r["oracle_share"] for r in rs if r["oracle_share"] is not None]
-        reach = [f"{r['varied']} {r['value']}" for r in rs if r["random_over_floor"] >= ratio]
-        oracle = (f"where there is room (≥ {MIN_ROOM:.0%} of Random) the one-step oracle takes {min(shares):.0%}–"
-                  f"{max(shares):.0%} of it" if shares else f"no setting leaves room of {MIN_ROOM:.0%} of Random")
-        paper = (f"reachable with {', '.join(reach)}" if reach
-                 else f"reached in no regime (largest {max(r['random_over_floor'] for r in rs):.2f}×)")
-        below = [f"{r['varied']} {r['value']}" for r in rs if min(r["oracle_db2"], r["greedy_db2"]) < r["floor_db2"]]
-        caveat = (f" The placement floor (a greedy search over a coarse grid of candidate cells) is no bound where a "
-                  f"planner gets below it: {', '.join(below)}." if below else "")
-        lines.append(f"- `{kind}` reward: the room (Random − floor) is {main['room_share_of_random']:.0%} of Random in "
-                     f"the main setting ({main['room_db2']:.2f} dB²) and largest with {best['varied']} = {best['value']} "
-                     f"({best['room_share_of_random']:.0%}, {best['room_db2']:.2f} dB²); {oracle}. The paper's Random ≈ "
-                     f"{ratio:.1f}× MADP needs Random / floor ≥ {ratio:.1f}: {paper}.{caveat}")
-    return lines
 
 
 # --- notebook 10: the ablations -----------------------------------------------------------------------
@@ -317,7 +283,7 @@ def ablation_rows(configs: dict, results: dict, reported: dict) -> list[dict]:
                        "reward_reconstructor": kind, "seeds": len(madp), "madp_db2": float(np.mean(madp)),
                        "madp_std": float(np.std(madp, ddof=1)) if len(madp) > 1 else 0.0}
                 row.update({f"{slug}_db2": res[slug]["cumulative_mse_db2"] for slug in SLUGS})
-                row["madp_room"] = share(row["random_db2"], row["madp_db2"], row["floor_db2"])
+                row["madp_room"] = room_share_reported(row["random_db2"], row["madp_db2"], row["floor_db2"])
                 pv = paper[sweep].get(int(value) if value != "none" else "none")
                 row["paper_madp_db2"] = pv if kind == "stage1" else None
                 rows.append(row)
@@ -335,112 +301,9 @@ def ablation_metrics(rows: list[dict], params: dict) -> dict:
     return out
 
 
-def _verdict(ok: bool) -> str:
-    return "holds" if ok else "does not hold"
-
-
-def ablation_claims(rows: list[dict], reported: dict, kind: str = "stage1") -> list[str]:
-    """Monotone in the static spacing and in the UAV count; the paper's ratios (none / 16, 1 UAV / 4 UAVs)."""
-    get = lambda sweep, value, col: next((r[col] for r in rows if r["sweep"] == sweep and r["value"] == value  # noqa: E731
-                                          and r["reward_reconstructor"] == kind), None)
-    lines = []
-    for sweep, words, order in (("spacing", "denser static sensors", "spacing"), ("uavs", "more UAVs", "UAV count")):
-        rs = [r for r in rows if r["sweep"] == sweep and r["reward_reconstructor"] == kind]
-        v = [r["madp_db2"] for r in rs]
-        falls = all(a > b for a, b in zip(v, v[1:])) if sweep == "uavs" else all(a < b for a, b in zip(v, v[1:]))
-        rnd = [r["random_db2"] for r in rs]
-        rnd_falls = all(a > b for a, b in zip(rnd, rnd[1:])) if sweep == "uavs" else all(a < b for a, b in zip(rnd, rnd[1:]))
-        fig = "ex2_2" if sweep == "spacing" else "ex2_3"
-        lines.append(f"- MADP's cumulative MSE falls monotonically with {words} (the paper's Fig. {fig}) "
-                     f"— {_verdict(falls)} (ours by {order} " + ", ".join(f"{r['value']}: {r['madp_db2']:.2f}" for r in rs)
-                     + f" dB²; Random: {_verdict(rnd_falls)}).")
-    rep_s, rep_u = reported["fig_ex2_2_static_spacing"], reported["fig_ex2_3_uav_count"]
-    for sweep, hi, lo, paper, what in (("spacing", "none", "16", rep_s["none"] / rep_s[16], "no static sensors vs spacing 16"),
-                                       ("uavs", "1", "4", rep_u[1] / rep_u[4], "1 UAV vs 4 UAVs")):
-        m_hi, m_lo = get(sweep, hi, "madp_db2"), get(sweep, lo, "madp_db2")
-        if m_hi is None or m_lo is None:
-            lines.append(f"- {what}: the paper's {paper:.1f}× — not checked (a configuration is missing from the runs).")
-            continue
-        ours = m_hi / m_lo
-        ctx = ", ".join(f"{NAMES[s]} {get(sweep, hi, f'{s}_db2') / get(sweep, lo, f'{s}_db2'):.2f}×"
-                        for s in ("random", "oracle", "floor"))
-        lines.append(f"- MADP, {what}: ≈ {paper:.1f}× in the paper — ours {ours:.2f}× ({_verdict(abs(ours / paper - 1) <= 0.2)} "
-                     f"within 20 %; the same ratio for {ctx}).")
-    return lines
-
-
-def paper_ablations(reported: dict) -> dict:
-    """The paper's MADP values by our labels: {"spacing": {"4": ..., "none": ...}, "uavs": {"1": ...}}."""
-    return {"spacing": {str(k): v for k, v in reported["fig_ex2_2_static_spacing"].items()},
-            "uavs": {str(k): v for k, v in reported["fig_ex2_3_uav_count"].items()}}
-
-
 def curves_of(planners_dir: Path, configs: list) -> dict:
     """{configuration label: [learning curve rows per seed]} from results/planners/<run>/curve.csv."""
     return {label: [read_curve(Path(planners_dir) / run / "curve.csv") for run in runs] for label, runs in configs}
-
-
-# --- the comparison parts (results/comparison/*.md, joined into results/paper_comparison.md) ----------
-def _md(rows: list[dict], cols: dict) -> list[str]:
-    """A Markdown table of `rows` with columns {header: function(row) -> text}."""
-    return (["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-            + ["| " + " | ".join(f(r) for f in cols.values()) + " |" for r in rows])
-
-
-def _f(v, spec=".2f") -> str:
-    return "–" if v is None else f"{v:{spec}}"
-
-
-def render_settings(params: dict, rows: list[dict], claims: list[str]) -> str:
-    """results/comparison/planning_settings.md: the room per setting and whether any regime allows the paper's numbers."""
-    pl, ps = params["planning"], params["planning_settings"]
-    n = ps["test_episodes"] or params["dataset"]["test_episodes"]
-    table = _md(rows, {"varied": lambda r: r["varied"], "value": lambda r: f"{r['value']}{' (main)' if r['main'] else ''}",
-                       "reward": lambda r: r["reward_reconstructor"], "Random (dB²)": lambda r: _f(r["random_db2"]),
-                       "Greedy": lambda r: _f(r["greedy_db2"]), "oracle": lambda r: _f(r["oracle_db2"]),
-                       "floor": lambda r: _f(r["floor_db2"]), "room / Random": lambda r: _f(r["room_share_of_random"], ".0%"),
-                       "Greedy's share": lambda r: _f(r["greedy_share"], ".0%"),
-                       "oracle's share": lambda r: _f(r["oracle_share"], ".0%"),
-                       "Random / floor": lambda r: _f(r["random_over_floor"]) + "×"})
-    return "\n".join([
-        "# Where planning matters (settings the paper leaves open)", "",
-        f"Generated by notebook 09 (profile `{params['profile']}`); do not edit by hand. No training: Random, Greedy, the "
-        f"one-step oracle ({ps['oracle_moves_per_axis']} × {ps['oracle_moves_per_axis']} moves spread over ±max_move) "
-        f"and the placement floor (candidates every {pl['floor_candidate_step']} cells) on the first {n} test episodes, "
-        f"{pl['n_uavs']} UAVs, static spacing {pl['static_spacing']}; one setting varied at a time around the main one "
-        f"(start `{pl['init_positions']}`, ±{pl['max_move']} cells per slot, {pl['uav_footprint']} × {pl['uav_footprint']} "
-        "footprint). Cumulative MSE Σ_t E_t (dB²).", "", *table, "",
-        "## What it says", "", *claims, "",
-        f"The main runs keep start `{pl['init_positions']}`, ±{pl['max_move']} cells and a {pl['uav_footprint']} × "
-        f"{pl['uav_footprint']} footprint: the paper's Section V-B states the move limit and the footprint, and from the "
-        "quadrant centres Random under the paper's reward is closest to the paper's Random (the start is not stated).", ""])
-
-
-def render_ablations(params: dict, rows: list[dict], claims: list[str]) -> str:
-    """results/comparison/ablations.md: Figs. ex2_2 / ex2_3 beside the paper's and the claims checked."""
-    ab, pl = params["ablations"], params["planning"]
-    n = ab["test_episodes"] or params["dataset"]["test_episodes"]
-    episodes = ab["episodes"] or params["planner_training"]["episodes"]
-    seeds = sorted({r["seeds"] for r in rows})
-    parts = []
-    for sweep, title in (("spacing", "Fig. ex2_2: static spacing (cells), 4 UAVs"), ("uavs", "Fig. ex2_3: UAVs, spacing 16")):
-        rs = [r for r in rows if r["sweep"] == sweep]
-        parts += [f"### {title}", "", *_md(rs, {
-            "value": lambda r: r["value"], "reward": lambda r: r["reward_reconstructor"],
-            "MADP (dB²)": lambda r: _f(r["madp_db2"]) + (f" ± {r['madp_std']:.2f}" if r["seeds"] > 1 else ""),
-            "paper MADP": lambda r: _f(r["paper_madp_db2"]), "Random": lambda r: _f(r["random_db2"]),
-            "Greedy": lambda r: _f(r["greedy_db2"]), "Static UAVs": lambda r: _f(r["static_db2"]),
-            "oracle": lambda r: _f(r["oracle_db2"]), "floor": lambda r: _f(r["floor_db2"]),
-            "MADP room": lambda r: room_text(r["madp_room"])}), ""]
-    return "\n".join([
-        "# Figs. ex2_2 and ex2_3 beside the paper (ablations)", "",
-        f"Generated by notebook 10 (profile `{params['profile']}`); do not edit by hand. MADP trained on the "
-        f"`{ab['reward']}` reward for {episodes} episodes (the paper: 2000), {'/'.join(map(str, seeds))} seed(s) per "
-        f"configuration; every planner and yardstick on the first {n} test episodes × {pl['repeats']} repeats (one run "
-        "for the deterministic ones), start `" + str(pl["init_positions"]) + "` (the first M cells for M < 4 UAVs). "
-        f"Cumulative MSE Σ_t E_t (dB²); `room`: (Random − MADP) / (Random − placement floor), – where the room is "
-        f"below {MIN_ROOM:.0%} of Random.", "", *parts,
-        f"## The paper's ablation claims in our runs ({ab['reward']} reward)", "", *claims, ""])
 
 
 def cache_for(data: Path, name: str, also=()) -> Cache:

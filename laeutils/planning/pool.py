@@ -25,6 +25,7 @@ from laeutils.paths import project_root
 
 def _train_one(params: dict, name: str, data: str, results: str, threads: int) -> dict:
     """One run in a worker process: threads and device as notebook 07 sets them, then runs.train_run."""
+    # imported in the worker, after spawn: the thread count must be set before torch starts its thread pools
     from laeutils import device, runtime
     from laeutils.planning import runs
 

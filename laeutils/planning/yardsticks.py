@@ -191,8 +191,9 @@ def room_share(random: float, planner, floor: float):
     return room_captured(random, planner, floor)
 
 
-def room_text(share) -> str:
-    """A share of the room as a table shows it: "–" (no room), "not a bound here" (over 100 %), else "83%"."""
-    if share is None:
-        return "–"
-    return "not a bound here" if share > 1 else f"{share:.0%}"
+MIN_ROOM = 0.02  # a share of a room below 2 % of Random is a ratio of two small differences: not reported
+
+
+def room_share_reported(random: float, planner: float, floor: float) -> float | None:
+    """(Random − planner) / (Random − floor), or None where the room is below MIN_ROOM of Random."""
+    return None if random - floor < MIN_ROOM * random else room_share(random, planner, floor)

@@ -1,7 +1,7 @@
 """results/summary.md: the headline numbers, written from the metrics files (never typed by hand).
 
-    python -m laeutils.summary                 # write results/summary.md from results/metrics, results/timings
-    python -m laeutils.summary --readme        # also refresh the README's block between the summary markers
+    python -m laeutils.reporting.summary                 # write results/summary.md from results/metrics, results/timings
+    python -m laeutils.reporting.summary --readme        # also refresh the README's block between the summary markers
 
 It also writes results/headline.json, the ~30 numbers `dvc metrics show` and `dvc exp show` print (the stage's only
 `metrics:`): Table II, Fig. ex2_1 under the stage1 reward, and MADP over the ablations (Figs. ex2_2, ex2_3).
@@ -17,7 +17,10 @@ import fnmatch
 import json
 from pathlib import Path
 
+from laeutils import params as P
 from laeutils.io import atomic_write_text, load_json
+from laeutils.paths import project_root, rel
+from laeutils.reporting.text import minutes, num
 
 START, END = "<!-- summary:start -->", "<!-- summary:end -->"
 RECON = (("recmae", "RecMAE"), ("recmae_tps", "RecMAE-TPS (ours, beyond the paper)"), ("ae", "AE"), ("kriging", "Kriging"),
@@ -54,10 +57,6 @@ def _get(d: dict, *keys):
     return d
 
 
-def _fmt(v, spec=".3f", unit=""):
-    return "–" if v is None else f"{v:{spec}}{unit}"
-
-
 HEADLINE_RECON = ("recmae", "recmae_tps", "ae", "kriging", "tps")
 HEADLINE_PLANNERS = ("madp", "cnn_attention", "cnn", "random", "static", "greedy", "open_loop", "oracle", "floor")
 
@@ -77,33 +76,38 @@ def headline_metrics(results: str | Path) -> dict:
     return {k: v for k, v in out.items() if v}
 
 
-def headline(results: str | Path) -> str:
-    """The block the README quotes: Table II, the planners' cumulative MSE, stage times."""
+def headline(results: str | Path, params: dict | None = None) -> str:
+    """The block the README quotes: Table II, the planners' cumulative MSE, stage times. The profile's facts (test
+    slots, UAVs, spacing) come from `params` (default: params.yaml, whose values the pipeline ran with)."""
     results = Path(results)
+    params = P.load() if params is None else params
+    ds, ab = params["dataset"], params["ablations"]
     m = _jsons(results, "metrics")
     rec, recon, plan = m.get("recmae", {}), m.get("reconstruction", {}), m.get("planning", {})
     rhos = sorted({k for v in recon.values() for k in v}, key=lambda k: -int(k.split("_")[1])) or ["rho_10", "rho_5", "rho_3"]
-    lines = [f"Profile of these numbers: `{_profile(results)}`. MSE in dB² over all cells of the 200 test slots, "
+    lines = [f"Profile of these numbers: `{_profile(results)}`. MSE in dB² over all cells of the "
+             f"{ds['test_episodes'] * ds['slots_per_episode']} test slots, "
              "mean ± std over mask seeds (`results/metrics/reconstruction.json`).", "",
              "| method | " + " | ".join(f"ρ = {r.split('_')[1]} %" for r in rhos) + " |",
              "|---|" + "---|" * len(rhos)]
     for slug, name in RECON:
         if slug in recon:
-            cells = [f"{_fmt(_get(recon, slug, r, 'mse_db2'))} ± {_fmt(_get(recon, slug, r, 'mse_db2_std'))}" for r in rhos]
+            cells = [f"{num(_get(recon, slug, r, 'mse_db2'), '.3f')} ± {num(_get(recon, slug, r, 'mse_db2_std'), '.3f')}"
+                     for r in rhos]
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
     if rec:
         lines += ["", f"RecMAE: D = {_get(rec, 'model', 'embed_dim')}, {_get(rec, 'model', 'encoder_layers')} + "
                       f"{_get(rec, 'model', 'decoder_layers')} layers, {_get(rec, 'model', 'epochs')} epochs, "
-                      f"{_fmt(_get(rec, 'params_m'), '.2f')} M parameters, "
-                      f"{_fmt((_get(rec, 'train_time_s') or 0) / 60, '.1f')} min of training."]
+                      f"{num(_get(rec, 'params_m'), '.2f')} M parameters, "
+                      f"{num((_get(rec, 'train_time_s') or 0) / 60, '.1f')} min of training."]
     seeds = m.get("training_seeds", {})
     if seeds.get("spread"):
         lines += ["", f"Over training seeds {seeds['training_seeds']} (beyond the paper; mean ± std over training seeds of "
                       "each run's mean over mask seeds, dB²; `results/studies/metrics/training_seeds.json`, `make studies`):", "",
                   "| method | " + " | ".join(f"ρ = {r.split('_')[1]} %" for r in rhos) + " |", "|---|" + "---|" * len(rhos)]
-        for name, per in seeds["spread"].items():
-            lines.append(f"| {name} | " + " | ".join(
-                f"{_fmt(_get(per, r, 'mse_db2'))} ± {_fmt(_get(per, r, 'training_seed_std'))}" for r in rhos) + " |")
+        for slug, per in seeds["spread"].items():  # keyed by slug (older files: by name)
+            lines.append(f"| {dict(RECON).get(slug, slug)} | " + " | ".join(
+                f"{num(_get(per, r, 'mse_db2'), '.3f')} ± {num(_get(per, r, 'training_seed_std'), '.3f')}" for r in rhos) + " |")
         claims = seeds.get("claims", [])
         if claims:
             lines += ["", f"RecMAE-TPS below Kriging and TPS: holds at {sum(c['holds'] for c in claims)} and is established "
@@ -117,19 +121,21 @@ def headline(results: str | Path) -> str:
                   "| fit | " + f"MSE at {to} epochs | b | epochs to Kriging | epochs to TPS |", "|---|---|---|---|---|"]
         for key, f in scal["fits"].items():
             e = lambda k: "never" if f.get(k) is None else f"{f[k]:,.0f}"  # noqa: E731
-            band = f"({_fmt(f.get('band_lo_db2'))} – {_fmt(f.get('band_hi_db2'))})"
-            lines.append(f"| {key} | {_fmt(f.get(f'mse_at_{to}_db2'))} {band} | "
-                         f"{_fmt(f.get('b'), '.2f')} | {e('epochs_to_Kriging')} | {e('epochs_to_TPS')} |")
+            band = f"({num(f.get('band_lo_db2'), '.3f')} – {num(f.get('band_hi_db2'), '.3f')})"
+            lines.append(f"| {key} | {num(f.get(f'mse_at_{to}_db2'), '.3f')} {band} | "
+                         f"{num(f.get('b'), '.2f')} | {e('epochs_to_Kriging')} | {e('epochs_to_TPS')} |")
         held = scal.get("held_out") or {}
         if held:
             first = next(iter(held.values()))
             lines += ["", f"Held-out test of the fit: Table II's RecMAE ({first['epochs']} epochs, the study's recipe), "
                           "predicted (95 % band) against measured, dB²: " + "; ".join(
-                              f"ρ = {r.split('_')[1]} %: {_fmt(h['predicted_db2'])} ({_fmt(h['band_lo_db2'])} – "
-                              f"{_fmt(h['band_hi_db2'])}) vs {_fmt(h['measured_db2'])}" for r, h in held.items()) + "."]
+                              f"ρ = {r.split('_')[1]} %: {num(h['predicted_db2'], '.3f')} ({num(h['band_lo_db2'], '.3f')} – "
+                              f"{num(h['band_hi_db2'], '.3f')}) vs {num(h['measured_db2'], '.3f')}"
+                              for r, h in held.items()) + "."]
     if plan:
         kinds = [k for k in plan if k != "training"]
-        lines += ["", "Planners, cumulative MSE over the 10 slots (dB², 20 test episodes × repeats; learned planners "
+        lines += ["", f"Planners, cumulative MSE over the {ds['slots_per_episode']} slots (dB², {ds['test_episodes']} test "
+                      "episodes × repeats; learned planners "
                       "mean ± std over training seeds; `results/metrics/planning.json`), by the reward's reconstructor "
                       "(`stage1` is the paper's protocol), and the share of the room from Random to the placement floor:", "",
                   "| planner | " + " | ".join(f"{k} | {k} room" for k in kinds) + " |", "|---|" + "---|---|" * len(kinds)]
@@ -139,11 +145,12 @@ def headline(results: str | Path) -> str:
             cells = []
             for k in kinds:
                 std, room = _get(plan, k, slug, "std"), _get(plan, k, slug, "room_captured")
-                cells += [_fmt(_get(plan, k, slug, "cumulative_mse_db2"), ".2f") + (f" ± {std:.2f}" if std else ""),
-                          _fmt(room, ".0%")]
+                cells += [num(_get(plan, k, slug, "cumulative_mse_db2"), ".2f") + (f" ± {std:.2f}" if std else ""),
+                          num(room, ".0%")]
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
     abl = m.get("ablations", {})
-    for sweep, title in (("spacing", "static spacing (cells), 4 UAVs"), ("uavs", "UAVs, spacing 16")):
+    for sweep, title in (("spacing", f"static spacing (cells), {ab['spacing_sweep_uavs']} UAVs"),
+                         ("uavs", f"UAVs, spacing {ab['uav_sweep_spacing']}")):
         if sweep not in abl:
             continue
         values = list(abl[sweep])
@@ -152,7 +159,7 @@ def headline(results: str | Path) -> str:
                       "test episodes; `results/metrics/ablations.json`):", "",
                   "| | " + " | ".join(values) + " |", "|---|" + "---|" * len(values)]
         for slug, name in (("madp", "MADP"), ("random", "Random"), ("oracle", "One-step oracle"), ("floor", "Placement floor")):
-            lines.append(f"| {name} | " + " | ".join(_fmt(_get(abl, sweep, v, "stage1", slug), ".2f") for v in values) + " |")
+            lines.append(f"| {name} | " + " | ".join(num(_get(abl, sweep, v, "stage1", slug), ".2f") for v in values) + " |")
     times = _jsons(results, "timings")
     if times:
         threads = sorted({t["threads"] for t in times.values()})
@@ -167,14 +174,14 @@ def headline(results: str | Path) -> str:
             group = [t for name, t in times.items() if fnmatch.fnmatch(name, nb)]
             if group:
                 this, scr = sum(t["wall_s"] for t in group), sum(t.get("from_scratch_s", t["wall_s"]) for t in group)
-                lines.append(f"| `{stage}` | {_minutes(this)} | {_minutes(scr)} |")
+                lines.append(f"| `{stage}` | {minutes(this)} | {minutes(scr)} |")
         studies = [t for name, t in times.items() if name.startswith(STUDY_STAGES)]
         main = [t for name, t in times.items() if not name.startswith(STUDY_STAGES)]
-        lines.append(f"| main pipeline (`make repro`) | {_minutes(sum(t['wall_s'] for t in main))} | "
-                     f"{_minutes(sum(t.get('from_scratch_s', t['wall_s']) for t in main))} |")
+        lines.append(f"| main pipeline (`make repro`) | {minutes(sum(t['wall_s'] for t in main))} | "
+                     f"{minutes(sum(t.get('from_scratch_s', t['wall_s']) for t in main))} |")
         if studies:
-            lines.append(f"| the two studies (`make studies`) | {_minutes(sum(t['wall_s'] for t in studies))} | "
-                         f"{_minutes(sum(t.get('from_scratch_s', t['wall_s']) for t in studies))} |")
+            lines.append(f"| the two studies (`make studies`) | {minutes(sum(t['wall_s'] for t in studies))} | "
+                         f"{minutes(sum(t.get('from_scratch_s', t['wall_s']) for t in studies))} |")
         untimed = {name: t["cache_reused_untimed"] for name, t in times.items() if t.get("cache_reused_untimed")}
         if untimed:
             lines += ["", "From scratch is an underestimate: " + ", ".join(f"{n} reused {k} cached results" for n, k in
@@ -188,14 +195,10 @@ def _profile(results: Path) -> str:
     return ", ".join(profiles) if profiles else "unknown"
 
 
-def _minutes(s: float) -> str:
-    return f"{s:.0f} s" if s < 90 else f"{s / 60:.1f} min"
-
-
-def render(results: str | Path) -> str:
-    return ("# Summary of this commit's results\n\nGenerated by `python -m laeutils.summary` (DVC stage `summary`) "
+def render(results: str | Path, params: dict | None = None) -> str:
+    return ("# Summary of this commit's results\n\nGenerated by `python -m laeutils.reporting.summary` (DVC stage `summary`) "
             "from `results/metrics/` and `results/timings/`; do not edit by hand. The paper's numbers and which of "
-            "its claims hold: `results/paper_comparison.md`.\n\n" + headline(results))
+            "its claims hold: `results/paper_comparison.md`.\n\n" + headline(results, params))
 
 
 def paper_comparison(results: str | Path) -> str:
@@ -205,7 +208,7 @@ def paper_comparison(results: str | Path) -> str:
                    if f.is_file()), results / "comparison" / f"{p}.md") for p in PARTS]
     texts = [f.read_text().rstrip("\n") for f in parts if f.is_file()]
     missing = [f.name for f in parts if not f.is_file()]
-    head = ("<!-- Joined by `python -m laeutils.summary` from results/comparison/*.md; do not edit by hand. -->\n\n")
+    head = ("<!-- Joined by `python -m laeutils.reporting.summary` from results/comparison/*.md; do not edit by hand. -->\n\n")
     tail = f"\n\n(Missing parts: {', '.join(missing)}: run the pipeline.)" if missing else ""
     return head + "\n\n".join(texts) + tail + "\n"
 
@@ -218,9 +221,7 @@ def readme_block(readme: str) -> str:
 
 
 def main(argv=None) -> None:
-    from laeutils.paths import project_root, rel
-
-    ap = argparse.ArgumentParser(prog="python -m laeutils.summary", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m laeutils.reporting.summary", description=__doc__.splitlines()[0])
     ap.add_argument("--results", default=None, help="results folder (default: the project's results/)")
     ap.add_argument("--readme", action="store_true", help="also refresh the README's summary block")
     ap.add_argument("--print", action="store_true", help="print the summary of the current results, write nothing")

@@ -2,7 +2,8 @@
 worked out by hand."""
 import pytest
 
-from laeutils.planning import report
+from laeutils.planning import evaluation
+from laeutils.reporting.planning import planning_claims
 
 REPORTED = {"fig_ex2_1_cumulative_mse": {"MADP": 50.0, "CNN-Attention": 95.04, "CNN": 153.91, "Random": 361.55}}
 
@@ -26,7 +27,7 @@ HEUR = {"quadrants": {k: {"random": {"cumulative_mse_db2": 345.0, "std": 1.0},
 
 
 def test_runs_are_grouped_over_seeds_of_one_configuration():
-    g = report.learned_by_planner(RUNS, n_uavs=4, static_spacing=16, episodes=2000)
+    g = evaluation.learned_by_planner(RUNS, n_uavs=4, static_spacing=16, episodes=2000)
     # the 1-UAV run and the run of 1000 episodes (another configuration) are left out
     assert set(g) == {("madp", "stage1"), ("cnn_attention", "stage1"), ("cnn", "stage1")}
     assert g[("madp", "stage1")]["runs"] == ["madp-s0", "madp-s1"]
@@ -34,23 +35,23 @@ def test_runs_are_grouped_over_seeds_of_one_configuration():
 
 
 def test_rows_and_metrics_mean_over_seeds_and_the_room_to_the_floor():
-    g = report.learned_by_planner(RUNS, 4, 16, 2000)
-    rows = {r["planner"]: r for r in report.comparison_rows(g, HEUR, "quadrants", ["stage1", "tuned"])}
+    g = evaluation.learned_by_planner(RUNS, 4, 16, 2000)
+    rows = {r["planner"]: r for r in evaluation.comparison_rows(g, HEUR, "quadrants", ["stage1", "tuned"])}
     madp = rows["MADP (trained on stage1)"]
     assert madp["seeds"] == 2 and madp["stage1_db2"] == pytest.approx(305.0)
     assert madp["stage1_std"] == pytest.approx(7.0710678)  # std of (300, 310), ddof 1
     assert madp["stage1_room"] == pytest.approx((345 - 305) / (345 - 145))  # = 0.2
     assert rows["Placement floor (ground truth)"]["tuned_room"] == 1.0
     assert rows["Lawnmower"]["stage1_db2"] is None  # not in the heuristics given: left empty, not NaN
-    m = report.planning_metrics(g, HEUR, "quadrants", ["stage1", "tuned"])
+    m = evaluation.planning_metrics(g, HEUR, "quadrants", ["stage1", "tuned"])
     assert m["stage1"]["madp"]["cumulative_mse_db2"] == pytest.approx(305.0)
     assert m["tuned"]["oracle"]["room_captured"] == pytest.approx((345 - 290) / (345 - 45))
     assert m["training"]["madp"]["train_s"] == pytest.approx(100.5)
 
 
 def test_the_claims_say_holds_only_when_the_numbers_do():
-    g = report.learned_by_planner(RUNS, 4, 16, 2000)
-    claims = report.planning_claims(g, HEUR, "quadrants", REPORTED)
+    g = evaluation.learned_by_planner(RUNS, 4, 16, 2000)
+    claims = planning_claims(g, HEUR, "quadrants", REPORTED)
     assert claims[0].startswith("- MADP < CNN-Attention < CNN < Random") and "— holds" in claims[0]  # 305 < 320 < 330 < 345
     # reduction vs CNN: (330 − 305) / 330 = 7.58 % < the paper's 67.51 %
     assert "+7.58%" in claims[1] and "does not hold" in claims[1]
@@ -58,7 +59,7 @@ def test_the_claims_say_holds_only_when_the_numbers_do():
     assert "does not hold" in claims[4]  # MADP 305 is not below the oracle's 290
     assert "below our placement floor" in claims[5]  # the paper's 50.00 < our floor 145
     worse = dict(RUNS, **{"cnn-s0": _run("cnn", "MADDPG-CNN", "stage1", 0, 310.0, 54.0)})
-    assert "does not hold" in report.planning_claims(report.learned_by_planner(worse, 4, 16, 2000), HEUR, "quadrants",
+    assert "does not hold" in planning_claims(evaluation.learned_by_planner(worse, 4, 16, 2000), HEUR, "quadrants",
                                                      REPORTED)[0]
 
 
@@ -70,7 +71,7 @@ def test_every_heuristic_but_random_is_deterministic_so_one_repeat_suffices():
     env = CartographyVecEnv(scenarios(e=2, n_t=4), MeanOfSensed(), n_uavs=2, static_spacing=8, init_positions="quadrants",
                             max_move=2, uav_footprint=3, static_footprint=1, history=2, reward_offset=30.0,
                             norm=(-70.0, 5.0))
-    for planner in report.heuristics():
+    for planner in evaluation.heuristics():
         res = evaluate_planner(planner, env, [0, 1], repeats=2, seed=0, progress=False)
         same = (res["trajectories"][0] == res["trajectories"][1]).all()
         assert same == (planner.slug != "random"), planner.slug
@@ -82,6 +83,6 @@ def test_runs_of_picks_one_configuration_with_its_resolved_episodes():
         "b": {"planner": "madp", "reward": "stage1", "seed": 0, "static_spacing": 16, "n_uavs": 4, "episodes": 1000},
         "c": {"planner": "madp", "reward": "stage1", "seed": 1, "static_spacing": 16, "n_uavs": 4, "episodes": 2000},
         "d": {"planner": "cnn", "reward": "stage1", "seed": 0, "static_spacing": 16, "n_uavs": 4}}}
-    assert report.runs_of(params, "madp", "stage1", 4, 16, 2000) == ["a", "c"]
-    assert report.runs_of(params, "madp", "stage1", 4, 16, 1000) == ["b"]
-    assert report.runs_of(params, "madp", "stage1", 4, None, 2000) == []
+    assert evaluation.runs_of(params, "madp", "stage1", 4, 16, 2000) == ["a", "c"]
+    assert evaluation.runs_of(params, "madp", "stage1", 4, 16, 1000) == ["b"]
+    assert evaluation.runs_of(params, "madp", "stage1", 4, None, 2000) == []

@@ -1,17 +1,21 @@
-"""What notebooks 06 and 08 compute and report: the heuristics and the ground-truth yardsticks on the test
-episodes (06), the learned planners' runs gathered over seeds beside them (08), the paper's planning claims.
+"""What notebooks 06 and 08 compute: the heuristics and the ground-truth yardsticks on the test episodes (06), the
+learned planners' runs gathered over seeds beside them (08), as rows and metrics (laeutils.reporting.planning
+writes them as text).
 
 Every cumulative MSE is Σ_t E_t over the n_T slots (dB²), the mean over the test episodes and repeats.
 """
 from __future__ import annotations
 
 import copy
+import csv
+from pathlib import Path
 
 import numpy as np
 
+from laeutils.params import run_episodes
 from laeutils.planning.planners import GreedyInformative, Lawnmower, RandomMoves, StaticOnly, evaluate_planner
 from laeutils.planning.rewards import make_env
-from laeutils.planning.yardsticks import OneStepOracle, OpenLoop, placement_floor, room_share, room_text, search_open_loop
+from laeutils.planning.yardsticks import OneStepOracle, OpenLoop, placement_floor, room_share, search_open_loop
 
 YARDSTICKS = ("oracle", "open_loop")  # not heuristics a UAV could fly: the oracle sees the truth, the open loop is searched
 
@@ -125,14 +129,12 @@ def learned_by_planner(run_metrics: dict, n_uavs: int, static_spacing, episodes:
 
 def runs_of(params: dict, planner: str, reward: str, n_uavs: int, static_spacing, episodes: int) -> list[str]:
     """Names of the `planner_runs` entries of one planner, training reward and configuration, in params order."""
-    from laeutils.params import run_episodes
-
     return [name for name, r in params["planner_runs"].items()
             if r["planner"] == planner and r["reward"] == reward and r["n_uavs"] == n_uavs
             and r["static_spacing"] == static_spacing and run_episodes(params, r) == episodes]
 
 
-def _mean_std(v) -> tuple[float, float]:
+def mean_std(v) -> tuple[float, float]:
     v = np.asarray(v, float)
     return float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else 0.0
 
@@ -144,7 +146,7 @@ def comparison_rows(learned: dict, heur: dict, start: str, kinds) -> list[dict]:
     for (slug, train_kind), g in learned.items():
         row = {"planner": f"{g['name']} (trained on {train_kind})", "seeds": len(g["runs"])}
         for kind in kinds:
-            mean, std = _mean_std(g["test"][kind])
+            mean, std = mean_std(g["test"][kind])
             row[f"{kind}_db2"], row[f"{kind}_std"] = mean, std
             row[f"{kind}_room"] = room_share(heur[start][kind]["random"]["cumulative_mse_db2"], mean,
                                                 heur["floor"][kind]["cumulative_mse_db2"])
@@ -169,55 +171,6 @@ def comparison_rows(learned: dict, heur: dict, start: str, kinds) -> list[dict]:
     return rows
 
 
-def _verdict(ok: bool) -> str:
-    return "holds" if ok else "does not hold"
-
-
-def planning_claims(learned: dict, heur: dict, start: str, reported: dict, kind: str = "stage1") -> list[str]:
-    """The paper's Fig. ex2_1 claims checked from our numbers under the `kind` reward (the paper's protocol: stage1)."""
-    rep = reported["fig_ex2_1_cumulative_mse"]
-    ours = {slug: _mean_std(g["test"][kind])[0] for (slug, tk), g in learned.items() if tk == kind}
-    rnd = heur[start][kind]["random"]["cumulative_mse_db2"]
-    lines = []
-    if not {"madp", "cnn_attention", "cnn"} <= set(ours):
-        return [f"- (the claims need MADP, CNN-Attention and CNN trained on the {kind} reward)"]
-    m, a, c = ours["madp"], ours["cnn_attention"], ours["cnn"]
-    lines.append(f"- MADP < CNN-Attention < CNN < Random (the paper: {rep['MADP']:.2f} < {rep['CNN-Attention']:.2f} < "
-                 f"{rep['CNN']:.2f} < {rep['Random']:.2f}) — {_verdict(m < a < c < rnd)} "
-                 f"(ours: MADP {m:.2f}, CNN-Attention {a:.2f}, CNN {c:.2f}, Random {rnd:.2f} dB²).")
-    for other, label in ((c, "CNN"), (a, "CNN-Attention")):
-        paper = (rep[label] - rep["MADP"]) / rep[label]
-        ours = (other - m) / other
-        lines.append(f"- MADP reduces the cumulative MSE vs {label} by {paper:.2%} in the paper — ours {ours:+.2%} "
-                     f"({_verdict(ours >= paper)}: holds if ours is at least the paper's; "
-                     "reduction = (other − MADP) / other).")
-    ratio_p = rep["Random"] / rep["MADP"]
-    lines.append(f"- Random ≈ {ratio_p:.1f}× MADP in the paper — ours {rnd / m:.2f}× "
-                 f"({_verdict(rnd / m >= 0.8 * ratio_p)} within 20 %).")
-    best_h = min(v["cumulative_mse_db2"] for s, v in heur[start][kind].items() if s not in YARDSTICKS)
-    orc = heur[start][kind].get("oracle", {}).get("cumulative_mse_db2", float("nan"))
-    floor = heur["floor"][kind]["cumulative_mse_db2"]
-    room = room_share(rnd, m, floor)
-    share = (f"MADP captures {room:.0%} of the room from Random to the placement floor ({floor:.2f} dB²)" if room is not None
-             else f"the placement floor ({floor:.2f} dB²) is not below Random: no room to share")
-    lines.append(f"- (target, not the paper's) MADP below every heuristic ({best_h:.2f}) and the one-step oracle "
-                 f"({orc:.2f}) — {_verdict(m < best_h and m < orc)}; {share}; at least half of it — "
-                 f"{_verdict(room is not None and room >= 0.5)}.")
-    if "open_loop" in heur[start][kind]:
-        ol = heur[start][kind]["open_loop"]["cumulative_mse_db2"]
-        lines.append(f"- (target, not the paper's) MADP below the open-loop yardstick ({ol:.2f} dB²: the best fixed moves, "
-                     f"flown whatever the UAVs observe) — {_verdict(m < ol)}: a policy below it uses what it observes.")
-    lines.append(f"- The paper's MADP {rep['MADP']:.2f} dB² is {'below' if rep['MADP'] < floor else 'above'} our placement "
-                 f"floor ({floor:.2f} dB²), which bounds every planner in this environment from below (up to its search).")
-    return lines
-
-
-def paper_fig_ex2_1(reported: dict) -> dict:
-    """The paper's Fig. ex2_1 cumulative MSE (dB²) by our planner names (docs/paper_reported.yaml)."""
-    rep = reported["fig_ex2_1_cumulative_mse"]
-    return {"MADP": rep["MADP"], "MADDPG-CNN-Attention": rep["CNN-Attention"], "MADDPG-CNN": rep["CNN"], "Random": rep["Random"]}
-
-
 def _key(slug: str, train_kind: str) -> str:
     """Metric key of a learned planner: its slug, with the training reward appended unless it is stage1."""
     return slug if train_kind == "stage1" else f"{slug}_{train_kind}"
@@ -231,7 +184,7 @@ def planning_metrics(learned: dict, heur: dict, start: str, kinds) -> dict:
         rnd, floor = heur[start][kind]["random"]["cumulative_mse_db2"], heur["floor"][kind]["cumulative_mse_db2"]
         d = {}
         for (slug, train), g in learned.items():
-            mean, std = _mean_std(g["test"][kind])
+            mean, std = mean_std(g["test"][kind])
             d[_key(slug, train)] = {"cumulative_mse_db2": mean, "std": std, "seeds": len(g["runs"]),
                                     "room_captured": room_share(rnd, mean, floor)}
         for slug, h in heur[start][kind].items():
@@ -246,49 +199,11 @@ def planning_metrics(learned: dict, heur: dict, start: str, kinds) -> dict:
 
 def training_curves(learned: dict, planners_dir, train_kind: str = "stage1") -> dict:
     """{planner name: [one learning curve (list of rows) per seed]} from results/planners/<run>/curve.csv."""
-    from pathlib import Path
-
     return {g["name"]: [read_curve(Path(planners_dir) / name / "curve.csv") for name in g["runs"]]
             for (slug, train), g in learned.items() if train == train_kind}
 
 
 def read_curve(path) -> list[dict]:
     """One run's learning curve (results/planners/<run>/curve.csv) as rows of floats (empty cells left out)."""
-    import csv
-
     with open(path, newline="") as f:
         return [{k: float(v) for k, v in row.items() if v not in ("", "None")} for row in csv.DictReader(f)]
-
-
-def render_planning_comparison(params: dict, rows: list[dict], learned: dict, heur: dict, start: str, reported: dict,
-                               kinds) -> str:
-    """results/comparison/planning.md: Fig. ex2_1's numbers beside the paper's and its claims checked."""
-    pt, pl = params["planner_training"], params["planning"]
-    paper = paper_fig_ex2_1(reported)
-    table = []
-    for r in rows:
-        base = r["planner"].split(" (trained")[0]
-        trained_on = r["planner"].split("(trained on ")[1].rstrip(")") if "(trained on" in r["planner"] else ""
-        entry = {"planner": r["planner"], "seeds": r["seeds"]}
-        for kind in kinds:
-            v, s = r[f"{kind}_db2"], r[f"{kind}_std"]
-            entry[f"{kind} (dB²)"] = "–" if v is None else (f"{v:.2f}" if r["seeds"] == 1 else f"{v:.2f} ± {s:.2f}")
-            entry[f"{kind} room"] = room_text(r[f"{kind}_room"])
-        entry["paper (dB²)"] = f"{paper[base]:.2f}" if base in paper and trained_on in ("stage1", "") else ""
-        table.append(entry)
-    cols = list(table[0])
-    md = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)] + ["| " + " | ".join(str(e[c]) for c in cols) + " |"
-                                                                      for e in table]
-    lines = ["# Fig. ex2_1 beside the paper (planning)", "",
-             f"Generated by notebook 08 (profile `{params['profile']}`) from the runs of notebook 07 and the heuristics "
-             "and yardsticks of notebook 06; do not edit by hand. Cumulative MSE Σ_t E_t over the "
-             f"{params['dataset']['slots_per_episode']} slots (dB²) on the {params['dataset']['test_episodes']} test episodes "
-             f"× {pl['repeats']} repeats (one run for the deterministic planners), {pl['n_uavs']} UAVs starting at "
-             f"`{start}`, static spacing "
-             f"{pl['static_spacing']} cells, moves of ±{pl['max_move']} cells per slot; learned planners trained for "
-             f"{pt['episodes']} episodes (the paper: 2000), mean ± std over seeds. `stage1` is the paper's protocol "
-             "(the reward's reconstructor is the Table II RecMAE), `tuned` the planning-tuned RecMAE of notebook 05. "
-             "`room`: (Random − planner) / (Random − placement floor).", "", *md, "",
-             "## The paper's planning claims in our runs (stage1 reward)", "",
-             *planning_claims(learned, heur, start, reported, "stage1"), ""]
-    return "\n".join(lines)

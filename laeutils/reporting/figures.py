@@ -1,5 +1,6 @@
-"""Planning figures of notebooks 06 and 08 (kept apart from laeutils.plots so that editing a figure does not
-rerun the training stages, whose notebook imports laeutils.plots)."""
+"""The paper's figures of stage 2 (Figs. ex2_1, ex2_2, ex2_3; notebooks 08-10) and the studies' (11, 12). Apart
+from laeutils.plots (maps and training curves, which the training notebooks draw), so that editing a figure here
+never reruns a training stage."""
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
@@ -155,4 +156,68 @@ def fig_planning_settings(rows: list[dict], kinds):
         bottom.set_xlabel(" | ".join(groups) + "   (* = the main setting)", fontsize=7)
     axes[0, 0].legend(fontsize=6.5)
     axes[1, 0].legend(fontsize=6.5)
+    return fig
+
+
+def fig_recmae_scaling(rows: list[dict], laws: dict, extrapolate_to: int, references: dict[str, dict[float, float]],
+           paper: dict[float, float] | None = None, seed: int = 0, fit_from: int | None = None,
+           held: list[dict] | None = None):
+    """One panel per ρ: test MSE (dB²) against epochs, log-log; points per width, the fitted power laws drawn
+    solid over the budgets they were fitted on (E ≥ fit_from) and dashed out to `extrapolate_to` (with their
+    bands), references as lines; `held` (held_out's rows) as stars."""
+    rhos = sorted({r["rho"] for r in rows}, reverse=True)
+    widths = sorted({r["embed_dim"] for r in rows})
+    fig, axes = plt.subplots(1, len(rhos), figsize=(4.2 * len(rhos), 3.8), squeeze=False)
+    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for ax, rho in zip(axes[0], rhos):
+        for i, d in enumerate(widths):
+            pts = sorted((r["epochs"], r["mse_db2"]) for r in rows if r["embed_dim"] == d and r["rho"] == rho)
+            e, m = np.array(pts).T
+            c = colours[i % len(colours)]
+            ax.plot(e, m, "o", color=c, label=f"D = {d}")
+            law = laws[(d, rho)]
+            inside = np.geomspace(max(e.min(), fit_from or e.min()), e.max(), 50)
+            outside = np.geomspace(e.max(), extrapolate_to, 50)
+            ax.plot(inside, law(inside), "-", color=c, lw=1)
+            ax.plot(outside, law(outside), "--", color=c, lw=1)
+            lo, hi = law.band(outside, seed=seed)
+            ax.fill_between(outside, lo, hi, color=c, alpha=0.15, lw=0)
+        for j, (name, levels) in enumerate(references.items()):
+            ax.axhline(levels[rho], color="0.3", ls=(":", "-.", "--")[j % 3], lw=1, label=name)
+        for h in held or ():
+            if h["rho"] == rho:
+                ax.plot([h["epochs"]], [h["measured_db2"]], "*", color="black", ms=11, label="Table II RecMAE (held out)")
+        if paper and rho in paper:
+            ax.plot([extrapolate_to], [paper[rho]], "x", color="red", ms=8, mew=2, label="paper's RecMAE")
+        ax.set(xscale="log", yscale="log", xlabel="training epochs", title=f"ρ = {rho:.0%}")
+    axes[0][0].set_ylabel("test MSE (dB²)")
+    axes[0][-1].legend(fontsize=8, loc="upper right")
+    fig.suptitle("RecMAE test MSE against training epochs (dashed: power-law extrapolation, 95 % band)")
+    fig.tight_layout()
+    return fig
+
+
+def fig_training_seeds(rows: list[dict], spread_rows: list[dict], references: dict[str, dict[float, float]]):
+    """One panel per ρ: every training seed's MSE (dots) and the mean ± std over seeds (bar) per model, with the
+    classical references as lines (log scale)."""
+    rhos = sorted({r["rho"] for r in spread_rows}, reverse=True)
+    methods = list(dict.fromkeys(r["method"] for r in spread_rows))
+    fig, axes = plt.subplots(1, len(rhos), figsize=(3.6 * len(rhos), 3.6), squeeze=False)
+    for ax, rho in zip(axes[0], rhos):
+        for i, m in enumerate(methods):
+            per_seed = {}
+            for r in rows:
+                if r["method"] == m and r["rho"] == rho:
+                    per_seed.setdefault(r["training_seed"], []).append(r["mse_db2"])
+            ax.plot([i] * len(per_seed), [np.mean(v) for v in per_seed.values()], "o", ms=4, color="0.5")
+            s = next(x for x in spread_rows if x["method"] == m and x["rho"] == rho)
+            ax.errorbar([i + 0.15], [s["mse_db2"]], yerr=[s["training_seed_std"]], fmt="s", color="C0", capsize=3)
+        for j, (name, levels) in enumerate(references.items()):
+            ax.axhline(levels[rho], color=f"C{j + 1}", ls="--", lw=1, label=name)
+        ax.set(yscale="log", xticks=range(len(methods)), title=f"ρ = {rho:.0%}")
+        ax.set_xticklabels([m.replace(" (ours)", "") for m in methods], rotation=20)
+    axes[0][0].set_ylabel("test MSE (dB²)")
+    axes[0][-1].legend(fontsize=8)
+    fig.suptitle("Training-seed spread: each seed (grey), mean ± std over seeds (blue)")
+    fig.tight_layout()
     return fig
