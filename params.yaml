@@ -72,7 +72,7 @@ ae:
   warmup_epochs: 1
   checkpoint_every: 3
   seed: 0
-  precision: bf16
+  precision: fp32
 recmae_scaling:
   embed_dims: [32, 64]
   epochs: [3, 6, 12, 24, 48]

@@ -215,11 +215,11 @@ cpu:
     warmup_fraction: 0.06      # as the recmae section: 7 of 120 epochs
     fit_from_epochs: 12        # the three largest budgets: below 12 epochs the error is still in its steep start
   ae:
-    epochs: 30                 # 7 s per epoch measured on 2 cores in bf16 (11 s in fp32): ~3.5 minutes
+    epochs: 30                 # 11 s per epoch on 2 cores in fp32 (AMX CPU; 7 s in bf16): ~6 minutes
     batch_size: 8
     warmup_epochs: 1
     checkpoint_every: 3
-    precision: bf16            # 1.6x as fast, accuracy kept (results/benchmarks/reconstruction_training.json)
+    precision: fp32            # bf16 is 1.6x as fast on a CPU with AMX, 18x slower without (AVX2 only; see docs/parameters.md)
   planning_rec:
     epochs: 8                  # fine-tuning from the Table II checkpoint, ~4.5 minutes
     batch_size: 4
