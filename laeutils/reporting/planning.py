@@ -169,7 +169,8 @@ def render_ablations(params: dict, rows: list[dict], claims: list[str]) -> str:
     episodes = ab["episodes"] or params["planner_training"]["episodes"]
     seeds = sorted({r["seeds"] for r in rows})
     parts = []
-    for sweep, title in (("spacing", "Fig. ex2_2: static spacing (cells), 4 UAVs"), ("uavs", "Fig. ex2_3: UAVs, spacing 16")):
+    for sweep, title in (("spacing", f"Fig. ex2_2: static spacing (cells), {ab['spacing_sweep_uavs']} UAVs"),
+                         ("uavs", f"Fig. ex2_3: UAVs, spacing {ab['uav_sweep_spacing']}")):
         rs = [r for r in rows if r["sweep"] == sweep]
         parts += [f"### {title}", "", *md_table(rs, {
             "value": lambda r: r["value"], "reward": lambda r: r["reward_reconstructor"],
