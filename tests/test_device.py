@@ -35,7 +35,8 @@ def test_the_profiles_device_and_precision():
     paper, cpu = P.resolve_profile("paper"), P.resolve_profile("cpu")
     assert paper["run"]["device"] == "auto" and cpu["run"]["device"] == "cpu"
     assert {paper[s]["precision"] for s in ("recmae", "recmae_tps", "ae", "planning_rec")} == {"bf16"}  # mixed precision
-    assert (cpu["recmae"]["precision"], cpu["ae"]["precision"]) == ("fp32", "bf16")  # as the training benchmark found
+    # fp32 on every CPU: bf16 is emulated (about 18x slower for the AE) where the CPU has no native bf16
+    assert {cpu[s]["precision"] for s in ("recmae", "recmae_tps", "ae", "planning_rec")} == {"fp32"}
 
 
 def _net():
