@@ -641,6 +641,7 @@ stages:
       - results/figures/fig_ex2_3_uav_count.png: {cache: false}
       - results/figures/fig_ex2_3_uav_count.pdf: {cache: false}
       - results/comparison/ablations.md: {cache: false}
+    metrics:   # also a metrics file: the queued-seed test (tests/test_scaleout.py) reads it from `dvc exp show`
       - results/metrics/ablations.json: {cache: false}
 
   # The two studies write to results/studies/, which no main stage reads: `make repro` (dvc repro summary) skips
