@@ -3,9 +3,10 @@
     python -m laeutils.reporting.summary                 # write results/summary.md from results/metrics, results/timings
     python -m laeutils.reporting.summary --readme        # also refresh the README's block between the summary markers
 
-It also writes results/headline.json, the ~30 numbers `dvc metrics show` and `dvc exp show` print (the stage's only
+It also writes results/headline.json, the ~30 numbers `dvc metrics show` and `dvc exp show` print (the stage's
 `metrics:`): Table II, Fig. ex2_1 under the stage1 reward, and MADP over the ablations (Figs. ex2_2, ex2_3).
-The detailed metrics files stay outputs of their stages.
+The detailed metrics files stay outputs of their stages (ablations.json is a metrics file too: the queued-seed
+test reads it from `dvc exp show`).
 
 The README quotes the block between `<!-- summary:start -->` and `<!-- summary:end -->` verbatim;
 a test checks that it equals what this module writes from the committed metrics.
