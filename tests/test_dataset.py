@@ -32,8 +32,12 @@ def test_shapes_dtype_finite(tiny):
 
 def test_same_seed_is_byte_identical_other_seed_differs(tiny, tmp_path):
     p, out, metas = tiny
-    D.write_split(tmp_path / "again", p, "train", progress=False)
+    again = D.write_split(tmp_path / "again", p, "train", progress=False)
     assert sha256_file(tmp_path / "again" / "train_maps.npy") == metas["train"]["files"]["maps"]["sha256"]
+    # the whole folder, sidecar included, is byte-identical: DVC's hash of data/dataset (and so every downstream
+    # stage) depends on the parameters only, not on how long the generation took
+    assert sha256_file(tmp_path / "again" / "train.json") == sha256_file(out / "train.json")
+    assert again["generation_time_s"] >= 0 and "generation_time_s" not in D.load_split(out, "train").meta
     p2 = {**p, "dataset": {**p["dataset"], "seed": p["dataset"]["seed"] + 1}}
     D.write_split(tmp_path / "other", p2, "train", progress=False)
     assert sha256_file(tmp_path / "other" / "train_maps.npy") != metas["train"]["files"]["maps"]["sha256"]

@@ -79,7 +79,9 @@ def generate_split(params: dict, split: str, n_episodes: int | None = None, prog
 
 
 def write_split(out_dir: str | Path, params: dict, split: str, progress: bool = True) -> dict:
-    """Generate one split and write its .npy files and JSON sidecar atomically; return the sidecar."""
+    """Generate one split and write its .npy files and JSON sidecar atomically; return the sidecar plus
+    `generation_time_s` (s). The time stays out of the sidecar, so that the folder's content, and the hash DVC
+    keys every downstream stage on, depend only on the parameters."""
     out_dir = Path(out_dir)
     t0 = time.perf_counter()
     maps, ue_xy, n_ues = generate_split(params, split, progress=progress)
@@ -97,10 +99,9 @@ def write_split(out_dir: str | Path, params: dict, split: str, progress: bool = 
         "n_ues": n_ues.tolist(),
         "episode_seeds": [[params["dataset"]["seed"], SPLIT_CODES[split], e] for e in range(len(maps))],
         "files": files,
-        "generation_time_s": round(elapsed, 3),
     }
     save_json(out_dir / f"{split}.json", meta)
-    return meta
+    return {**meta, "generation_time_s": round(elapsed, 3)}
 
 
 @dataclass
