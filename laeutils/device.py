@@ -6,6 +6,10 @@
     OnDevice(model, device, precision)
                               calls `model` on the device, under bf16 autocast per forward where asked;
                               tensors go in on the device and come back on the CPU (float32)
+    native_bf16()             does this CPU compute bf16 natively (AVX-512 bf16 or AMX)?
+
+bf16 on a CPU without native bf16 (AVX2 only) is emulated, about 18x slower than fp32 for our models
+(docs/parameters.md): OnDevice warns once per process, naming the precision setting, and goes on.
 
 The data, masks and random draws stay on the CPU (torch.Generator on the CPU), so a run draws the same
 masks on any device; only the model's forward runs on the device. Autocast is entered per forward call,
@@ -16,7 +20,10 @@ The planners' networks stay on the CPU (they are small); their reward reconstruc
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
+import warnings
+from pathlib import Path
 
 import torch
 
@@ -84,6 +91,21 @@ def without_mha_fastpath():
         torch.backends.mha.set_fastpath_enabled(before)
 
 
+@functools.cache
+def native_bf16(cpuinfo: str = "/proc/cpuinfo") -> bool:
+    """Does this CPU compute bf16 natively (AVX-512 bf16 or AMX)? False where `cpuinfo` is missing."""
+    info = Path(cpuinfo)
+    flags = info.read_text() if info.is_file() else ""
+    return "avx512_bf16" in flags or "amx_bf16" in flags
+
+
+@functools.cache
+def _warn_emulated_bf16() -> None:
+    warnings.warn("precision='bf16' on a CPU without native bf16 (no avx512_bf16 or amx_bf16 in /proc/cpuinfo): "
+                  "torch emulates it, about 18x slower than fp32 here; set the training section's precision: fp32",
+                  RuntimeWarning, stacklevel=3)
+
+
 class OnDevice:
     """`model` moved to `device` (in place), called there: OnDevice(m, d, p)(x, ...) == m(x, ...) with the
     tensor arguments on `d`, under torch.autocast(bf16) when p == 'bf16', and the outputs back on the CPU
@@ -94,6 +116,8 @@ class OnDevice:
         if precision not in PRECISIONS:
             raise ValueError(f"precision={precision!r} must be one of {list(PRECISIONS)}")
         self.model, self.device, self.precision = model, torch.device(device or current()), precision
+        if precision == "bf16" and self.device.type == "cpu" and not native_bf16():
+            _warn_emulated_bf16()
         model.to(self.device)
 
     def __call__(self, *args, **kwargs):

@@ -1,4 +1,6 @@
 """laeutils.device: the device setting, and OnDevice (a model called on its device, bf16 autocast per forward)."""
+import warnings
+
 import pytest
 import torch
 
@@ -99,3 +101,21 @@ def test_a_checkpoint_from_before_precision_existed_resumes_as_fp32(tmp_path):
     assert saved_config(load_checkpoint(tmp_path / "c.pt"))["precision"] == "fp32"
     hist = fit(_net(), _loss, 32, _cfg(epochs=3), tmp_path / "c.pt", progress=False)
     assert [h["epoch"] for h in hist] == [1, 2, 3]  # resumed: epochs 1-2 from the checkpoint
+
+
+def test_native_bf16_reads_the_cpu_flags(tmp_path):
+    (tmp_path / "amx").write_text("flags\t\t: fpu sse avx2 amx_bf16 amx_tile\n")
+    (tmp_path / "avx2").write_text("flags\t\t: fpu sse avx2 fma\n")
+    assert D.native_bf16(str(tmp_path / "amx")) and not D.native_bf16(str(tmp_path / "avx2"))
+    assert not D.native_bf16(str(tmp_path / "missing"))
+
+
+def test_emulated_bf16_on_the_cpu_warns_once_and_fp32_never(monkeypatch):
+    monkeypatch.setattr(D, "native_bf16", lambda: False)
+    D._warn_emulated_bf16.cache_clear()
+    with pytest.warns(RuntimeWarning, match="precision"):
+        D.OnDevice(torch.nn.Linear(2, 2), "cpu", "bf16")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        D.OnDevice(torch.nn.Linear(2, 2), "cpu", "bf16")  # once per process
+        D.OnDevice(torch.nn.Linear(2, 2), "cpu", "fp32")

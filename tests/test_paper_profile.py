@@ -5,23 +5,15 @@ and reconstructs a batch on CPU (issue 12, item 4). Its parameter count is print
 A CPU without native bf16 (no AVX-512 bf16 or AMX: an AMD EPYC with AVX2, say) emulates it about 18 times
 slower, which makes one step of this 170 M-parameter model take many minutes; there the step runs in fp32
 and the test still checks that the profile asks for bf16."""
-from pathlib import Path
 
 import numpy as np
 import torch
 
 from laeutils import params as P
-from laeutils.device import OnDevice
+from laeutils.device import OnDevice, native_bf16
 from laeutils.reconstruction.learned import Normaliser
 from laeutils.reconstruction.recmae import RecMAE, model_config
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor, recmae_loss
-
-
-def _native_bf16() -> bool:
-    """Does this CPU compute bf16 natively (AVX-512 bf16 or AMX)? False where /proc/cpuinfo is missing."""
-    info = Path("/proc/cpuinfo")
-    flags = info.read_text() if info.is_file() else ""
-    return "avx512_bf16" in flags or "amx_bf16" in flags
 
 
 def test_the_paper_size_recmae_trains_one_step_and_reconstructs_a_batch():
@@ -37,7 +29,7 @@ def test_the_paper_size_recmae_trains_one_step_and_reconstructs_a_batch():
     opt = torch.optim.AdamW(model.parameters(), lr=params["recmae"]["lr"])
     before = [p.detach().clone() for p in model.parameters()][:3]
     assert params["recmae"]["precision"] == "bf16" and params["run"]["device"] == "auto"
-    precision = params["recmae"]["precision"] if _native_bf16() else "fp32"
+    precision = params["recmae"]["precision"] if native_bf16() else "fp32"
     loss, info = recmae_loss(OnDevice(model, "cpu", precision), slots, torch.arange(2),
                              torch.Generator().manual_seed(0),
                              params["recmae"]["train_sensing_ratio"], params["recmae"]["r_patch"], std_db=10.0)
