@@ -89,7 +89,7 @@ def reconstruction_panel(truth, mask, recon, area_m: float, frames=(0, 5, 10, 15
         im0 = power_map(axes[0, j], truth[t], area_m, vmin, vmax, f"truth, frame {t + 1}", colorbar=False)
         power_map(axes[1, j], observed, area_m, vmin, vmax, f"sensed ({mask.mean():.0%})", colorbar=False)
         power_map(axes[2, j], recon[t], area_m, vmin, vmax, "reconstruction", colorbar=False)
-        im3 = power_map(axes[3, j], err[t], area_m, 0, float(err.max()), f"|error|, MSE {np.mean(err[t]**2):.2f} dB²",
+        im3 = power_map(axes[3, j], err[t], area_m, 0, float(err.max()), f"|error|, frame MSE {np.mean(err[t]**2):.2f} dB²",
                         colorbar=False, cmap=ERR_CMAP)
     fig.colorbar(im0, ax=axes[:3, :], shrink=0.6, label="dBm")
     fig.colorbar(im3, ax=axes[3, :], shrink=0.9, label="dB")
@@ -120,7 +120,8 @@ def slots_comparison(truth, recons: dict, mask, area_m: float, title: str = "", 
 
     truth: [S, H, W] dBm (one frame per slot); recons: name -> [S, H, W]; mask: [S, H, W] bool.
     The error colour scale ends at the `err_percentile` percentile of all methods' errors (larger errors
-    saturate), so one method's hotspot does not darken the others' panels; each error panel prints its MSE.
+    saturate), so one method's hotspot does not darken the others' panels. Each error panel prints the MSE of
+    the frame it shows (dB², over all cells of that frame), not the slot's.
     """
     s = len(truth)
     nrows = 1 + 2 * len(recons)
@@ -138,9 +139,9 @@ def slots_comparison(truth, recons: dict, mask, area_m: float, title: str = "", 
         for i, (name, rec) in enumerate(recons.items()):
             axes[1 + 2 * i, j].imshow(rec[j], origin="lower", extent=ext, vmin=vmin, vmax=vmax, cmap=DBM_CMAP)
             ime = axes[2 + 2 * i, j].imshow(errs[name][j], origin="lower", extent=ext, vmin=0, vmax=emax, cmap=ERR_CMAP)
-            axes[2 + 2 * i, j].text(0.03, 0.04, f"MSE {np.mean(errs[name][j] ** 2):.2f} dB²",
+            axes[2 + 2 * i, j].text(0.03, 0.04, f"frame MSE\n{np.mean(errs[name][j] ** 2):.2f} dB²",
                                     transform=axes[2 + 2 * i, j].transAxes,
-                                    fontsize=6, color="k", bbox={"facecolor": "w", "alpha": 0.8, "pad": 1, "lw": 0})
+                                    fontsize=8, color="k", bbox={"facecolor": "w", "alpha": 0.8, "pad": 1, "lw": 0})
     labels = ["truth + sensors"] + [x for n in recons for x in (n, f"|error| {n}")]
     for i, lab in enumerate(labels):
         axes[i, 0].set_ylabel(lab, fontsize=7)
