@@ -140,6 +140,7 @@ planner_training:
   actor_starts: 1024
   max_grad_norm: 1.0
   pretanh_penalty: 0.001
+  pretanh_free: 0.0
   reward_baseline: static
   position_inputs: true
   reward_normalise: true

@@ -212,6 +212,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "actor_starts": Spec("int", _nonneg, "an integer >= 0 (transitions before the actor updates)"),
         "max_grad_norm": Spec("float", _nonneg, "a norm >= 0 (0 = no clipping)"),
         "pretanh_penalty": Spec("float", _nonneg, "a weight >= 0 on the squared pre-tanh actions"),
+        "pretanh_free": Spec("float", _nonneg, "a pre-tanh magnitude >= 0 below which the penalty is 0"),
         "reward_baseline": Spec("str", lambda v: v in ("static", "none"),
                                 "'static' (learn from E_t^Static - E_t) or 'none' (30 - E_t)"),
         "position_inputs": Spec("bool", allowed="true or false (UAV coordinates into the actors and critics)"),

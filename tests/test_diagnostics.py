@@ -1,9 +1,12 @@
 """Training diagnostics: values by hand, and a deliberately collapsing run is flagged."""
+import math
+
 import numpy as np
 import pytest
+import torch
 
 from laeutils.planning import diagnostics as G
-from laeutils.planning.maddpg import MADDPGConfig, Trainer
+from laeutils.planning.maddpg import MADDPGConfig, Trainer, pretanh_excess
 from tests.test_madp import _cartography_env
 
 
@@ -48,3 +51,21 @@ def test_flags_stay_quiet_on_a_healthy_row():
     row = {"diagnostics/saturated_share": 0.05, "diagnostics/action_std_min_slot": 0.2,
            "diagnostics/distinct_move_sequences": 8, "diagnostics/executed_differs_share": 0.3, "charts/explore_sigma": 0.2}
     assert G.collapse_flags(row) == []
+
+
+def test_the_pretanh_excess_by_hand():
+    pre = torch.tensor([0.5, -2.0, 3.0])
+    assert pretanh_excess(pre, 1.0).item() == pytest.approx((0 + 1 + 4) / 3)
+    assert pretanh_excess(pre, 0.0).item() == pytest.approx((0.25 + 4 + 9) / 3)  # free 0: the plain squared penalty
+
+
+def test_the_excess_penalty_keeps_the_collapsing_configuration_off_saturation(tmp_path):
+    """The configuration above, with only the penalty on the pre-tanh excess over atanh(0.8) added: its actions
+    stay below the saturation threshold, although every move (up to 0.8 · max_move, rounded) stays reachable."""
+    cfg = MADDPGConfig(encoder="cnn", actor_head="deterministic", episodes=40, n_envs=4, pool=4, width=4, dim=8,
+                       hidden=16, batch_size=8, learning_starts=8, actor_starts=8, buffer_size=256, seed=0,
+                       lr_actor=0.05, twin_critics=False, policy_delay=1, target_noise=0.0, max_grad_norm=0.0,
+                       pretanh_penalty=1.0, pretanh_free=math.atanh(0.8), explore_sigma=0.0,
+                       explore_sigma_min=0.0, reward_baseline="none", position_inputs=False, updates_per_step=4)
+    trainer = Trainer(_cartography_env(), np.arange(3), cfg).train(progress=False)
+    assert trainer.log[-1]["diagnostics/saturated_share"] < 0.2, trainer.log[-1]

@@ -125,6 +125,10 @@ def test_policy_mismatch_names_what_differs():
     assert "config.episodes: 10 shipped, 20 active" in policy_mismatch(state, run, MADDPGConfig(episodes=20), reward)
     assert "reward.checkpoint_sha256" in policy_mismatch(state, run, cfg, {**reward, "checkpoint_sha256": "cd"})
     assert "episode 10 of 10" in policy_mismatch({**state, "finished": False}, run, cfg, reward)
+    # a policy saved before a field existed matches while that field is at its default (the earlier training)
+    older = {**state, "config": {k: v for k, v in asdict(cfg).items() if k != "pretanh_free"}}
+    assert policy_mismatch(older, run, cfg, reward) is None
+    assert "config.pretanh_free" in policy_mismatch(older, run, MADDPGConfig(episodes=10, pretanh_free=1.0), reward)
 
 
 def test_the_committed_manifest_lists_exactly_the_shipped_files_with_their_sha256():

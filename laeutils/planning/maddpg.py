@@ -9,7 +9,8 @@ global state and the joint action. Per update, with TD3's stabilisers where enab
     y   = r + γ (1 − done) min_j Q'_j(s', ã'_1, …, ã'_M)              twin critics (no bootstrap past the n_T-th slot)
     L_Q = Σ_j (Q_j(s, a) − y)²                                        Eq. (critic_loss), per critic
     every `policy_delay` updates, once `actor_starts` transitions are stored:
-    L_π = −Q_1(s, a_1, …, π(o_i), …, a_M) + λ·mean(pretanh²)          Eq. (actor_loss) + a pre-tanh penalty
+    L_π = −Q_1(s, a_1, …, π(o_i), …, a_M) + λ·mean(relu(|u| − u_0)²)  Eq. (actor_loss) + a penalty on the excess
+          of the pre-tanh actions u over u_0 (pretanh_free)
           (MADP with η > 0: −Q_1/mean|Q_1| + η·L_diffusion(o_i, a_i), Eq. diffusion_loss on replayed actions)
     θ' ← τ θ + (1 − τ) θ'                                             soft target updates
     gradients clipped to `max_grad_norm` (their norms before clipping are logged)
@@ -108,7 +109,11 @@ class MADDPGConfig:
     max_grad_norm: float = 1.0
     """gradients of the actor and the critics clipped to this norm; 0 = no clipping"""
     pretanh_penalty: float = 1e-3
-    """λ of the penalty λ·mean(pretanh²) on the actor's actions before their tanh (keeps it off saturation)"""
+    """λ of the penalty λ·mean(relu(|pretanh| − pretanh_free)²) on the actor's actions before their tanh (keeps
+    them off the tanh's flat ends, where the actor's gradient vanishes)"""
+    pretanh_free: float = 0.0
+    """|pretanh| up to this is free of the penalty; 0 = λ·mean(pretanh²). atanh(0.8) ≈ 1.0986 leaves every
+    move reachable (rint(0.8 · max_move) = max_move for max_move ≥ 2) and penalises only the saturating excess"""
     reward_baseline: str = "static"
     """"static": learn from E_t^Static − E_t (the error Static UAVs would have minus ours); "none": 30 − E_t"""
     position_inputs: bool = True
@@ -326,7 +331,7 @@ class MADDPG:
             actor_loss = -q_pi.mean() / q_pi.abs().mean().detach().clamp_min(1e-6) + cfg.bc_weight * bc
             out["losses/bc_loss"] = bc.item()
         if cfg.pretanh_penalty > 0:
-            actor_loss = actor_loss + cfg.pretanh_penalty * (pre ** 2).mean()
+            actor_loss = actor_loss + cfg.pretanh_penalty * pretanh_excess(pre, cfg.pretanh_free)
         out["losses/actor_grad_norm"] = self._step(self.opt_actor, self.actor.parameters(), actor_loss)
         out["losses/actor_loss"] = actor_loss.item()
         with torch.no_grad():
@@ -334,6 +339,17 @@ class MADDPG:
                 for p, pt in zip(net.parameters(), tgt.parameters()):
                     pt.lerp_(p, cfg.tau)
         return out
+
+
+def saved_config(saved: dict) -> dict:
+    """A checkpoint's config with the fields added since it was written at their defaults: a field is only ever
+    added at a default that reproduces the training before it (pretanh_free 0: the plain squared penalty)."""
+    return {**{k: v for k, v in asdict(MADDPGConfig()).items() if k not in saved}, **saved}
+
+
+def pretanh_excess(pre: torch.Tensor, free: float) -> torch.Tensor:
+    """mean(relu(|pre| − free)²): the pre-tanh actions' squared excess over `free` (free 0: mean(pre²))."""
+    return (F.relu(pre.abs() - free) ** 2).mean() if free > 0 else (pre ** 2).mean()
 
 
 def schedules(cfg: MADDPGConfig, episode: int) -> tuple[float, float]:
@@ -503,8 +519,9 @@ class Trainer:
                 "buffer": self.buffer.state_dict()}
 
     def load_state_dict(self, state: dict) -> None:
-        if state["config"] != asdict(self.cfg):
-            diff = {k: (v, asdict(self.cfg).get(k)) for k, v in state["config"].items() if asdict(self.cfg).get(k) != v}
+        saved = saved_config(state["config"])
+        if saved != asdict(self.cfg):
+            diff = {k: (v, asdict(self.cfg).get(k)) for k, v in saved.items() if asdict(self.cfg).get(k) != v}
             raise CheckpointError(f"the resume checkpoint was written with other settings (saved, now): {diff}; "
                                   "delete it to train from scratch")
         if state.get("meta", {}) != self.meta:

@@ -26,7 +26,7 @@ from laeutils.io import load_json, sha256_file
 from laeutils.params import run_episodes
 from laeutils.paths import input_dir, rel, seed_from_pipeline
 from laeutils.planning.diagnostics import curve_rows  # noqa: F401 (notebook 07)
-from laeutils.planning.maddpg import MADDPG, LearnedPlanner, MADDPGConfig, Trainer, load_verified
+from laeutils.planning.maddpg import MADDPG, LearnedPlanner, MADDPGConfig, Trainer, load_verified, saved_config
 from laeutils.planning.planners import evaluate_planner
 from laeutils.planning.rewards import CHECKPOINTS, make_env
 from laeutils.reconstruction.training import save_checkpoint
@@ -80,7 +80,7 @@ def _load_policy_state(path: Path) -> dict:
 
 
 def _planner_from(state: dict) -> LearnedPlanner:
-    cfg, sh = MADDPGConfig(**state["config"]), state["shapes"]
+    cfg, sh = MADDPGConfig(**saved_config(state["config"])), state["shapes"]
     agent = MADDPG(cfg, tuple(sh["obs"]), tuple(sh["state"]), sh["n_agents"])
     agent.actor.load_state_dict(state["actor"])
     agent.critic.load_state_dict(state["critic"])
@@ -94,7 +94,7 @@ def load_policy(path: Path) -> LearnedPlanner:
 
 def policy_mismatch(state: dict, run: dict, cfg: MADDPGConfig, reward: dict) -> str | None:
     """Why a saved policy is not the finished training of `run` with `cfg` against `reward`, or None if it is."""
-    diffs = (shipped.differing(state["run"], dict(run), "run") + shipped.differing(state["config"], asdict(cfg), "config")
+    diffs = (shipped.differing(state["run"], dict(run), "run") + shipped.differing(saved_config(state["config"]), asdict(cfg), "config")
              + shipped.differing(state.get("reward_identity") or {}, reward, "reward"))
     if not diffs and not state.get("finished"):
         diffs = [f"its training stopped at episode {state.get('episodes_done')} of {cfg.episodes}"]
