@@ -94,7 +94,8 @@ def load_policy(path: Path) -> LearnedPlanner:
 
 def policy_mismatch(state: dict, run: dict, cfg: MADDPGConfig, reward: dict) -> str | None:
     """Why a saved policy is not the finished training of `run` with `cfg` against `reward`, or None if it is."""
-    diffs = (shipped.differing(state["run"], dict(run), "run") + shipped.differing(saved_config(state["config"]), asdict(cfg), "config")
+    diffs = (shipped.differing(state["run"], dict(run), "run")
+             + shipped.differing(saved_config(state["config"]), asdict(cfg), "config")
              + shipped.differing(state.get("reward_identity") or {}, reward, "reward"))
     if not diffs and not state.get("finished"):
         diffs = [f"its training stopped at episode {state.get('episodes_done')} of {cfg.episodes}"]
