@@ -8,7 +8,9 @@ earlier write of the same target left behind are removed. JSON is strict: NaN an
 from __future__ import annotations
 
 import contextlib
+import csv
 import hashlib
+import io as _io
 import json
 import math
 import os
@@ -17,6 +19,8 @@ from pathlib import Path
 from typing import IO, Iterator
 
 import numpy as np
+
+from laeutils.paths import rel
 
 
 @contextlib.contextmanager
@@ -111,8 +115,6 @@ def sha256_file(path: str | Path, chunk: int = 1 << 22) -> str:
 
 def _shown(path: Path) -> Path:
     """`path` relative to the project root when inside it, so what a notebook displays has no machine path."""
-    from laeutils.paths import rel
-
     return Path(rel(path))
 
 
@@ -135,9 +137,6 @@ def save_table(df_rows: list[dict], path_stem: str | Path, floatfmt: str = ".3f"
 
     A NaN or ±inf in a row raises NonFiniteResultError (naming row and column) unless allow_nonfinite,
     so a notebook whose result is not finite fails instead of writing it."""
-    import csv
-    import io as _io
-
     stem = Path(path_stem)
     if not allow_nonfinite:
         try:

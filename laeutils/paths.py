@@ -45,7 +45,7 @@ def resolve_dirs(out_dir: str | None = None, data_dir: str | None = None) -> tup
     return out, data
 
 
-def _pipeline_copy(data: Path, name: str, top: str = "data") -> tuple[Path, Path | None]:
+def pipeline_copy(data: Path, name: str, top: str = "data") -> tuple[Path, Path | None]:
     """(data/name, the pipeline's <top>/name if it exists and is another folder, else None)."""
     own = Path(data) / name
     try:
@@ -57,7 +57,7 @@ def _pipeline_copy(data: Path, name: str, top: str = "data") -> tuple[Path, Path
 
 def input_dir(data: Path, name: str) -> Path:
     """An upstream stage's folder: `data/name` if it exists, else the pipeline's `data/name` (read only)."""
-    own, pipe = _pipeline_copy(data, name)
+    own, pipe = pipeline_copy(data, name)
     if own.exists() or pipe is None:
         return own
     print(f"reading {name} from the pipeline's {rel(pipe)} ({rel(own)} does not exist)")
@@ -66,7 +66,7 @@ def input_dir(data: Path, name: str) -> Path:
 
 def results_input(results: Path, name: str) -> Path:
     """An upstream notebook's output `results/name` (file or folder), else the pipeline's `results/name`."""
-    own, pipe = _pipeline_copy(results, name, top="results")
+    own, pipe = pipeline_copy(results, name, top="results")
     if own.exists() or pipe is None:
         return own
     print(f"reading {name} from the pipeline's {rel(pipe)} ({rel(own)} does not exist)")
@@ -76,7 +76,7 @@ def results_input(results: Path, name: str) -> Path:
 def seed_from_pipeline(data: Path, name: str) -> None:
     """Before a stage trains into `data/name`: copy the pipeline's `data/name` there if only it exists,
     so a run by hand resumes the pipeline's (complete) checkpoint instead of training from scratch."""
-    own, pipe = _pipeline_copy(data, name)
+    own, pipe = pipeline_copy(data, name)
     if own.exists() or pipe is None:
         return
     shutil.copytree(pipe, own)

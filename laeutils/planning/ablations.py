@@ -27,10 +27,11 @@ import numpy as np
 from laeutils import deps
 from laeutils.io import load_json, save_json, sha256_file
 from laeutils.params import run_episodes
-from laeutils.paths import input_dir, project_root
+from laeutils.paths import input_dir, pipeline_copy, project_root
 from laeutils.planning.evaluation import floor_of, read_curve, with_planning
 from laeutils.planning.planners import GreedyInformative, RandomMoves, StaticOnly, evaluate_planner
 from laeutils.planning.rewards import CHECKPOINTS, make_env
+from laeutils.planning.runs import load_policy
 from laeutils.planning.yardsticks import OneStepOracle, room_share_reported
 
 SLUGS = ("random", "greedy", "static", "oracle", "floor")
@@ -190,7 +191,6 @@ def evaluate(params: dict, maps: np.ndarray, data: Path, kind: str, what: str, c
             return {"cumulative_mse_db2": fl["cumulative_mse_mean"], "std": 0.0,
                     "per_slot_mse_db2": fl["per_slot_mse"].mean(axis=0).tolist()}
         if what == "policy":
-            from laeutils.planning.runs import load_policy
             planner = load_policy(policy)
         else:
             planner = {"random": RandomMoves(), "greedy": GreedyInformative(), "static": StaticOnly(),
@@ -309,10 +309,8 @@ def curves_of(planners_dir: Path, configs: list) -> dict:
 def cache_for(data: Path, name: str, also=()) -> Cache:
     """The cache of a stage: `data/name` (written), read also from the pipeline's `data/name` (a run by hand)
     and from the other stages' caches named in `also` (read only)."""
-    from laeutils.paths import _pipeline_copy
-
     read = []
     for n in (name, *also):
-        own, pipe = _pipeline_copy(Path(data), n)
+        own, pipe = pipeline_copy(Path(data), n)
         read += ([own] if n != name else []) + ([pipe] if pipe is not None else [])
     return Cache(Path(data) / name, also=read)

@@ -16,6 +16,9 @@ from laeutils.params import REWARD_RECONSTRUCTORS
 from laeutils.paths import input_dir
 from laeutils.planning.env import CartographyVecEnv
 from laeutils.reconstruction.api import Reconstructor
+from laeutils.reconstruction.interpolators import TPSReconstructor
+from laeutils.reconstruction.kriging import KrigingReconstructor
+from laeutils.reconstruction.recmae_fit import RecMAEReconstructor
 
 CHECKPOINTS = {"stage1": "recmae", "tuned": "planning_rec"}  # the data/ folders holding their checkpoint.pt
 
@@ -24,10 +27,6 @@ def reward_reconstructor(params: dict, kind: str, data_dir: str | Path,
                          batch_size: int | None = None) -> tuple[Reconstructor, tuple[float, float] | None]:
     """(reconstructor, its training normalisation (mean dBm, std dB) or None for the classical ones).
     The checkpoint is `data_dir/<folder>/checkpoint.pt`, or the pipeline's when data_dir lacks it (a run by hand)."""
-    from laeutils.reconstruction.interpolators import TPSReconstructor
-    from laeutils.reconstruction.kriging import KrigingReconstructor
-    from laeutils.reconstruction.recmae_fit import RecMAEReconstructor
-
     if kind not in REWARD_RECONSTRUCTORS:
         raise ValueError(f"reward reconstructor {kind!r} is not one of {list(REWARD_RECONSTRUCTORS)}")
     if kind in CHECKPOINTS:

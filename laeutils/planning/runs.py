@@ -30,6 +30,7 @@ from laeutils.planning.maddpg import MADDPG, LearnedPlanner, MADDPGConfig, Train
 from laeutils.planning.planners import evaluate_planner
 from laeutils.planning.rewards import CHECKPOINTS, make_env
 from laeutils.reconstruction.training import save_checkpoint
+from laeutils.world import dataset as D
 
 PLANNERS = {  # slug: (the paper's name, state encoder, actor head)
     "madp": ("MADP", "attention", "diffusion"),
@@ -114,8 +115,6 @@ def train_run(params: dict, name: str, data: Path, progress: bool = True, live_l
     live_log: a CSV of the log (diagnostics included) rewritten after every iteration (results/planners/<run>/
     diagnostics.csv in the pipeline, for `dvc plots show` while it trains).
     -> {"planner", "log", "train_s", "train_s_this_run", "episodes", "reused", "threads" (torch's, while it trained)}."""
-    from laeutils.world import dataset as D
-
     run, cfg = params["planner_runs"][name], config_for(params, params["planner_runs"][name])
     seed_from_pipeline(Path(data), f"planners/{name}")  # a run by hand reuses the pipeline's finished policy
     policy, reward = Path(data) / "planners" / name / "policy.pt", reward_identity(run, data)

@@ -7,6 +7,8 @@ of ratio r_patch; loss = MSE between reconstructed and true patches over all N t
 """
 from __future__ import annotations
 
+import copy
+import time
 from pathlib import Path
 
 import numpy as np
@@ -155,9 +157,6 @@ def time_train_steps(params: dict, variants: list[dict], steps: int = 2, n_train
     Each variant overrides recmae keys (embed_dim, encoder_layers, ...); the estimate of one epoch
     is steps-per-epoch × the measured step time. Random data: only the cost is measured.
     """
-    import copy
-    import time
-
     rows = []
     n_train = n_train or params["dataset"]["train_episodes"] * params["dataset"]["slots_per_episode"]
     for v in variants:
