@@ -5,6 +5,8 @@ import os
 import random
 import sys
 import time
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from threadpoolctl import threadpool_info, threadpool_limits
@@ -52,7 +54,6 @@ def threads_for(params: dict) -> int:
     return int(env)
 
 
-_CLOCK: dict = {}
 NOTEBOOK_PARAMETERS = ("profile", "params_path", "out_dir", "data_dir")
 _IPYTHON_NAMES = {"In", "Out", "get_ipython", "exit", "quit", "open"}
 
@@ -72,35 +73,47 @@ def check_parameters(namespace: dict, known=NOTEBOOK_PARAMETERS) -> dict:
     return {k: namespace.get(k) for k in known}
 
 
-def setup(namespace: dict, seed_section: str | None = None, extra: tuple[str, ...] = ()):
+@dataclass
+class Stage:
+    """What `setup` resolved for one notebook run: its parameters, its output folders and when it started.
+    The notebook passes it on (`stage.finish(...)`) instead of a module keeping it."""
+
+    params: dict
+    results: Path
+    data: Path
+    started: float = field(default_factory=time.perf_counter)  # time.perf_counter() at setup (s)
+
+    def finish(self, name: str, **kwargs) -> dict:
+        """`finish(self, name, **kwargs)`: the notebook's last cell."""
+        return finish(self, name, **kwargs)
+
+
+def setup(namespace: dict, seed_section: str | None = None, extra: tuple[str, ...] = ()) -> Stage:
     """The notebooks' preamble: check the papermill parameters, load and validate the parameters, set
     threads and seeds (from `seed_section`'s `seed`, or dataset.seed) and the learned models' device
     (run.device, or LAE_DEVICE), and resolve the output folders.
     extra: the notebook's own parameters besides NOTEBOOK_PARAMETERS (notebook 07: `run`).
 
-    -> (params, results dir, data dir)."""
+    -> the Stage (params, results dir, data dir, start time)."""
+    from laeutils import device, plots
     from laeutils import params as P
-    from laeutils import plots
     from laeutils.paths import resolve_dirs
 
     p = check_parameters(namespace, NOTEBOOK_PARAMETERS + tuple(extra))
     _relative_warnings()
-    _CLOCK["start"] = time.perf_counter()
+    started = time.perf_counter()
     params = P.load(p["params_path"], p["profile"])
     seed = params[seed_section]["seed"] if seed_section else params["dataset"]["seed"]
     configure(threads_for(params), seed=seed)
-    from laeutils import device
-
     device.use(device.device_for(params))
     plots.setup()
     results, data = resolve_dirs(p["out_dir"], p["data_dir"])
-    _CLOCK["params"] = params
-    return params, results, data
+    return Stage(params, results, data, started)
 
 
-def finish(results, stage: str, training_s: float = 0.0, training_this_run_s: float = 0.0, cache=None,
+def finish(stage: Stage, name: str, training_s: float = 0.0, training_this_run_s: float = 0.0, cache=None,
            folder: str = "timings", training_threads: int | None = None) -> dict:
-    """The notebook's last cell: write its wall time (s, since `setup`) to results/<folder>/<stage>.json (the
+    """The notebook's last cell: write its wall time (s, since `setup`) to <results>/<folder>/<name>.json (the
     studies: folder="studies/timings").
 
     training_threads: the threads the training ran with where it ran apart (a planner run trained by the pool,
@@ -110,18 +123,16 @@ def finish(results, stage: str, training_s: float = 0.0, training_this_run_s: fl
     (seconds its reused results took when computed) and `reused_untimed` (reused results of unknown cost).
     from_scratch_s estimates the stage without any checkpoint or cache: wall_s − training_this_run_s +
     training_s + reused_s (an underestimate while reused_untimed > 0, recorded beside it)."""
-    from pathlib import Path
-
     from laeutils import device
     from laeutils.io import save_json
 
-    if "start" not in _CLOCK:
-        raise RuntimeError("runtime.finish() without runtime.setup() first")
-    p = _CLOCK["params"]
-    wall = time.perf_counter() - _CLOCK["start"]
+    if not isinstance(stage, Stage):
+        raise TypeError(f"stage={stage!r} must be the Stage that runtime.setup() returned")
+    p = stage.params
+    wall = time.perf_counter() - stage.started
     reused = cache.reused_s if cache is not None else 0.0
     torch = sys.modules.get("torch")  # the threads torch really used (a notebook may reconfigure them)
-    out = {"stage": stage, "profile": p["profile"], "threads": torch.get_num_threads() if torch else threads_for(p),
+    out = {"stage": name, "profile": p["profile"], "threads": torch.get_num_threads() if torch else threads_for(p),
            "device": str(device.current()),
            "wall_s": round(wall, 1),
            "training_s": round(training_s, 1), "training_this_run_s": round(training_this_run_s, 1),
@@ -130,7 +141,7 @@ def finish(results, stage: str, training_s: float = 0.0, training_this_run_s: fl
         out["training_threads"] = training_threads
     if cache is not None:
         out.update(cache_reused_s=round(reused, 1), cache_reused_untimed=cache.reused_untimed)
-    save_json(Path(results) / folder / f"{stage}.json", out)
+    save_json(Path(stage.results) / folder / f"{name}.json", out)
     return out
 
 

@@ -178,8 +178,7 @@ def test_the_cache_keeps_compute_times_and_finish_counts_them_from_scratch(tmp_p
     assert "written before times were kept" in again.report()
     # a stage that reused 100 s of results: from scratch = wall + 100 s
     reused = type("C", (), {"reused_s": 100.0, "reused_untimed": 0})()
-    monkeypatch.setattr(runtime, "_CLOCK", {"start": time.perf_counter(), "params": params})
-    out = runtime.finish(tmp_path, "xx", cache=reused)
+    out = runtime.Stage(params, tmp_path, tmp_path).finish("xx", cache=reused)
     assert out["from_scratch_s"] == pytest.approx(out["wall_s"] + 100.0, abs=0.11)
     assert out["cache_reused_s"] == 100.0 and out["cache_reused_untimed"] == 0
 

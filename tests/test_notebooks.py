@@ -101,7 +101,7 @@ def test_source_notebooks_have_parameters_cell_no_outputs_and_the_project_kernel
         assert any("parameters" in c.metadata.get("tags", []) for c in code), nb_path.name
         assert all(not c.outputs and c.execution_count is None for c in code), f"{nb_path.name} has outputs"
         assert nb.metadata["kernelspec"]["name"] == "laeutils", nb_path.name
-        assert "runtime.finish(results" in code[-1].source, f"{nb_path.name} does not record its wall time"
+        assert "stage.finish(" in code[-1].source, f"{nb_path.name} does not record its wall time"
         # threads come from runtime.threads_for (LAE_THREADS, else run.threads): a notebook that reads run.threads
         # itself ignores LAE_THREADS, and N such jobs on N cores oversubscribe them (10x slower, measured)
         assert not any('["run"]["threads"]' in c.source for c in code), f"{nb_path.name} reads run.threads itself"
