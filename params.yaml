@@ -139,8 +139,8 @@ planner_training:
   target_noise_clip: 0.5
   actor_starts: 1024
   max_grad_norm: 1.0
-  pretanh_penalty: 0.001
-  pretanh_free: 0.0
+  pretanh_penalty: 0.1
+  pretanh_free: 1.0986
   reward_baseline: static
   position_inputs: true
   reward_normalise: true

@@ -145,8 +145,8 @@ paper:
     target_noise_clip: 0.5
     actor_starts: 1024         # transitions before the actor updates: the critic warms up alone (ours)
     max_grad_norm: 1.0         # gradient clipping of the actor and the critics (ours)
-    pretanh_penalty: 1.0e-3    # penalty on the squared pre-tanh actions, against saturation (ours)
-    pretanh_free: 0.0          # |pre-tanh| free of that penalty (0: the whole square is penalised; ours)
+    pretanh_penalty: 0.1       # penalty on the pre-tanh actions' squared excess over pretanh_free, against saturation (ours)
+    pretanh_free: 1.0986       # atanh(0.8): |a| up to 0.8 is free, and rint(0.8 · max_move) reaches every move (ours)
     reward_baseline: static    # learn from E_t^Static - E_t (same optimum as -E_t, no action-independent part; ours)
     position_inputs: true      # every UAV's (row, col) into the actors and critics (pooling blurs positions; ours)
     reward_normalise: true     # learning rewards divided by their std over the random warm-up (ours)
