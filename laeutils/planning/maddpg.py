@@ -108,10 +108,10 @@ class MADDPGConfig:
     """transitions stored before the actor updates (the critic alone learns before: warm-up)"""
     max_grad_norm: float = 1.0
     """gradients of the actor and the critics clipped to this norm; 0 = no clipping"""
-    pretanh_penalty: float = 1e-3
+    pretanh_penalty: float = 0.1
     """λ of the penalty λ·mean(relu(|pretanh| − pretanh_free)²) on the actor's actions before their tanh (keeps
     them off the tanh's flat ends, where the actor's gradient vanishes)"""
-    pretanh_free: float = 0.0
+    pretanh_free: float = 1.0986
     """|pretanh| up to this is free of the penalty; 0 = λ·mean(pretanh²). atanh(0.8) ≈ 1.0986 leaves every
     move reachable (rint(0.8 · max_move) = max_move for max_move ≥ 2) and penalises only the saturating excess"""
     reward_baseline: str = "static"
@@ -341,10 +341,13 @@ class MADDPG:
         return out
 
 
+# fields added to MADDPGConfig after policies were saved, at the value that reproduces the training before them
+ADDED_FIELDS = {"pretanh_free": 0.0}  # 0: the penalty on the whole square, as before the field
+
+
 def saved_config(saved: dict) -> dict:
-    """A checkpoint's config with the fields added since it was written at their defaults: a field is only ever
-    added at a default that reproduces the training before it (pretanh_free 0: the plain squared penalty)."""
-    return {**{k: v for k, v in asdict(MADDPGConfig()).items() if k not in saved}, **saved}
+    """A checkpoint's config, the fields added since it was written at the values of the training before them."""
+    return {**{k: v for k, v in ADDED_FIELDS.items() if k not in saved}, **saved}
 
 
 def pretanh_excess(pre: torch.Tensor, free: float) -> torch.Tensor:
