@@ -1,9 +1,12 @@
 """Progress bars stay out of the notebooks the pipeline executes (the pipeline's kernel has no fd capture)."""
 import json
+import sys
+from pathlib import Path
 
 import nbformat
 import papermill as pm
 import pytest
+from jupyter_client.kernelspec import KernelSpecManager
 
 from laeutils import kernel
 
@@ -23,9 +26,14 @@ def _run(tmp_path, kernel_name):
 @pytest.mark.notebook
 def test_the_pipeline_kernel_keeps_progress_bars_out_of_the_notebook(tmp_path, monkeypatch):
     """As `dvc repro` runs it: ipykernel turns its fd capture off by itself under pytest, so the kernels here
-    start without pytest's marker in their environment."""
+    start without pytest's marker in their environment. The spec is installed under a temporary prefix that
+    JUPYTER_PATH puts first: the environment's own spec (which the pipeline uses, maybe from another checkout
+    sharing this environment) is left as it is."""
     monkeypatch.delenv("PYTEST_CURRENT_TEST", raising=False)
-    kernel.install()
+    installed = kernel.install(tmp_path / "prefix")
+    monkeypatch.setenv("JUPYTER_PATH", str(tmp_path / "prefix" / "share" / "jupyter"))
+    assert json.loads(installed.read_text())["argv"][0] == sys.executable
+    assert Path(KernelSpecManager().find_kernel_specs()[kernel.NAME]).is_relative_to(tmp_path)  # ours is found
     text = _run(tmp_path, kernel.NAME)
     assert "done" in text and "counted slots" not in text
     # the check can fail: under the default kernel the bar's text lands in the notebook
