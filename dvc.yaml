@@ -23,6 +23,8 @@ stages:
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/plots.py
+      - laeutils/reporting/__init__.py
+      - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -57,6 +59,8 @@ stages:
       - laeutils/paths.py
       - laeutils/plots.py
       - laeutils/progress.py
+      - laeutils/reporting/__init__.py
+      - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -103,6 +107,8 @@ stages:
       - laeutils/reconstruction/recmae.py
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
+      - laeutils/reporting/__init__.py
+      - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
@@ -244,6 +250,8 @@ stages:
       - laeutils/reconstruction/recmae.py
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
+      - laeutils/reporting/__init__.py
+      - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
@@ -310,6 +318,8 @@ stages:
       - laeutils/reconstruction/recmae.py
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
+      - laeutils/reporting/__init__.py
+      - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
@@ -379,6 +389,8 @@ stages:
         - laeutils/reconstruction/recmae.py
         - laeutils/reconstruction/recmae_fit.py
         - laeutils/reconstruction/training.py
+        - laeutils/reporting/__init__.py
+        - laeutils/reporting/text.py
         - laeutils/runtime.py
         - laeutils/shipped.py
         - laeutils/world/__init__.py

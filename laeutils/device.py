@@ -2,7 +2,6 @@
 
     resolve(setting)          'auto' -> 'cuda' when a GPU is visible, else 'cpu'; 'cuda' without one is an error
     device_for(params)        LAE_DEVICE where set, else run.device, resolved
-    use(device) / current()   the process-wide device of training and inference (runtime.setup sets it)
     OnDevice(model, device, precision)
                               calls `model` on the device, under bf16 autocast per forward where asked;
                               tensors go in on the device and come back on the CPU (float32)
@@ -15,7 +14,10 @@ The data, masks and random draws stay on the CPU (torch.Generator on the CPU), s
 masks on any device; only the model's forward runs on the device. Autocast is entered per forward call,
 never around a whole training loop: the bf16 copies of the weights are cached until the outermost region
 exits, so one region around the loop trains on the initial weights (benchmarks/reconstruction_training.py).
-The planners' networks stay on the CPU (they are small); their reward reconstructor follows `current()`.
+There is no process-wide device: `runtime.setup` resolves it into the notebook's Stage (stage.device), and
+training (`training.fit(device=...)`) and the learned reconstructors (`device=`) take it as an argument,
+the CPU by default. The planners' networks stay on the CPU (they are small); their reward reconstructor runs
+on `device_for(params)` (`planning.rewards.make_env`).
 """
 from __future__ import annotations
 
@@ -29,7 +31,6 @@ import torch
 
 DEVICES = ("auto", "cpu", "cuda")
 PRECISIONS = ("fp32", "bf16")
-_CURRENT = {"device": torch.device("cpu")}
 
 
 def resolve(setting: str) -> torch.device:
@@ -50,16 +51,6 @@ def device_for(params: dict) -> torch.device:
     if env is not None and env not in DEVICES:
         raise ValueError(f"LAE_DEVICE={env!r} must be one of {list(DEVICES)}, or unset for run.device")
     return resolve(env if env is not None else params["run"]["device"])
-
-
-def use(device: str | torch.device) -> torch.device:
-    """Set the device that training (training.fit) and the learned reconstructors use."""
-    _CURRENT["device"] = torch.device(device)
-    return _CURRENT["device"]
-
-
-def current() -> torch.device:
-    return _CURRENT["device"]
 
 
 def _map(obj, fn):
@@ -112,10 +103,10 @@ class OnDevice:
     in float32. Attributes are the model's (runner.patch is model.patch). On the CPU in fp32 it is the
     model's own call, bit for bit."""
 
-    def __init__(self, model: torch.nn.Module, device: str | torch.device | None = None, precision: str = "fp32"):
+    def __init__(self, model: torch.nn.Module, device: str | torch.device = "cpu", precision: str = "fp32"):
         if precision not in PRECISIONS:
             raise ValueError(f"precision={precision!r} must be one of {list(PRECISIONS)}")
-        self.model, self.device, self.precision = model, torch.device(device or current()), precision
+        self.model, self.device, self.precision = model, torch.device(device), precision
         if precision == "bf16" and self.device.type == "cpu" and not native_bf16():
             _warn_emulated_bf16()
         model.to(self.device)

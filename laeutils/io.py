@@ -21,6 +21,7 @@ from typing import IO, Iterator
 import numpy as np
 
 from laeutils.paths import rel
+from laeutils.reporting.text import cell, md_table
 
 
 @contextlib.contextmanager
@@ -149,17 +150,11 @@ def save_table(df_rows: list[dict], path_stem: str | Path, floatfmt: str = ".3f"
     w.writeheader()
     w.writerows(df_rows)
     atomic_write_text(stem.with_suffix(".csv"), buf.getvalue())
-
-    def fmt(v):
-        return format(v, floatfmt) if isinstance(v, float) else str(v)
-
-    md = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
-    md += ["| " + " | ".join(fmt(r[c]) for c in cols) + " |" for r in df_rows]
-    atomic_write_text(stem.with_suffix(".md"), "\n".join(md) + "\n")
+    atomic_write_text(stem.with_suffix(".md"), "\n".join(md_table(df_rows, floatfmt=floatfmt)) + "\n")
     out = [_shown(stem.with_suffix(".csv")), _shown(stem.with_suffix(".md"))]
     if latex:
         tex = ["\\begin{tabular}{" + "l" * len(cols) + "}", "\\hline", " & ".join(cols) + " \\\\", "\\hline"]
-        tex += [" & ".join(fmt(r[c]) for c in cols) + " \\\\" for r in df_rows]
+        tex += [" & ".join(cell(r[c], floatfmt) for c in cols) + " \\\\" for r in df_rows]
         tex += ["\\hline", "\\end{tabular}"]
         atomic_write_text(stem.with_suffix(".tex"), "\n".join(tex) + "\n")
         out.append(_shown(stem.with_suffix(".tex")))

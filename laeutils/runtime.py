@@ -7,6 +7,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from threadpoolctl import threadpool_info, threadpool_limits
@@ -75,12 +76,14 @@ def check_parameters(namespace: dict, known=NOTEBOOK_PARAMETERS) -> dict:
 
 @dataclass
 class Stage:
-    """What `setup` resolved for one notebook run: its parameters, its output folders and when it started.
-    The notebook passes it on (`stage.finish(...)`) instead of a module keeping it."""
+    """What `setup` resolved for one notebook run: its parameters, its output folders, the learned models' device
+    and when it started. The notebook passes it on (`device=stage.device`, `stage.finish(...)`) instead of a
+    module keeping it."""
 
     params: dict
     results: Path
     data: Path
+    device: Any = "cpu"  # torch.device of training and the learned reconstructors (run.device, or LAE_DEVICE)
     started: float = field(default_factory=time.perf_counter)  # time.perf_counter() at setup (s)
 
     def finish(self, name: str, **kwargs) -> dict:
@@ -94,7 +97,7 @@ def setup(namespace: dict, seed_section: str | None = None, extra: tuple[str, ..
     (run.device, or LAE_DEVICE), and resolve the output folders.
     extra: the notebook's own parameters besides NOTEBOOK_PARAMETERS (notebook 07: `run`).
 
-    -> the Stage (params, results dir, data dir, start time)."""
+    -> the Stage (params, results dir, data dir, device, start time)."""
     from laeutils import device, plots
     from laeutils import params as P
     from laeutils.paths import resolve_dirs
@@ -105,10 +108,10 @@ def setup(namespace: dict, seed_section: str | None = None, extra: tuple[str, ..
     params = P.load(p["params_path"], p["profile"])
     seed = params[seed_section]["seed"] if seed_section else params["dataset"]["seed"]
     configure(threads_for(params), seed=seed)
-    device.use(device.device_for(params))
+    on = device.device_for(params)
     plots.setup()
     results, data = resolve_dirs(p["out_dir"], p["data_dir"])
-    return Stage(params, results, data, started)
+    return Stage(params, results, data, on, started)
 
 
 def finish(stage: Stage, name: str, training_s: float = 0.0, training_this_run_s: float = 0.0, cache=None,
@@ -123,7 +126,6 @@ def finish(stage: Stage, name: str, training_s: float = 0.0, training_this_run_s
     (seconds its reused results took when computed) and `reused_untimed` (reused results of unknown cost).
     from_scratch_s estimates the stage without any checkpoint or cache: wall_s − training_this_run_s +
     training_s + reused_s (an underestimate while reused_untimed > 0, recorded beside it)."""
-    from laeutils import device
     from laeutils.io import save_json
 
     if not isinstance(stage, Stage):
@@ -133,7 +135,7 @@ def finish(stage: Stage, name: str, training_s: float = 0.0, training_this_run_s
     reused = cache.reused_s if cache is not None else 0.0
     torch = sys.modules.get("torch")  # the threads torch really used (a notebook may reconfigure them)
     out = {"stage": name, "profile": p["profile"], "threads": torch.get_num_threads() if torch else threads_for(p),
-           "device": str(device.current()),
+           "device": str(stage.device),
            "wall_s": round(wall, 1),
            "training_s": round(training_s, 1), "training_this_run_s": round(training_this_run_s, 1),
            "from_scratch_s": round(wall - training_this_run_s + training_s + reused, 1)}

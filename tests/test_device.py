@@ -1,6 +1,7 @@
 """laeutils.device: the device setting, and OnDevice (a model called on its device, bf16 autocast per forward)."""
 import warnings
 
+import numpy as np
 import pytest
 import torch
 
@@ -119,3 +120,44 @@ def test_emulated_bf16_on_the_cpu_warns_once_and_fp32_never(monkeypatch):
         warnings.simplefilter("error")
         D.OnDevice(torch.nn.Linear(2, 2), "cpu", "bf16")  # once per process
         D.OnDevice(torch.nn.Linear(2, 2), "cpu", "fp32")
+
+
+def test_training_and_the_learned_reconstructors_run_on_the_device_they_are_given(monkeypatch, tmp_path):
+    """No process-wide device: fit and each learned reconstructor hand their own `device` argument to OnDevice
+    (the CPU when none is given). The spy records the device asked for and runs on the CPU."""
+    from laeutils.reconstruction.ae import AEReconstructor, CompletionAE
+    from laeutils.reconstruction.learned import Normaliser
+    from laeutils.reconstruction.recmae import RecMAE
+    from laeutils.reconstruction.recmae_fit import RecMAEReconstructor
+    from laeutils.reconstruction.recmae_residual import RecMAETPS, RecMAETPSReconstructor
+
+    seen, init = [], D.OnDevice.__init__
+
+    def spy(self, model, device="cpu", precision="fp32"):
+        seen.append(str(torch.device(device)))
+        init(self, model, "cpu", precision)
+
+    monkeypatch.setattr(D.OnDevice, "__init__", spy)
+    assert not hasattr(D, "use") and not hasattr(D, "current")
+    fit(_net(), _loss, 8, _cfg(epochs=1), tmp_path / "c.pt", progress=False, device="meta")
+    arch = dict(frames=4, size=(16, 16), patch=(2, 4, 4), dim=16, encoder_layers=1, decoder_layers=1, heads=2,
+                mlp_ratio=2.0)
+    norm, obs = Normaliser(-70.0, 10.0), np.full((1, 4, 16, 16), -70.0, np.float32)
+    mask = np.zeros((1, 16, 16), bool)
+    mask[0, 3, 5] = mask[0, 10, 2] = mask[0, 12, 12] = True
+    for rec in (RecMAEReconstructor(RecMAE(**arch), norm, r_patch=0.0, device="meta"),
+                RecMAETPSReconstructor(RecMAETPS(**arch), norm, cell_m=4.0, r_patch=0.0, device="meta"),
+                AEReconstructor(CompletionAE(frames=4, width=4, latent=8), norm, device="meta"),
+                AEReconstructor(CompletionAE(frames=4, width=4, latent=8), norm)):
+        rec.reconstruct(obs, mask)
+    assert seen == ["meta"] * 4 + ["cpu"]
+
+
+def test_setup_resolves_the_device_into_the_stage_and_finish_records_it(tmp_path, monkeypatch):
+    from laeutils import runtime
+
+    monkeypatch.setenv("LAE_DEVICE", "cpu")
+    stage = runtime.setup({"profile": "smoke", "params_path": None, "out_dir": str(tmp_path / "r"),
+                           "data_dir": str(tmp_path / "d")})
+    assert stage.device == torch.device("cpu")
+    assert stage.finish("xx")["device"] == "cpu"

@@ -351,8 +351,8 @@ def saved_config(saved: dict) -> dict:
 
 
 def pretanh_excess(pre: torch.Tensor, free: float) -> torch.Tensor:
-    """mean(relu(|pre| − free)²): the pre-tanh actions' squared excess over `free` (free 0: mean(pre²))."""
-    return (F.relu(pre.abs() - free) ** 2).mean() if free > 0 else (pre ** 2).mean()
+    """mean(relu(|pre| − free)²): the pre-tanh actions' squared excess over `free` (free 0: mean(pre²), exactly)."""
+    return (F.relu(pre.abs() - free) ** 2).mean()
 
 
 def schedules(cfg: MADDPGConfig, episode: int) -> tuple[float, float]:

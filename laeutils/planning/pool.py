@@ -24,14 +24,14 @@ from laeutils.paths import project_root
 
 
 def _train_one(params: dict, name: str, data: str, results: str, threads: int) -> dict:
-    """One run in a worker process: threads and device as notebook 07 sets them, then runs.train_run."""
+    """One run in a worker process: threads as notebook 07 sets them, then runs.train_run (its reward
+    reconstructor runs on the params' device: planning.rewards)."""
     # imported in the worker, after spawn: the thread count must be set before torch starts its thread pools
-    from laeutils import device, runtime
+    from laeutils import runtime
     from laeutils.planning import runs
 
     spec = params["planner_runs"][name]
     runtime.configure(threads, seed=spec["seed"])
-    device.use(device.device_for(params))
     t0 = time.perf_counter()
     out = runs.train_run(params, name, Path(data), progress=True,
                          live_log=Path(results) / "planners" / name / "diagnostics.csv")

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from laeutils.device import device_for
 from laeutils.params import REWARD_RECONSTRUCTORS
 from laeutils.paths import input_dir
 from laeutils.planning.env import CartographyVecEnv
@@ -26,14 +27,16 @@ CHECKPOINTS = {"stage1": "recmae", "tuned": "planning_rec"}  # the data/ folders
 def reward_reconstructor(params: dict, kind: str, data_dir: str | Path,
                          batch_size: int | None = None) -> tuple[Reconstructor, tuple[float, float] | None]:
     """(reconstructor, its training normalisation (mean dBm, std dB) or None for the classical ones).
-    The checkpoint is `data_dir/<folder>/checkpoint.pt`, or the pipeline's when data_dir lacks it (a run by hand)."""
+    The checkpoint is `data_dir/<folder>/checkpoint.pt`, or the pipeline's when data_dir lacks it (a run by hand).
+    A learned one runs on the device of `params` (`device.device_for`: LAE_DEVICE, else run.device)."""
     if kind not in REWARD_RECONSTRUCTORS:
         raise ValueError(f"reward reconstructor {kind!r} is not one of {list(REWARD_RECONSTRUCTORS)}")
     if kind in CHECKPOINTS:
         rec = RecMAEReconstructor.from_checkpoint(input_dir(Path(data_dir), CHECKPOINTS[kind]) / "checkpoint.pt",
                                                   r_patch=params["planning"]["reward_r_patch"],
                                                   patch_draws=params["planning"]["reward_patch_draws"],
-                                                  batch_size=batch_size or params["evaluation"]["batch_size"])
+                                                  batch_size=batch_size or params["evaluation"]["batch_size"],
+                                                  device=device_for(params))
         rec.name = f"RecMAE ({kind})"
         return rec, (rec.norm.mean_dbm, rec.norm.std_db)
     cls = {"tps": TPSReconstructor, "kriging": KrigingReconstructor}[kind]

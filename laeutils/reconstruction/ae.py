@@ -65,8 +65,8 @@ def ae_input(values_norm: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
 
 
 def train_ae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, progress: bool = True,
-             stop_after_epochs: int | None = None, on_mismatch: str = "raise"):
-    """Train on slots [S, T, H, W] dBm at the training sensing ratio. -> (model, normaliser, history)."""
+             stop_after_epochs: int | None = None, on_mismatch: str = "raise", device: str | torch.device = "cpu"):
+    """Train on slots [S, T, H, W] dBm at the training sensing ratio, on `device`. -> (model, normaliser, history)."""
     a = params["ae"]
     cfg = TrainConfig.from_section(a)
     torch.manual_seed(cfg.seed)
@@ -86,17 +86,20 @@ def train_ae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, progres
         return err.mean(), {"mse_unobserved_db2": unobs}
 
     history = fit(model, loss_fn, len(slots), cfg, checkpoint, meta, progress, stop_after_epochs, on_mismatch,
-                  desc="AE epochs")
+                  desc="AE epochs", device=device)
     return model.eval(), norm, history
 
 
 class AEReconstructor(Reconstructor):
-    """The completion AE behind the shared API; needs masks constant over the slot's frames."""
+    """The completion AE behind the shared API; needs masks constant over the slot's frames. device: where the
+    forward runs (stage.device), the CPU by default."""
 
     name = "AE"
 
-    def __init__(self, model: CompletionAE, norm: Normaliser, batch_size: int = 16, keep_observed: bool = True):
+    def __init__(self, model: CompletionAE, norm: Normaliser, batch_size: int = 16, keep_observed: bool = True,
+                 device: str | torch.device = "cpu"):
         self.model, self.norm, self.batch_size, self.keep_observed = model.eval(), norm, batch_size, keep_observed
+        self.device = torch.device(device)
 
     @classmethod
     def from_checkpoint(cls, path: str | Path, require_complete: bool = True, **kw) -> "AEReconstructor":
@@ -113,7 +116,7 @@ class AEReconstructor(Reconstructor):
             raise ValueError(f"this AE was trained on slots of T = {self.model.frames} frames, got T = {observed.shape[1]}")
         if not (mask == mask[:, :1]).all():
             raise ValueError("AE needs the same mask in every frame of a slot ([B, H, W] masks)")
-        out, run = np.empty_like(observed), OnDevice(self.model)
+        out, run = np.empty_like(observed), OnDevice(self.model, self.device)
         with torch.inference_mode():
             for s in range(0, len(observed), self.batch_size):
                 obs = torch.from_numpy((observed[s:s + self.batch_size] - self.norm.mean_dbm) / self.norm.std_db)

@@ -52,12 +52,13 @@ def recmae_loss(model: RecMAE, slots_norm: torch.Tensor, idx: torch.Tensor, gene
 
 def train_recmae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, progress: bool = True,
                  stop_after_epochs: int | None = None, on_mismatch: str = "raise", train_section: str = "recmae",
-                 mask_fn=None, mask_name: str = "uniform", init_from: Path | None = None):
+                 mask_fn=None, mask_name: str = "uniform", init_from: Path | None = None,
+                 device: str | torch.device = "cpu"):
     """Train RecMAE on slots [S, T, H, W] dBm; resumes from `checkpoint`. -> (model, normaliser, history).
 
     train_section: the params section with the optimiser settings ("recmae", or "planning_rec" to
     fine-tune); mask_fn/mask_name: the pixel masks to train on; init_from: a checkpoint whose
-    weights and normalisation start the run (fine-tuning)."""
+    weights and normalisation start the run (fine-tuning); device: where the model trains (stage.device)."""
     rm = params["recmae"]
     cfg = TrainConfig.from_section(params[train_section])
     torch.manual_seed(cfg.seed)
@@ -82,7 +83,8 @@ def train_recmae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, pro
         return recmae_loss(m, slots, idx, gen, rm["train_sensing_ratio"], rm["r_patch"], norm.std_db, mask_fn)
 
     desc = "RecMAE epochs" if train_section == "recmae" else f"RecMAE fine-tuning epochs ({train_section})"
-    history = fit(model, loss_fn, len(slots), cfg, checkpoint, meta, progress, stop_after_epochs, on_mismatch, desc)
+    history = fit(model, loss_fn, len(slots), cfg, checkpoint, meta, progress, stop_after_epochs, on_mismatch, desc,
+                  device)
     return model.eval(), norm, history
 
 
@@ -113,13 +115,15 @@ class RecMAEReconstructor(Reconstructor):
     The reconstruction is the mean over `patch_draws` inference patch masks drawn once from `seed` and shared
     by every slot, so a slot's output is a function of its own (observed, mask): the same at any row of any
     call. keep_observed: put the sensed values back into the output (the reconstruction honours the readings);
-    precision: 'bf16' runs the forward under bf16 autocast (about 2x faster on this CPU's AMX)."""
+    precision: 'bf16' runs the forward under bf16 autocast (native on AVX-512 bf16 / AMX CPUs and GPUs, emulated
+    and slow elsewhere: `device.native_bf16`); device: where the forward runs (stage.device), the CPU by default."""
 
     name = "RecMAE"
 
     def __init__(self, model: RecMAE, norm: Normaliser, *, r_patch: float, patch_draws: int = 1,
-                 batch_size: int = 16, seed: int = 0, keep_observed: bool = True, precision: str = "fp32"):
-        self.model, self.norm, self.r_patch = model.eval(), norm, float(r_patch)
+                 batch_size: int = 16, seed: int = 0, keep_observed: bool = True, precision: str = "fp32",
+                 device: str | torch.device = "cpu"):
+        self.model, self.norm, self.r_patch, self.device = model.eval(), norm, float(r_patch), torch.device(device)
         self.batch_size, self.seed, self.keep_observed, self.precision = batch_size, seed, keep_observed, precision
         self.draws = inference_draws(self.model, self.r_patch, patch_draws, seed)
 
@@ -137,7 +141,7 @@ class RecMAEReconstructor(Reconstructor):
         want = (self.model.frames, *self.model.size)
         if observed.shape[1:] != want:
             raise ValueError(f"this RecMAE was trained on slots of [T, H, W] = {list(want)}, got {list(observed.shape[1:])}")
-        run = OnDevice(self.model, precision=self.precision)
+        run = OnDevice(self.model, self.device, self.precision)
         out = np.empty_like(observed)
         with torch.inference_mode():
             for s in range(0, len(observed), self.batch_size):

@@ -127,9 +127,9 @@ def residual_loss(model: RecMAETPS, slots_norm: torch.Tensor, idx: torch.Tensor,
 
 
 def train_recmae_tps(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, progress: bool = True,
-                     stop_after_epochs: int | None = None, on_mismatch: str = "raise"):
+                     stop_after_epochs: int | None = None, on_mismatch: str = "raise", device: str | torch.device = "cpu"):
     """Train RecMAE-TPS (architecture: params["recmae"], optimiser and masks: params["recmae_tps"]) on slots
-    [S, T, H, W] dBm; resumes from `checkpoint`. -> (model, normaliser, history)."""
+    [S, T, H, W] dBm, on `device`; resumes from `checkpoint`. -> (model, normaliser, history)."""
     sec = params["recmae_tps"]
     cfg = TrainConfig.from_section(sec)
     torch.manual_seed(cfg.seed)
@@ -144,20 +144,20 @@ def train_recmae_tps(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path,
         return residual_loss(m, slots, idx, gen, ratios, sec["r_patch"], norm.std_db)
 
     history = fit(model, loss_fn, len(slots), cfg, checkpoint, meta, progress, stop_after_epochs, on_mismatch,
-                  "RecMAE-TPS epochs")
+                  "RecMAE-TPS epochs", device)
     return model.eval(), norm, history
 
 
 class RecMAETPSReconstructor(Reconstructor):
     """RecMAE-TPS behind the shared API: the prior is `TPSReconstructor` (Table II's TPS row) of the sensed
-    cells; r_patch, patch_draws, seed, keep_observed as for `RecMAEReconstructor`."""
+    cells; r_patch, patch_draws, seed, keep_observed, device as for `RecMAEReconstructor`."""
 
     name = "RecMAE-TPS (ours)"
     SLUG = "recmae_tps"
 
     def __init__(self, model: RecMAETPS, norm: Normaliser, *, cell_m: float, r_patch: float, patch_draws: int = 1,
-                 batch_size: int = 16, seed: int = 0, keep_observed: bool = True):
-        self.model, self.norm, self.r_patch = model.eval(), norm, float(r_patch)
+                 batch_size: int = 16, seed: int = 0, keep_observed: bool = True, device: str | torch.device = "cpu"):
+        self.model, self.norm, self.r_patch, self.device = model.eval(), norm, float(r_patch), torch.device(device)
         self.prior = TPSReconstructor(cell_m)
         self.batch_size, self.seed, self.keep_observed = batch_size, seed, keep_observed
         self.draws = inference_draws(self.model, self.r_patch, patch_draws, seed)
@@ -179,7 +179,7 @@ class RecMAETPSReconstructor(Reconstructor):
             raise ValueError(f"this RecMAE-TPS was trained on slots of [T, H, W] = {list(want)}, "
                              f"got {list(observed.shape[1:])}")
         prior_dbm = self.prior.reconstruct(observed, mask, dtype=np.float32)
-        run = OnDevice(self.model)
+        run = OnDevice(self.model, self.device)
         out = np.empty_like(observed)
         mean, std = self.norm.mean_dbm, self.norm.std_db
         with torch.inference_mode():

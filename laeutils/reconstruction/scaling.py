@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from laeutils.reconstruction.recmae_fit import train_recmae
 
@@ -42,10 +43,11 @@ def checkpoint_path(folder: Path, embed_dim: int, epochs: int) -> Path:
 
 
 def train_run(params: dict, train_maps_dbm: np.ndarray, folder: Path, embed_dim: int, epochs: int,
-              progress: bool = True):
-    """Train (or resume) one scaling run into folder/d{D}_e{E}.pt. -> (model, normaliser, history)."""
+              progress: bool = True, device: str | torch.device = "cpu"):
+    """Train (or resume) one scaling run into folder/d{D}_e{E}.pt, on `device`. -> (model, normaliser, history)."""
     return train_recmae(run_params(params, embed_dim, epochs), train_maps_dbm,
-                        checkpoint_path(folder, embed_dim, epochs), progress=progress, on_mismatch="restart")
+                        checkpoint_path(folder, embed_dim, epochs), progress=progress, on_mismatch="restart",
+                        device=device)
 
 
 @dataclass(frozen=True)

@@ -11,6 +11,7 @@ import copy
 from pathlib import Path
 
 import numpy as np
+import torch
 
 from laeutils.reconstruction.ae import AEReconstructor, train_ae
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor, train_recmae
@@ -29,24 +30,26 @@ def with_seed(params: dict, section: str, seed: int) -> dict:
     return p
 
 
-def train(params: dict, model: str, seed: int, train_maps_dbm: np.ndarray, checkpoint: Path, progress: bool = True):
-    """Train (or resume) `model` (a key of SECTIONS) with training seed `seed` into `checkpoint`."""
+def train(params: dict, model: str, seed: int, train_maps_dbm: np.ndarray, checkpoint: Path, progress: bool = True,
+          device: str | torch.device = "cpu"):
+    """Train (or resume) `model` (a key of SECTIONS) with training seed `seed` into `checkpoint`, on `device`."""
     fn = {"recmae": train_recmae, "recmae_tps": train_recmae_tps, "ae": train_ae}[SECTIONS[model]]
-    return fn(with_seed(params, SECTIONS[model], seed), train_maps_dbm, checkpoint, progress=progress, on_mismatch="restart")
+    return fn(with_seed(params, SECTIONS[model], seed), train_maps_dbm, checkpoint, progress=progress, on_mismatch="restart",
+                                                             device=device)
 
 
-def reconstructor(params: dict, model: str, checkpoint: Path):
-    """The reconstructor of a finished checkpoint of `model`, with Table II's inference settings."""
-    bs = params["evaluation"]["batch_size"]
+def reconstructor(params: dict, model: str, checkpoint: Path, device: str | torch.device = "cpu"):
+    """The reconstructor of a finished checkpoint of `model`, with Table II's inference settings, on `device`."""
+    bs, on = params["evaluation"]["batch_size"], {"device": device}
     if model == "RecMAE":
         return RecMAEReconstructor.from_checkpoint(checkpoint, r_patch=params["recmae"]["r_patch_inference"],
-                                                  patch_draws=params["recmae"]["patch_draws"], batch_size=bs)
+                                                  patch_draws=params["recmae"]["patch_draws"], batch_size=bs, **on)
     if model == RecMAETPSReconstructor.name:
         return RecMAETPSReconstructor.from_checkpoint(checkpoint, cell_m=params["grid"]["cell_m"],
                                                       r_patch=params["recmae_tps"]["r_patch_inference"],
-                                                      patch_draws=params["recmae_tps"]["patch_draws"], batch_size=bs)
+                                                      patch_draws=params["recmae_tps"]["patch_draws"], batch_size=bs, **on)
     if model == "AE":
-        return AEReconstructor.from_checkpoint(checkpoint, batch_size=bs)
+        return AEReconstructor.from_checkpoint(checkpoint, batch_size=bs, **on)
     raise ValueError(f"model={model!r}: expected one of {list(SECTIONS)}")
 
 

@@ -3,7 +3,7 @@
 AdamW, linear warm-up then cosine decay to 0 (per step), a seeded permutation and seeded masks
 per epoch (torch.Generator seeded by (seed, epoch), so a resumed run draws exactly what an
 uninterrupted one would), a progress bar, and atomic checkpoints every `checkpoint_every` epochs and
-at the end. The model runs on `laeutils.device.current()` (run.device), its forward under bf16 autocast
+at the end. The model runs on the `device` passed in (the CPU by default), its forward under bf16 autocast
 when the section's `precision` is 'bf16'; data, masks and the loss stay on the CPU. Checkpoints hold
 only tensors and plain Python values (load with weights_only=True) and a sha256 digest of them, checked
 on load. Training stops with `NonFiniteError` at the first non-finite
@@ -155,7 +155,7 @@ def settings_mismatch(state: dict, cfg: TrainConfig, meta: dict) -> str | None:
 
 def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig, checkpoint: Path,
         meta: dict | None = None, progress: bool = True, stop_after_epochs: int | None = None,
-        on_mismatch: str = "raise", desc: str | None = None) -> list[dict]:
+        on_mismatch: str = "raise", desc: str | None = None, device: str | torch.device = "cpu") -> list[dict]:
     """Train `model` in place; resume from `checkpoint` if it exists. Returns the per-epoch history.
 
     loss_fn(model, idx, generator) -> (loss, extra metrics) for the training samples `idx` [B].
@@ -165,11 +165,11 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
     A missing checkpoint is first sought among the shipped ones (`laeutils.shipped`: same settings only).
     `stop_after_epochs` ends the call early (as an interruption would), after checkpointing.
     desc labels the progress bar (e.g. "RecMAE epochs"). loss_fn receives the model wrapped in
-    `device.OnDevice` (on run.device, with cfg.precision): tensors in and out on the CPU.
+    `device.OnDevice` (on `device`, with cfg.precision): tensors in and out on the CPU.
     """
     checkpoint = Path(checkpoint)
     meta = meta or {}
-    runner = D.OnDevice(model, D.current(), cfg.precision)  # moves the model before the optimiser sees it
+    runner = D.OnDevice(model, device, cfg.precision)  # moves the model before the optimiser sees it
     opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     steps_per_epoch = math.ceil(n_train / cfg.batch_size)
     total, warmup = cfg.epochs * steps_per_epoch, cfg.warmup_epochs * steps_per_epoch

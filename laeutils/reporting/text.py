@@ -17,12 +17,16 @@ def minutes(s: float) -> str:
     return f"{s:.0f} s" if s < 90 else f"{s / 60:.1f} min"
 
 
+def cell(v, floatfmt: str = ".3f") -> str:
+    """One table cell: a float formatted with `floatfmt`, anything else as str()."""
+    return format(v, floatfmt) if isinstance(v, float) else str(v)
+
+
 def md_table(rows: list[dict], cols: dict | None = None, floatfmt: str = ".3f") -> list[str]:
     """The lines of a Markdown table of `rows`: columns {header: function(row) -> text}, or (cols None) every key
-    of the first row, floats formatted with `floatfmt`."""
+    of the first row (none when `rows` is empty: an empty table), each a `cell` with `floatfmt`."""
     if cols is None:
-        fmt = lambda v: format(v, floatfmt) if isinstance(v, float) else str(v)  # noqa: E731
-        cols = {c: (lambda r, c=c: fmt(r[c])) for c in rows[0]}
+        cols = {c: (lambda r, c=c: cell(r[c], floatfmt)) for c in (rows[0] if rows else {})}
     return (["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
             + ["| " + " | ".join(f(r) for f in cols.values()) + " |" for r in rows])
 
