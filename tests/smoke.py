@@ -1,4 +1,11 @@
-"""The smoke-profile notebook chain the notebook tests share (fixture `smoke` in conftest.py)."""
+"""The smoke-profile notebook chain the notebook tests share (fixture `smoke` in conftest.py), and the smoke
+pipeline built by `dvc repro` in a copy of the project (fixture `smoke_dvc`): two independent runs of the
+same chain, one by papermill directly and one by DVC, so the suite builds the smoke pipeline twice, not three
+times."""
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import papermill as pm
@@ -40,3 +47,44 @@ def run_notebook(nb: Path, workspace: Path, out_name: str | None = None, **param
                         parameters={"profile": "smoke", "out_dir": str(workspace / "results"),
                                     "data_dir": str(workspace / "data"), **parameters},
                         progress_bar=False)
+
+
+BIN = Path(sys.executable).parent
+
+
+def sh(cmd, cwd, timeout=1800) -> str:
+    """Run `cmd` (a shell string or an argv list) in `cwd` with the test's environment on PATH; its stdout.
+    A failure shows the tail of both streams."""
+    env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ['PATH']}", "DVC_NO_ANALYTICS": "1",
+           "DVC_NO_UPDATER": "1", "OMP_NUM_THREADS": "2", "MKL_NUM_THREADS": "2"}
+    res = subprocess.run(cmd, cwd=cwd, env=env, shell=isinstance(cmd, str), capture_output=True, text=True,
+                         timeout=timeout)
+    assert res.returncode == 0, f"{cmd} failed:\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}"
+    return res.stdout
+
+
+def project_copy(dest: Path) -> Path:
+    """The working tree's files (tracked and untracked, not ignored) in a fresh git repository."""
+    files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=ROOT, capture_output=True,
+                           text=True, check=True).stdout.split("\0")
+    for f in filter(None, files):
+        if (ROOT / f).is_file():
+            (dest / f).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / f, dest / f)
+    return dest
+
+
+class DvcSmoke:
+    """A copy of the project whose params.yaml is the smoke profile, built by `dvc repro` and committed.
+    `metrics` is a copy of its results/metrics taken right after the build (tests may go on to run
+    experiments in `repo`, which change its workspace)."""
+
+    def __init__(self, root: Path):
+        self.repo = project_copy(root / "repo")
+        sh("git init -q && git config user.name test && git config user.email test@example.invalid && "
+           f"{sys.executable} -m laeutils.params use smoke --out params.yaml && git add -A && git commit -qm copy",
+           self.repo)
+        sh("dvc repro --quiet", self.repo, timeout=2400)
+        sh("git add -A && git commit -qm 'smoke pipeline'", self.repo)
+        self.metrics = shutil.copytree(self.repo / "results" / "metrics", root / "metrics_after_repro")
+        shutil.copytree(self.repo / "results" / "planners", root / "planners_after_repro")
