@@ -1,7 +1,5 @@
 """The smoke-profile notebook chain the notebook tests share (fixture `smoke` in conftest.py), and the smoke
-pipeline built by `dvc repro` in a copy of the project (fixture `smoke_dvc`): two independent runs of the
-same chain, one by papermill directly and one by DVC, so the suite builds the smoke pipeline twice, not three
-times."""
+pipeline built by `dvc repro` in a copy of the project (fixture `smoke_dvc`, tests/test_scaleout.py)."""
 import os
 import shutil
 import subprocess

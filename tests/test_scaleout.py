@@ -1,6 +1,6 @@
 """Scale-out (issue 11): more seeds as queued DVC experiments, run by `dvc queue start -j 2` and collected with
 `dvc exp show` / `dvc exp apply`, on the DVC-built copy of the project in the smoke profile (fixture
-`smoke_dvc`, shared with tests/test_verify.py). Slow: the smoke pipeline under DVC, then two experiments."""
+`smoke_dvc`). Slow: the smoke pipeline under DVC, then two experiments."""
 import json
 import sys
 import time
