@@ -16,7 +16,7 @@ export DVC_NO_UPDATER := 1
 export PYTHONUNBUFFERED := 1
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: help env repro repro-scratch studies exp dag test verify lab profile status bench bench-queue bench-training clean-env
+.PHONY: help env repro repro-scratch studies exp dag test verify lab profile status bench bench-queue bench-training bench-tests clean-env
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
@@ -86,6 +86,9 @@ bench-training: env  ## RecMAE / AE training levers (bf16, batch, threads, compi
 
 bench-queue: env  ## time the ablation's runs as queued DVC experiments, 2 at a time (~30 min; committed workspace)
 	$(BIN)/python benchmarks/ablation_queue.py --jobs 2 --seed 1
+
+bench-tests: env  ## time make test's lint and pytest per test file (results/benchmarks/test_suite.json; run on a quiet machine)
+	$(BIN)/python benchmarks/test_suite.py
 
 clean-env:  ## remove .venv
 	rm -rf $(VENV)
