@@ -73,9 +73,7 @@ def project_copy(dest: Path) -> Path:
 
 
 class DvcSmoke:
-    """A copy of the project whose params.yaml is the smoke profile, built by `dvc repro` and committed.
-    `metrics` is a copy of its results/metrics taken right after the build (tests may go on to run
-    experiments in `repo`, which change its workspace)."""
+    """A copy of the project (`repo`) whose params.yaml is the smoke profile, built by `dvc repro` and committed."""
 
     def __init__(self, root: Path):
         self.repo = project_copy(root / "repo")
@@ -84,5 +82,3 @@ class DvcSmoke:
            self.repo)
         sh("dvc repro --quiet", self.repo, timeout=2400)
         sh("git add -A && git commit -qm 'smoke pipeline'", self.repo)
-        self.metrics = shutil.copytree(self.repo / "results" / "metrics", root / "metrics_after_repro")
-        shutil.copytree(self.repo / "results" / "planners", root / "planners_after_repro")

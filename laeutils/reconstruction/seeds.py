@@ -34,22 +34,23 @@ def train(params: dict, model: str, seed: int, train_maps_dbm: np.ndarray, check
           device: str | torch.device = "cpu"):
     """Train (or resume) `model` (a key of SECTIONS) with training seed `seed` into `checkpoint`, on `device`."""
     fn = {"recmae": train_recmae, "recmae_tps": train_recmae_tps, "ae": train_ae}[SECTIONS[model]]
-    return fn(with_seed(params, SECTIONS[model], seed), train_maps_dbm, checkpoint, progress=progress, on_mismatch="restart",
-                                                             device=device)
+    return fn(with_seed(params, SECTIONS[model], seed), train_maps_dbm, checkpoint, progress=progress,
+              on_mismatch="restart", device=device)
 
 
 def reconstructor(params: dict, model: str, checkpoint: Path, device: str | torch.device = "cpu"):
     """The reconstructor of a finished checkpoint of `model`, with Table II's inference settings, on `device`."""
-    bs, on = params["evaluation"]["batch_size"], {"device": device}
+    bs = params["evaluation"]["batch_size"]
     if model == "RecMAE":
         return RecMAEReconstructor.from_checkpoint(checkpoint, r_patch=params["recmae"]["r_patch_inference"],
-                                                  patch_draws=params["recmae"]["patch_draws"], batch_size=bs, **on)
+                                                  patch_draws=params["recmae"]["patch_draws"], batch_size=bs, device=device)
     if model == RecMAETPSReconstructor.name:
         return RecMAETPSReconstructor.from_checkpoint(checkpoint, cell_m=params["grid"]["cell_m"],
                                                       r_patch=params["recmae_tps"]["r_patch_inference"],
-                                                      patch_draws=params["recmae_tps"]["patch_draws"], batch_size=bs, **on)
+                                                      patch_draws=params["recmae_tps"]["patch_draws"], batch_size=bs,
+                                                      device=device)
     if model == "AE":
-        return AEReconstructor.from_checkpoint(checkpoint, batch_size=bs, **on)
+        return AEReconstructor.from_checkpoint(checkpoint, batch_size=bs, device=device)
     raise ValueError(f"model={model!r}: expected one of {list(SECTIONS)}")
 
 
