@@ -61,24 +61,28 @@ def sh(cmd, cwd, timeout=1800) -> str:
     return res.stdout
 
 
-def project_copy(dest: Path) -> Path:
-    """The working tree's files (tracked and untracked, not ignored) in a fresh git repository."""
+def project_copy(dest: Path, skip: tuple[str, ...] = ()) -> Path:
+    """The working tree's files (tracked and untracked, not ignored) in a fresh git repository, less those under
+    the folders `skip` (e.g. "results/": the pipeline writes it, and the committed cpu outputs would stay behind)."""
     files = subprocess.run(["git", "ls-files", "-co", "--exclude-standard", "-z"], cwd=ROOT, capture_output=True,
                            text=True, check=True).stdout.split("\0")
     for f in filter(None, files):
-        if (ROOT / f).is_file():
+        if (ROOT / f).is_file() and not f.startswith(skip):
             (dest / f).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(ROOT / f, dest / f)
     return dest
 
 
 class DvcSmoke:
-    """A copy of the project (`repo`) whose params.yaml is the smoke profile, built by `dvc repro` and committed."""
+    """A copy of the project (`repo`, without the committed results/) whose params.yaml is the smoke profile,
+    built by `dvc repro` and committed. `results` is a copy of its results/ taken right after the build (tests
+    may go on to run experiments in `repo`, which change its workspace)."""
 
     def __init__(self, root: Path):
-        self.repo = project_copy(root / "repo")
+        self.repo = project_copy(root / "repo", skip=("results/",))
         sh("git init -q && git config user.name test && git config user.email test@example.invalid && "
            f"{sys.executable} -m laeutils.params use smoke --out params.yaml && git add -A && git commit -qm copy",
            self.repo)
         sh("dvc repro --quiet", self.repo, timeout=2400)
         sh("git add -A && git commit -qm 'smoke pipeline'", self.repo)
+        self.results = shutil.copytree(self.repo / "results", root / "results_after_repro")

@@ -5,7 +5,7 @@ import shutil
 import pytest
 
 from laeutils import verify as V
-from tests.smoke import NOTEBOOKS, SmokeChain
+from tests.smoke import NOTEBOOKS
 
 
 def test_compare_by_hand():
@@ -50,11 +50,12 @@ def test_cli_exit_codes(tmp_path, capsys):
 
 
 @pytest.mark.notebook
-def test_verify_passes_on_a_smoke_rebuild_and_catches_a_change(smoke, tmp_path):
-    """The smoke pipeline run twice (fresh data each time) gives metrics within the tolerances; a changed
-    metric is caught."""
+def test_verify_passes_on_a_smoke_rebuild_and_catches_a_change(smoke, smoke_dvc, tmp_path):
+    """The smoke pipeline run twice, each with fresh data (by papermill directly, fixture `smoke`, and by
+    `dvc repro` in a copy of the project, `smoke_dvc`), gives metrics within the tolerances (the studies' and
+    the per-run planner metrics included); a changed metric is caught."""
     smoke.run_through(NOTEBOOKS[-1].stem)
-    SmokeChain(tmp_path).run_through(NOTEBOOKS[-1].stem)  # the same chain again, into a fresh workspace
+    shutil.copytree(smoke_dvc.results, tmp_path / "results")
     committed, rebuilt = smoke.results / "metrics", tmp_path / "results" / "metrics"
     assert V.main(["--committed", str(committed), "--results", str(rebuilt)]) == 0
     changed = tmp_path / "changed"
