@@ -273,9 +273,12 @@ smoke:                         # precision and device as the cpu profile, so the
     floor_refine_sweeps: 1
     open_loop_episodes: 2
   ablations:
-    test_episodes: 2
-  planning_settings:
-    test_episodes: 2
+    test_episodes: 1           # the yardsticks of 7 configurations and 2 rewards: the largest smoke cost
+  planning_settings:           # 3 settings (main, centre, max_move 4) of the 6: the grid code runs, at half the cost
+    formations: [quadrants, centre]
+    max_moves: [2, 4]
+    uav_footprints: [3]
+    test_episodes: 1
   planner_training:
     episodes: 8
     n_envs: 4
