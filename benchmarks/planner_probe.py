@@ -45,16 +45,24 @@ class Recording(Planner):
         return self.inner.act(env, obs, rng)
 
 
-def probe(agent: MADDPG, obs: np.ndarray, coords: np.ndarray, draws: int, max_move: int) -> dict:
-    """obs [S, M, K, C, h, w], coords [S, M, 2] -> state_dependence over the S states of each UAV (so a fixed move
-    per UAV counts as state-independent), averaged over the M UAVs."""
+def probe(agent: MADDPG, obs: np.ndarray, coords: np.ndarray, episodes: int, draws: int, max_move: int) -> dict:
+    """obs [S, M, K, C, h, w], coords [S, M, 2], S = slots × episodes (slot slowest) -> {"states": state_dependence
+    over every state of one UAV, "episodes": over the episodes at one slot and UAV}, each averaged over its groups.
+    A fixed move per UAV scores 0 in both; a fixed move sequence (open loop: the same in every episode, since every
+    episode starts from the same formation) scores 0 across episodes."""
     s, m = obs.shape[:2]
     o = torch.from_numpy(obs).flatten(0, 1)
     ids = agent.ids.repeat(s, 1)
     c = agent._coords(torch.from_numpy(coords), s) if agent.cfg.position_inputs else None
     pre = fixed_noise_pretanh(agent.actor, o, ids, c, range(draws))  # [K, S·M, A], the agent index fastest
-    each = [state_dependence(pre[:, i::m], max_move) for i in range(m)]
-    return {k: float(np.mean([e[k] for e in each])) for k in each[0]}
+    pre = pre.reshape(len(pre), s // episodes, episodes, m, -1)  # [K, slots, episodes, M, A]
+    groups = {"states": [pre[:, :, :, i].reshape(len(pre), -1, pre.shape[-1]) for i in range(m)],
+              "episodes": [pre[:, t, :, i] for t in range(pre.shape[1]) for i in range(m)]}
+    out = {}
+    for key, parts in groups.items():
+        each = [state_dependence(p, max_move) for p in parts]
+        out[key] = {k: float(np.mean([e[k] for e in each])) for k in each[0]}
+    return out
 
 
 def main(argv=None):
@@ -81,28 +89,35 @@ def main(argv=None):
         fresh = MADDPG(MADDPGConfig(**saved_config(state["config"])), tuple(sh["obs"]), tuple(sh["state"]), sh["n_agents"])
         mm = rp["planning"]["max_move"]
         out["runs"][name] = {"cumulative_mse_db2": res["cumulative_mse_mean"], "states": len(obs),
-                             "trained": probe(agent, obs, coords, args.draws, mm),
-                             "untrained": probe(fresh, obs, coords, args.draws, mm)}
+                             "trained": probe(agent, obs, coords, len(maps), args.draws, mm),
+                             "untrained": probe(fresh, obs, coords, len(maps), args.draws, mm)}
         t, u = out["runs"][name]["trained"], out["runs"][name]["untrained"]
-        print(f"{name}: {res['cumulative_mse_mean']:.2f} dB²; action std across states {t['action_std_states']:.3f} "
-              f"(untrained {u['action_std_states']:.3f}), across noise {t['action_std_noise']:.3f}; "
-              f"moves off the mode {t['move_off_mode_share']:.0%}, saturated {t['saturated_share']:.0%}", flush=True)
+        print(f"{name}: {res['cumulative_mse_mean']:.2f} dB²; action std across states "
+              f"{t['states']['action_std_states']:.3f} (untrained {u['states']['action_std_states']:.3f}), across "
+              f"episodes at one slot {t['episodes']['action_std_states']:.3f}, across noise "
+              f"{t['states']['action_std_noise']:.3f}; moves off the mode at one slot "
+              f"{t['episodes']['move_off_mode_share']:.0%}", flush=True)
     dest = project_root() / "results" / "benchmarks" / "planner_probe"
     io.save_json(dest.with_suffix(".json"), out)
     rows = [{"run": n, **r} for n, r in out["runs"].items()]
     cols = {"run": lambda r: r["run"], "test cum. MSE (dB²)": lambda r: num(r["cumulative_mse_db2"]),
-            "a std across states": lambda r: num(r["trained"]["action_std_states"], ".3f"),
-            "untrained": lambda r: num(r["untrained"]["action_std_states"], ".3f"),
-            "a std across noise": lambda r: num(r["trained"]["action_std_noise"], ".3f"),
-            "moves off the mode": lambda r: num(r["trained"]["move_off_mode_share"], ".0%"),
-            "distinct moves": lambda r: num(r["trained"]["distinct_moves"], ".1f"),
-            "saturated": lambda r: num(r["trained"]["saturated_share"], ".0%")}
+            "a std across states": lambda r: num(r["trained"]["states"]["action_std_states"], ".3f"),
+            "untrained": lambda r: num(r["untrained"]["states"]["action_std_states"], ".3f"),
+            "across episodes (one slot)": lambda r: num(r["trained"]["episodes"]["action_std_states"], ".3f"),
+            "untrained ": lambda r: num(r["untrained"]["episodes"]["action_std_states"], ".3f"),
+            "across noise": lambda r: num(r["trained"]["states"]["action_std_noise"], ".3f"),
+            "moves off the slot's mode": lambda r: num(r["trained"]["episodes"]["move_off_mode_share"], ".0%"),
+            "saturated": lambda r: num(r["trained"]["states"]["saturated_share"], ".0%")}
     io.atomic_write_text(dest.with_suffix(".md"), "\n".join([
         "# Fixed-noise probe of the learned planners' state dependence", "",
         f"Generated by `benchmarks/planner_probe.py` (profile `{params['profile']}`): each policy flown on the first "
         f"{len(maps)} test episodes, then sampled on every (slot, UAV) state it met with {args.draws} noise draws shared "
         "by all states (the deterministic actors: one). 'a' is the action in [−1, 1] per axis; a move is "
-        "rint(a · max_move) cells.", "", *md_table(rows, cols), ""]))
+        "rint(a · max_move) cells. Spreads are stds per UAV, averaged over the UAVs: 'across states' over every "
+        "(slot, episode) it met, 'across episodes' over the episodes at one slot (averaged over slots; a fixed move "
+        "sequence, like the open-loop yardstick, scores 0 there, since every episode starts from the same "
+        "formation), 'across noise' over the draws at one state (0 for the deterministic actors).", "",
+        *md_table(rows, cols), ""]))
 
 
 if __name__ == "__main__":

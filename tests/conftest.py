@@ -1,9 +1,16 @@
 import copy
+import os
 
 import pytest
 
 from laeutils import params as P
-from tests.smoke import DvcSmoke, SmokeChain
+from laeutils import runtime
+from tests.smoke import THREADS, DvcSmoke, SmokeChain
+
+# The suite, its kernels and its subprocesses on one thread each: the DVC smoke build runs beside them on the
+# other core (tests/smoke.py).
+os.environ.update(THREADS)
+runtime.configure(1)
 
 
 @pytest.fixture(scope="session")
@@ -23,7 +30,16 @@ def smoke(tmp_path_factory):
     return SmokeChain(tmp_path_factory.mktemp("smoke_pipeline"))
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _smoke_dvc_build(request, tmp_path_factory):
+    """Starts the DVC smoke build with the session when a collected test asks for `smoke_dvc`: it runs beside the
+    rest of the suite (one thread each), so `make test` waits for one smoke build, not two in a row."""
+    if any("smoke_dvc" in item.fixturenames for item in request.session.items):
+        return DvcSmoke(tmp_path_factory.mktemp("smoke_dvc"))
+    return None
+
+
 @pytest.fixture(scope="session")
-def smoke_dvc(tmp_path_factory):
+def smoke_dvc(_smoke_dvc_build):
     """The smoke pipeline built by `dvc repro` in a fresh git copy of the project (tests/smoke.py: DvcSmoke)."""
-    return DvcSmoke(tmp_path_factory.mktemp("smoke_dvc"))
+    return _smoke_dvc_build.ready()

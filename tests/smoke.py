@@ -4,6 +4,7 @@ import os
 import shutil
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import papermill as pm
@@ -14,6 +15,10 @@ from laeutils.paths import project_root
 ROOT = project_root(Path(__file__).parent)
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
 PER_RUN = "07_planner_training"  # run once per entry of planner_runs
+# Every smoke build runs on one thread (conftest.py puts these in the suite's environment, which the kernels and
+# subprocesses inherit): the papermill chain and the DVC build run side by side on the two cores (fixture
+# smoke_dvc), and `dvc queue start -j 2` runs two 1-thread experiments (more threads than cores spin).
+THREADS = {"LAE_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
 
 
 class SmokeChain:
@@ -54,7 +59,7 @@ def sh(cmd, cwd, timeout=1800) -> str:
     """Run `cmd` (a shell string or an argv list) in `cwd` with the test's environment on PATH; its stdout.
     A failure shows the tail of both streams."""
     env = {**os.environ, "PATH": f"{BIN}{os.pathsep}{os.environ['PATH']}", "DVC_NO_ANALYTICS": "1",
-           "DVC_NO_UPDATER": "1", "OMP_NUM_THREADS": "2", "MKL_NUM_THREADS": "2"}
+           "DVC_NO_UPDATER": "1", **THREADS}
     res = subprocess.run(cmd, cwd=cwd, env=env, shell=isinstance(cmd, str), capture_output=True, text=True,
                          timeout=timeout)
     assert res.returncode == 0, f"{cmd} failed:\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}"
@@ -76,13 +81,31 @@ def project_copy(dest: Path, skip: tuple[str, ...] = ()) -> Path:
 class DvcSmoke:
     """A copy of the project (`repo`, without the committed results/) whose params.yaml is the smoke profile,
     built by `dvc repro` and committed. `results` is a copy of its results/ taken right after the build (tests
-    may go on to run experiments in `repo`, which change its workspace)."""
+    may go on to run experiments in `repo`, which change its workspace).
+
+    The build runs in a background thread from construction on (`dvc repro` is a subprocess, so it takes the
+    second core while the suite goes on in the first); `ready()` waits for it and re-raises its failure."""
 
     def __init__(self, root: Path):
-        self.repo = project_copy(root / "repo", skip=("results/",))
-        sh("git init -q && git config user.name test && git config user.email test@example.invalid && "
-           f"{sys.executable} -m laeutils.params use smoke --out params.yaml && git add -A && git commit -qm copy",
-           self.repo)
-        sh("dvc repro --quiet", self.repo, timeout=2400)
-        sh("git add -A && git commit -qm 'smoke pipeline'", self.repo)
-        self.results = shutil.copytree(self.repo / "results", root / "results_after_repro")
+        self.root, self.repo, self.results = root, root / "repo", root / "results_after_repro"
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._build, name="smoke_dvc build", daemon=True)
+        self._thread.start()
+
+    def _build(self) -> None:
+        try:
+            project_copy(self.repo, skip=("results/",))
+            sh("git init -q && git config user.name test && git config user.email test@example.invalid && "
+               f"{sys.executable} -m laeutils.params use smoke --out params.yaml && git add -A && git commit -qm copy",
+               self.repo)
+            sh("dvc repro --quiet", self.repo, timeout=2400)
+            sh("git add -A && git commit -qm 'smoke pipeline'", self.repo)
+            shutil.copytree(self.repo / "results", self.results)
+        except BaseException as e:  # noqa: BLE001 (handed to the test that waits for the build)
+            self._error = e
+
+    def ready(self) -> "DvcSmoke":
+        self._thread.join()
+        if self._error is not None:
+            raise RuntimeError(f"the DVC smoke build failed: {self._error}") from self._error
+        return self

@@ -8,6 +8,7 @@ from laeutils import runtime
 
 def test_configure_sets_every_pool_to_one_thread():
     np.dot(np.ones((64, 64)), np.ones((64, 64)))  # make sure the BLAS pools are loaded
+    before = torch.get_num_threads()
     try:
         runtime.configure(1)
         pools = runtime.pool_threads()
@@ -15,4 +16,4 @@ def test_configure_sets_every_pool_to_one_thread():
         assert set(pools.values()) == {1}, pools
         assert torch.get_num_threads() == 1
     finally:
-        runtime.configure(2)
+        runtime.configure(before)
