@@ -17,3 +17,22 @@ def test_fig_ex1_error_panels_print_the_frame_mse_by_hand():
     texts = [t.get_text() for ax in fig.axes for t in ax.texts]
     assert texts == ["frame MSE\n1.00 dB²", "frame MSE\n9.00 dB²"]
     assert all(t.get_fontsize() >= 8 for ax in fig.axes for t in ax.texts)  # readable at the saved size
+
+
+def test_fig_ablation_keeps_its_legend_off_the_data():
+    """Figs. ex2_2 / ex2_3: the legend of the MSE panels lies below them, where it can hide no marker (in an axis,
+    it had hidden the paper's MADP crosses)."""
+    from laeutils.planning.ablations import SLUGS
+    from laeutils.reporting import figures
+
+    rows = [{"sweep": "uavs", "value": str(m), "reward_reconstructor": kind, "madp_db2": 100.0 / m, "madp_std": 0.0,
+             "seeds": 1, **{f"{s}_db2": 120.0 / m for s in SLUGS}} for kind in ("stage1", "tuned") for m in (1, 2)]
+    curves = {str(m): [[{"episodes": e, "charts_episodic_return": float(e)} for e in range(10, 110, 10)]] for m in (1, 2)}
+    fig = figures.fig_ablation(rows, "uavs", curves, ["stage1", "tuned"], 0.25, 0.65, 100, "number of UAVs",
+                               paper={"1": 495.6, "2": 198.65})
+    fig.canvas.draw()
+    (legend,) = fig.legends
+    assert all(ax.get_legend() is None for ax in fig.axes[:2])
+    box = legend.get_window_extent()
+    assert all(box.y1 <= ax.get_window_extent().y0 for ax in fig.axes[:2])  # wholly below the panels
+    assert "MADP in the paper" in [t.get_text() for t in legend.get_texts()]

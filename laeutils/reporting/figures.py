@@ -85,7 +85,7 @@ def fig_ablation(rows: list[dict], sweep: str, curves: dict, kinds, explore_frac
     reconstructor, MADP beside Random, Greedy, Static UAVs, the one-step oracle and the placement floor (the paper's
     MADP as red crosses in the stage1 panel); (c) MADP's team reward per training episode per configuration.
     rows: ablations.ablation_rows; curves: {label: [log rows per seed]}."""
-    fig, axes = plt.subplots(1, len(kinds) + 1, figsize=(4.3 * len(kinds) + 5.2, 4.0), constrained_layout=True)
+    fig, axes = plt.subplots(1, len(kinds) + 1, figsize=(4.3 * len(kinds) + 5.2, 4.5), constrained_layout=True)
     for ax, kind, letter in zip(axes, kinds, "abcd"):
         rs = [r for r in rows if r["sweep"] == sweep and r["reward_reconstructor"] == kind]
         x = np.arange(len(rs))
@@ -108,7 +108,7 @@ def fig_ablation(rows: list[dict], sweep: str, curves: dict, kinds, explore_frac
         ax.set(xlabel=xlabel, ylabel="cumulative MSE over the slots (dB²)")
         ax.set_title(f"({letter}) test episodes, reward reconstructor: {kind}", fontsize=9)
         ax.grid(alpha=0.3, which="both")
-    axes[0].legend(fontsize=6.5)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower left", ncol=4, fontsize=7)  # off the data
     planner_curves(curves, explore_fraction, lr_decay_from, episodes, ax=axes[-1], key="charts_episodic_return")
     axes[-1].set_title(f"({'abcd'[len(kinds)]}) MADP training, by {xlabel.split(' (')[0]}", fontsize=9)
     return fig
