@@ -1,14 +1,16 @@
 """Where `make test`'s time goes (issue 25 item 5): the suite run once, timed per test and per file.
 
-    .venv/bin/python benchmarks/test_suite.py [-- extra pytest arguments]
+    .venv/bin/python benchmarks/test_suite.py [--fresh-clone] [-- extra pytest arguments]
 
 Runs what `make test` runs (ruff over laeutils, tests and benchmarks, then pytest with the project's
 configuration) and reads pytest's JUnit XML for the time of every test (setup, call and teardown
 together; a session fixture's build is charged to the first test that asks for it). Writes
 results/benchmarks/test_suite.json: the wall time of the lint and of pytest (s), the outcome counts,
-the seconds per test file (slowest first) and the 25 slowest tests. It does not build the venv, so the
-"fresh clone" figure of the issue is this plus `make env`. Needs a quiet machine: a neighbour on the
-two cores makes every number larger.
+the seconds per test file (slowest first) and the 25 slowest tests. `--fresh-clone` measures the issue's
+figure: it clones the committed HEAD into a temporary folder, times `make env` there (a new .venv; pip's
+own cache, if the machine has one, is used as `make env` would use it) and runs the suite in the clone;
+uncommitted changes are not in it. Needs a quiet machine: a neighbour on the two cores makes every number
+larger.
 """
 from __future__ import annotations
 
@@ -42,17 +44,36 @@ def per_test(junit: Path) -> list[dict]:
     return rows
 
 
+def suite(cwd: Path, bin_dir: Path, pytest_args: list[str]) -> tuple[int, float, int, float, list[dict]]:
+    """Lint and pytest in `cwd` with the tools of `bin_dir` -> (lint exit, lint s, pytest exit, pytest s, rows)."""
+    lint_rc, lint_s = timed([str(bin_dir / "ruff"), "check", "laeutils", "tests", "benchmarks"], cwd)
+    with tempfile.TemporaryDirectory() as tmp:
+        junit = Path(tmp) / "junit.xml"
+        rc, pytest_s = timed([str(bin_dir / "python"), "-m", "pytest", "-q", f"--junitxml={junit}", *pytest_args], cwd)
+        rows = per_test(junit) if junit.exists() else []
+    return lint_rc, lint_s, rc, pytest_s, rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--fresh-clone", action="store_true", help="clone HEAD, time `make env` there, run the suite there")
     ap.add_argument("pytest_args", nargs="*", help="extra pytest arguments (after --)")
     args = ap.parse_args(argv)
     root = project_root()
-    bin_dir = Path(sys.executable).parent
-    lint_rc, lint_s = timed([str(bin_dir / "ruff"), "check", "laeutils", "tests", "benchmarks"], root)
-    with tempfile.TemporaryDirectory() as tmp:
-        junit = Path(tmp) / "junit.xml"
-        rc, pytest_s = timed([sys.executable, "-m", "pytest", "-q", f"--junitxml={junit}", *args.pytest_args], root)
-        rows = per_test(junit) if junit.exists() else []
+    clone = {}
+    with tempfile.TemporaryDirectory() as scratch:
+        cwd, bin_dir = root, Path(sys.executable).parent
+        if args.fresh_clone:
+            cwd = Path(scratch) / "clone"
+            subprocess.run(["git", "clone", "-q", str(root), str(cwd)], check=True)
+            commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=cwd, capture_output=True, text=True,
+                                    check=True).stdout.strip()
+            env_rc, env_s = timed(["make", "env"], cwd)
+            if env_rc:
+                raise SystemExit(f"make env failed in the clone (exit {env_rc})")
+            clone = {"commit": commit, "make_env_s": round(env_s, 1)}
+            bin_dir = cwd / ".venv" / "bin"
+        lint_rc, lint_s, rc, pytest_s, rows = suite(cwd, bin_dir, args.pytest_args)
     by_file = defaultdict(float)
     for r in rows:
         by_file[r["file"]] += r["s"]
@@ -65,12 +86,15 @@ def main(argv=None) -> int:
         "lint_exit": lint_rc, "lint_s": round(lint_s, 1),
         "pytest_exit": rc, "pytest_s": round(pytest_s, 1), "pytest_min": round(pytest_s / 60, 1),
         "outcomes": dict(outcomes),
+        **({"fresh_clone": clone, "total_min": round((clone["make_env_s"] + lint_s + pytest_s) / 60, 1)} if clone else {}),
         "per_file_s": {f: round(s, 1) for f, s in sorted(by_file.items(), key=lambda kv: -kv[1])},
         "slowest": [{**r, "s": round(r["s"], 1)} for r in sorted(rows, key=lambda r: -r["s"])[:25]],
     }
     path = root / "results" / "benchmarks" / "test_suite.json"
     io.save_json(path, out)
-    print(f"lint {lint_s:.0f} s, pytest {pytest_s / 60:.1f} min (exit {rc}), {dict(outcomes)}; wrote {path.relative_to(root)}")
+    env = f"make env {clone['make_env_s'] / 60:.1f} min (fresh clone of {clone['commit']}), " if clone else ""
+    print(f"{env}lint {lint_s:.0f} s, pytest {pytest_s / 60:.1f} min (exit {rc}), {dict(outcomes)}; "
+          f"wrote {path.relative_to(root)}")
     return rc or lint_rc
 
 
