@@ -10,6 +10,10 @@ JOBS    ?= 2
 export OMP_NUM_THREADS ?= 2
 export MKL_NUM_THREADS ?= 2
 export OPENBLAS_NUM_THREADS ?= 2
+# OpenMP threads sleep while they wait for a core, instead of spinning: a 2-thread stage beside one busy 1-thread
+# neighbour took 2.6x its alone-time per step by default and 1.4x with PASSIVE, no slower alone
+# (benchmarks/thread_neighbour.py, results/benchmarks/thread_neighbour.json).
+export OMP_WAIT_POLICY ?= PASSIVE
 # No network at run time: DVC analytics and update checks off.
 export DVC_NO_ANALYTICS := 1
 export DVC_NO_UPDATER := 1
