@@ -9,6 +9,17 @@ because their noise differs. Drawing the *same* noise for every state separates 
 
 Shapes: o [B, K_hist, C, h, w] pooled observations, ids [B, M] one-hot agent ids, coords [B, 2M] or None;
 K noise draws; A = 2 axes; actions in [−1, 1], moves rint(a · max_move) cells. A deterministic actor has K = 1.
+
+Does the critic rank one UAV's moves as the ground truth does? Scored on the states a policy meets:
+
+    candidate_errors(env, moves, i, cand)    E_{t+1} [n, C] (dB²) of each candidate move of UAV i, the others fixed
+    critic_values(agent, s, a, c, i, cand)   Q_i(s, a with a_i = candidate) [n, C] from the critic the actor follows
+    move_agreement(q, err, chosen)           rank correlation, top-1 agreement and regrets (dB²) of the critic's
+                                             best move, the policy's move and a uniform pick, against the best move
+
+The truth here is one step ahead (the next slot's error, which the learning reward is an affine function of):
+the critic values the rest of the episode too, so a perfect critic need not agree everywhere; a critic whose
+ranking is unrelated to the next slot's error gives the actor no signal to follow.
 """
 from __future__ import annotations
 
@@ -16,6 +27,7 @@ import numpy as np
 import torch
 
 from laeutils.planning.diffusion import DiffusionHead
+from laeutils.planning.yardsticks import local_moves
 
 
 def fixed_noise_pretanh(actor, o: torch.Tensor, ids: torch.Tensor, coords: torch.Tensor | None,
@@ -59,3 +71,77 @@ def state_dependence(pretanh: np.ndarray, max_move: int) -> dict:
             "action_std_noise": float(a.std(axis=0).mean()) if len(a) > 1 else 0.0,
             "move_off_mode_share": float(np.mean(off)), "distinct_moves": float(np.mean(distinct)),
             "saturated_share": float((np.abs(a) > 0.99).mean()), "draws": len(a), "states": a.shape[1]}
+
+
+def candidate_moves(max_move: int) -> np.ndarray:
+    """[C, 2] every move within ±max_move cells per axis (staying first): C = (2·max_move + 1)²."""
+    return local_moves(max_move)
+
+
+def candidate_errors(env, moves: np.ndarray, i: int, cand: np.ndarray) -> np.ndarray:
+    """E_{t+1} [n, C] dB² if UAV i flew candidate move c while the others fly `moves` [n, M, 2] (cells), from the
+    env's current positions and slot t (clipped to the grid as a step would be). Costs n · C reconstructions."""
+    n, c = len(env.positions), len(cand)
+    (h, w), t = env.shape, env.t
+    if t + 1 >= env.n_slots:
+        raise ValueError(f"no next slot after slot {t} of {env.n_slots}")
+    trial = np.repeat(np.asarray(moves, np.int64)[:, None], c, axis=1)  # [n, C, M, 2]
+    trial[:, :, i] = cand[None]
+    pos = np.clip(env.positions[:, None] + trial, 0, [h - 1, w - 1]).reshape(n * c, env.n_uavs, 2)
+    truth = np.repeat(np.asarray(env.maps[env.episodes, t + 1], np.float64), c, axis=0)
+    return env.reconstruction_error(pos, truth)[0].reshape(n, c)
+
+
+def critic_values(agent, s: np.ndarray, a: np.ndarray, c: np.ndarray | None, i: int, cand_actions: np.ndarray) -> np.ndarray:
+    """Q_i(s, a') [n, C] of the agent's first critic (the one its actor follows), a' = the joint action a [n, M, A]
+    with UAV i's action replaced by each candidate [C, A]. s: the pooled state [n, K, 4, h, w]; c: coordinates
+    [n, M, 2] or None."""
+    n, cc = len(a), len(cand_actions)
+    joint = np.repeat(np.asarray(a, np.float32)[:, None], cc, axis=1)
+    joint[:, :, i] = cand_actions[None]
+    with torch.no_grad():
+        s_rep = torch.from_numpy(np.repeat(np.asarray(s, np.float32), cc, axis=0))
+        c_rep = None if c is None else torch.from_numpy(np.repeat(np.asarray(c, np.float32), cc, axis=0))
+        q = agent._q_all(agent.critic, s_rep, torch.from_numpy(joint.reshape(n * cc, *joint.shape[2:])), c_rep)
+    return q[:, i].reshape(n, cc).numpy().astype(np.float64)
+
+
+def _ranks(x: np.ndarray) -> np.ndarray:
+    """Average ranks along the last axis (ties share their mean rank)."""
+    from scipy.stats import rankdata
+    return rankdata(x, axis=-1)
+
+
+def move_agreement(q: np.ndarray, err: np.ndarray, chosen: np.ndarray | None = None) -> dict:
+    """How the critic's values q [B, C] of C candidate moves rank them against their true errors err [B, C] (dB²).
+
+    spearman: mean over states of the rank correlation of q with −err (1: the truth's order; 0: unrelated; states
+    where every candidate has the same error are left out, `tied_states`). top1_share: the critic's best move is
+    a best move. regret_*_db2: mean of err[pick] − min err for the critic's best move, the policy's move
+    (`chosen` [B] candidate indices, if given) and a uniform pick (the mean over candidates). q_spread: mean
+    max − min of q over the candidates (learning-reward units), err_spread_db2: the same for err."""
+    q, err = np.asarray(q, np.float64), np.asarray(err, np.float64)
+    if q.shape != err.shape or q.ndim != 2:
+        raise ValueError(f"q {q.shape} and err {err.shape} must both be [B states, C candidates]")
+    best = err.min(axis=1)
+    live = err.max(axis=1) > best
+    rq, re = _ranks(q[live]), _ranks(-err[live])
+    rq, re = rq - rq.mean(axis=1, keepdims=True), re - re.mean(axis=1, keepdims=True)
+    den = np.sqrt((rq ** 2).sum(axis=1) * (re ** 2).sum(axis=1))
+    rho = np.where(den > 0, (rq * re).sum(axis=1) / np.where(den > 0, den, 1.0), 0.0)
+    pick = q.argmax(axis=1)
+    rows = np.arange(len(q))
+    out = {"states": int(len(q)), "candidates": int(q.shape[1]), "tied_states": int((~live).sum()),
+           "spearman": float(rho.mean()) if len(rho) else float("nan"),
+           "top1_share": float((err[rows, pick] <= best).mean()),
+           "regret_critic_db2": float((err[rows, pick] - best).mean()),
+           "regret_uniform_db2": float((err.mean(axis=1) - best).mean()),
+           "q_spread": float((q.max(axis=1) - q.min(axis=1)).mean()),
+           "err_spread_db2": float((err.max(axis=1) - best).mean())}
+    if chosen is not None:
+        chosen = np.asarray(chosen, np.int64)
+        if chosen.shape != (len(q),) or chosen.min(initial=0) < 0 or chosen.max(initial=0) >= q.shape[1]:
+            raise ValueError(f"chosen must be [B] = [{len(q)}] candidate indices in [0, {q.shape[1]})")
+        out["regret_policy_db2"] = float((err[rows, chosen] - best).mean())
+        out["policy_is_critic_best_share"] = float((chosen == pick).mean())
+    return out
