@@ -291,6 +291,7 @@ smoke:                         # precision and device as the cpu profile, so the
     hidden: 16
     checkpoint_every: 1
   recmae:
+    patch_size: [4, 16, 16]    # 64 tokens, not 512: the attention of every smoke reconstruction ~64x cheaper
     embed_dim: 32
     encoder_layers: 1
     decoder_layers: 1

@@ -30,12 +30,22 @@ def smoke(tmp_path_factory):
     return SmokeChain(tmp_path_factory.mktemp("smoke_pipeline"))
 
 
+def pytest_collection_modifyitems(items):
+    """The tests that wait for the DVC smoke build (fixture `smoke_dvc`) go last, in their order: the build and
+    its experiments run in the background meanwhile, so the suite waits for them as late as it can."""
+    items.sort(key=lambda item: "smoke_dvc" in item.fixturenames)  # stable: the order within each part is kept
+
+
 @pytest.fixture(scope="session", autouse=True)
 def _smoke_dvc_build(request, tmp_path_factory):
     """Starts the DVC smoke build with the session when a collected test asks for `smoke_dvc`: it runs beside the
-    rest of the suite (one thread each), so `make test` waits for one smoke build, not two in a row."""
-    if any("smoke_dvc" in item.fixturenames for item in request.session.items):
-        return DvcSmoke(tmp_path_factory.mktemp("smoke_dvc"))
+    rest of the suite (one thread each), so `make test` waits for one smoke build, not two in a row. When the
+    scale-out test is collected, its queued experiments follow the build in the same background thread."""
+    items = request.session.items
+    if any("smoke_dvc" in item.fixturenames for item in items):
+        experiments = any(item.originalname == "test_queued_seeds_run_two_at_a_time_and_are_collected"
+                          for item in items)
+        return DvcSmoke(tmp_path_factory.mktemp("smoke_dvc"), experiments=experiments)
     return None
 
 

@@ -5,6 +5,7 @@ import shutil
 import subprocess
 import sys
 import threading
+import time
 from pathlib import Path
 
 import papermill as pm
@@ -84,11 +85,16 @@ class DvcSmoke:
     may go on to run experiments in `repo`, which change its workspace).
 
     The build runs in a background thread from construction on (`dvc repro` is a subprocess, so it takes the
-    second core while the suite goes on in the first); `ready()` waits for it and re-raises its failure."""
+    second core while the suite goes on in the first); `ready()` waits for it and re-raises its failure.
+    With `experiments=True` the same thread then queues and runs the scale-out experiments
+    (`run_seed_experiments`) while the suite goes on; `experiments_ready()` waits for them."""
 
-    def __init__(self, root: Path):
+    def __init__(self, root: Path, experiments: bool = False):
         self.root, self.repo, self.results = root, root / "repo", root / "results_after_repro"
+        self.experiments = experiments
+        self._built = threading.Event()
         self._error: BaseException | None = None
+        self._exp_error: BaseException | None = None
         self._thread = threading.Thread(target=self._build, name="smoke_dvc build", daemon=True)
         self._thread.start()
 
@@ -103,9 +109,43 @@ class DvcSmoke:
             shutil.copytree(self.repo / "results", self.results)
         except BaseException as e:  # noqa: BLE001 (handed to the test that waits for the build)
             self._error = e
+        finally:
+            self._built.set()
+        if self.experiments and self._error is None:
+            try:
+                run_seed_experiments(self.repo)
+            except BaseException as e:  # noqa: BLE001 (handed to the test that waits for the experiments)
+                self._exp_error = e
 
     def ready(self) -> "DvcSmoke":
-        self._thread.join()
+        self._built.wait()
         if self._error is not None:
             raise RuntimeError(f"the DVC smoke build failed: {self._error}") from self._error
         return self
+
+    def experiments_ready(self) -> str:
+        """Waits for the experiments; `dvc queue status` after them."""
+        if not self.experiments:
+            raise RuntimeError("this DvcSmoke was built without experiments=True")
+        self.ready()
+        self._thread.join()
+        if self._exp_error is not None:
+            raise RuntimeError(f"the queued experiments failed: {self._exp_error}") from self._exp_error
+        return sh("dvc queue status", self.repo)
+
+
+SEED_EXPERIMENTS = ("madp-u1-s0", "madp-sp4-s0")  # seed 1 of each, queued and run two at a time (test_scaleout)
+
+
+def run_seed_experiments(repo: Path, timeout: float = 1800) -> None:
+    """Queues seed 1 of SEED_EXPERIMENTS (`python -m laeutils.queue`) and runs them with `dvc queue start -j 2`
+    (two 1-thread experiments on the two cores), until none is queued or running."""
+    sh(f"{sys.executable} -m laeutils.queue --seeds 1 --runs {' '.join(SEED_EXPERIMENTS)}", repo)
+    sh("dvc queue start -j 2", repo)
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        status = sh("dvc queue status", repo)
+        if "Queued" not in status and "Running" not in status:
+            return
+        time.sleep(5)
+    raise TimeoutError(f"the queued experiments did not finish in {timeout:.0f} s:\n{status}")

@@ -74,7 +74,7 @@ def _bad(params, section, key, value):
     ("planning_rec", "spacings", [4, 0], "integers >= 1, or null"),
     ("planning_rec", "n_uavs", [3, 1], "0 <= min <= max"),
     ("ae", "warmup_epochs", 2, "fewer than ae.epochs"),
-    ("recmae", "r_patch", 0.9995, "at least one of the 512 tokens visible"),    # round(0.9995·512) = 512 dropped
+    ("recmae", "r_patch", 0.995, "at least one of the 64 tokens visible"),    # smoke: round(0.995·64) = 64 dropped
     ("evaluation", "sensing_ratios", [0.1, 0.05, 0.1], "without repeated values"),
     ("evaluation", "mask_seeds", [0, 0, 1], "without repeated values"),
     ("planning_rec", "spacings", [4, 4, None], "without repeated values"),

@@ -1,9 +1,8 @@
 """Scale-out (issue 11): more seeds as queued DVC experiments, run by `dvc queue start -j 2` and collected with
 `dvc exp show` / `dvc exp apply`, on the DVC-built copy of the project in the smoke profile (fixture
-`smoke_dvc`). Slow: the smoke pipeline under DVC, then two experiments."""
+`smoke_dvc`). Slow: the smoke pipeline under DVC, then two experiments, both in the background from the start
+of the session (tests/conftest.py)."""
 import json
-import sys
-import time
 
 import pytest
 
@@ -25,15 +24,10 @@ def test_seed_names_and_overrides():
 
 
 def test_queued_seeds_run_two_at_a_time_and_are_collected(smoke_dvc):
+    """The experiments were queued and started by the fixture's build thread right after `dvc repro`
+    (tests/smoke.py: run_seed_experiments), so they run beside the rest of the suite."""
     repo = smoke_dvc.repo
-    sh(f"{sys.executable} -m laeutils.queue --seeds 1 --runs madp-u1-s0 madp-sp4-s0", repo)
-    sh("dvc queue start -j 2", repo)
-    deadline = time.time() + 1800
-    while time.time() < deadline:
-        status = sh("dvc queue status", repo)
-        if "Queued" not in status and "Running" not in status:
-            break
-        time.sleep(5)
+    status = smoke_dvc.experiments_ready()
     assert status.count("Success") == 2, status
     shown = json.loads(sh("dvc exp show --json", repo))
     exps = {x["name"]: x["revs"][0]["data"] for rev in shown for x in (rev.get("experiments") or [])}
