@@ -6,15 +6,17 @@ Runs what `make test` runs (ruff over laeutils, tests and benchmarks, then pytes
 configuration) and reads pytest's JUnit XML for the time of every test (setup, call and teardown
 together; a session fixture's build is charged to the first test that asks for it). Writes
 results/benchmarks/test_suite.json: the wall time of the lint and of pytest (s), the outcome counts,
-the seconds per test file (slowest first) and the 25 slowest tests. `--fresh-clone` measures the issue's
-figure: it clones the committed HEAD into a temporary folder, times `make env` there (a new .venv; pip's
-own cache, if the machine has one, is used as `make env` would use it) and runs the suite in the clone;
-uncommitted changes are not in it. Needs a quiet machine: a neighbour on the two cores makes every number
-larger.
+the seconds per test file (slowest first), the 25 slowest tests, and when the background DVC smoke
+build and its queued experiments ended (`background_s`, seconds from the session's start;
+tests/conftest.py). `--fresh-clone` measures the issue's figure: it clones the committed HEAD into a
+temporary folder, times `make env` there (a new .venv; pip's own cache, if the machine has one, is
+used as `make env` would use it) and runs the suite in the clone; uncommitted changes are not in it.
+Needs a quiet machine: a neighbour on the two cores makes every number larger.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -44,14 +46,17 @@ def per_test(junit: Path) -> list[dict]:
     return rows
 
 
-def suite(cwd: Path, bin_dir: Path, pytest_args: list[str]) -> tuple[int, float, int, float, list[dict]]:
-    """Lint and pytest in `cwd` with the tools of `bin_dir` -> (lint exit, lint s, pytest exit, pytest s, rows)."""
+def suite(cwd: Path, bin_dir: Path, pytest_args: list[str]) -> tuple[int, float, int, float, list[dict], dict]:
+    """Lint and pytest in `cwd` with the tools of `bin_dir` -> (lint exit, lint s, pytest exit, pytest s, rows,
+    the background build's seconds)."""
     lint_rc, lint_s = timed([str(bin_dir / "ruff"), "check", "laeutils", "tests", "benchmarks"], cwd)
     with tempfile.TemporaryDirectory() as tmp:
-        junit = Path(tmp) / "junit.xml"
+        junit, background = Path(tmp) / "junit.xml", Path(tmp) / "background.json"
+        os.environ["LAE_SUITE_TIMINGS"] = str(background)
         rc, pytest_s = timed([str(bin_dir / "python"), "-m", "pytest", "-q", f"--junitxml={junit}", *pytest_args], cwd)
         rows = per_test(junit) if junit.exists() else []
-    return lint_rc, lint_s, rc, pytest_s, rows
+        seconds = json.loads(background.read_text()) if background.exists() else {}
+    return lint_rc, lint_s, rc, pytest_s, rows, seconds
 
 
 def main(argv=None) -> int:
@@ -73,7 +78,7 @@ def main(argv=None) -> int:
                 raise SystemExit(f"make env failed in the clone (exit {env_rc})")
             clone = {"commit": commit, "make_env_s": round(env_s, 1)}
             bin_dir = cwd / ".venv" / "bin"
-        lint_rc, lint_s, rc, pytest_s, rows = suite(cwd, bin_dir, args.pytest_args)
+        lint_rc, lint_s, rc, pytest_s, rows, background = suite(cwd, bin_dir, args.pytest_args)
     by_file = defaultdict(float)
     for r in rows:
         by_file[r["file"]] += r["s"]
@@ -85,7 +90,7 @@ def main(argv=None) -> int:
         "cpu_count": os.cpu_count(), "pytest_args": args.pytest_args,
         "lint_exit": lint_rc, "lint_s": round(lint_s, 1),
         "pytest_exit": rc, "pytest_s": round(pytest_s, 1), "pytest_min": round(pytest_s / 60, 1),
-        "outcomes": dict(outcomes),
+        "outcomes": dict(outcomes), "background_s": background,
         **({"fresh_clone": clone, "total_min": round((clone["make_env_s"] + lint_s + pytest_s) / 60, 1)} if clone else {}),
         "per_file_s": {f: round(s, 1) for f, s in sorted(by_file.items(), key=lambda kv: -kv[1])},
         "slowest": [{**r, "s": round(r["s"], 1)} for r in sorted(rows, key=lambda r: -r["s"])[:25]],

@@ -1,5 +1,7 @@
 import copy
+import json
 import os
+from pathlib import Path
 
 import pytest
 
@@ -45,8 +47,12 @@ def _smoke_dvc_build(request, tmp_path_factory):
     if any("smoke_dvc" in item.fixturenames for item in items):
         experiments = any(item.originalname == "test_queued_seeds_run_two_at_a_time_and_are_collected"
                           for item in items)
-        return DvcSmoke(tmp_path_factory.mktemp("smoke_dvc"), experiments=experiments)
-    return None
+        build = DvcSmoke(tmp_path_factory.mktemp("smoke_dvc"), experiments=experiments)
+        yield build
+        if os.environ.get("LAE_SUITE_TIMINGS"):  # benchmarks/test_suite.py: when the background work ended
+            Path(os.environ["LAE_SUITE_TIMINGS"]).write_text(json.dumps(build.seconds))
+        return
+    yield None
 
 
 @pytest.fixture(scope="session")

@@ -92,6 +92,7 @@ class DvcSmoke:
     def __init__(self, root: Path, experiments: bool = False):
         self.root, self.repo, self.results = root, root / "repo", root / "results_after_repro"
         self.experiments = experiments
+        self.seconds: dict[str, float] = {}  # build_s and experiments_s, from the session's start (make bench-tests)
         self._built = threading.Event()
         self._error: BaseException | None = None
         self._exp_error: BaseException | None = None
@@ -99,6 +100,7 @@ class DvcSmoke:
         self._thread.start()
 
     def _build(self) -> None:
+        t0 = time.perf_counter()
         try:
             project_copy(self.repo, skip=("results/",))
             sh("git init -q && git config user.name test && git config user.email test@example.invalid && "
@@ -110,12 +112,14 @@ class DvcSmoke:
         except BaseException as e:  # noqa: BLE001 (handed to the test that waits for the build)
             self._error = e
         finally:
+            self.seconds["build_s"] = round(time.perf_counter() - t0, 1)
             self._built.set()
         if self.experiments and self._error is None:
             try:
                 run_seed_experiments(self.repo)
             except BaseException as e:  # noqa: BLE001 (handed to the test that waits for the experiments)
                 self._exp_error = e
+            self.seconds["experiments_done_s"] = round(time.perf_counter() - t0, 1)
 
     def ready(self) -> "DvcSmoke":
         self._built.wait()
