@@ -8,6 +8,8 @@ split under one reward, then scores it on the first test episodes beside Random 
 the diagnostics of its last iterations (saturation, state dependence). `--without K ...` adds one run per
 named change with that change undone (twin_critics, policy_delay, target_noise, max_grad_norm,
 pretanh_penalty, reward_baseline, position_inputs, actor_starts, explore_sigma_min): what each buys.
+`--critic spatial` trains with the critic that draws the post-move positions onto its map
+(laeutils/planning/spatial_critic.py) in place of the MLP critic.
 
 Needs data/dataset (and the reward's checkpoint for stage1 / tuned). Writes
 results/benchmarks/planner_recipe_<reward>.json (each run's final diagnostics and test cumulative MSE, dB²).
@@ -30,6 +32,7 @@ from laeutils.planning.maddpg import LearnedPlanner, Trainer
 from laeutils.planning.planners import RandomMoves, StaticOnly, evaluate_planner
 from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import PLANNERS, config_for
+from laeutils.planning.spatial_critic import use_spatial_critic
 from laeutils.planning.yardsticks import OneStepOracle, OpenLoop, search_open_loop
 from laeutils.world import dataset as D
 
@@ -55,6 +58,8 @@ def main(argv=None):
     ap.add_argument("--without", nargs="*", default=[], choices=list(UNDO))
     ap.add_argument("--set", nargs="*", default=[], metavar="KEY=VALUE",
                     help="planner_training overrides of every run (e.g. bc_weight=1.0), recorded in the run's key")
+    ap.add_argument("--critic", default="mlp", choices=["mlp", "spatial"],
+                    help="spatial: the post-move positions drawn onto the critic's map (laeutils/planning/spatial_critic.py)")
     ap.add_argument("--test-episodes", type=int, default=10)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--open-loop-episodes", type=int, default=16, help="training episodes the open loop is searched on")
@@ -83,7 +88,7 @@ def main(argv=None):
             "open_loop_episodes": args.open_loop_episodes}
         io.save_json(out_path, out)
     runs = out.setdefault("runs", {})
-    tag = "".join(f"/{k}={v}" for k, v in overrides.items())
+    tag = "".join(f"/{k}={v}" for k, v in overrides.items()) + ("/critic=spatial" if args.critic == "spatial" else "")
     for planner in args.planners:
         for variant in ["recipe", *[f"without_{k}" for k in args.without]]:
             for seed in args.seeds:
@@ -99,7 +104,10 @@ def main(argv=None):
                     cfg = dataclasses.replace(cfg, **{undone: UNDO[undone]})
                 env = make_env(params, train, args.reward, data)
                 t0 = time.perf_counter()
-                tr = Trainer(env, np.arange(len(train)), cfg).train(progress=True, desc=f"{planner} {variant} s{seed}")
+                tr = Trainer(env, np.arange(len(train)), cfg)
+                if args.critic == "spatial":
+                    use_spatial_critic(tr.agent, env.shape, env.max_move, env.uav_fp)
+                tr = tr.train(progress=True, desc=f"{planner} {variant} s{seed}")
                 res = evaluate_planner(LearnedPlanner(tr.agent, planner, planner), test_env, eps, pl["repeats"],
                                        pl["seed"], False)
                 last = tr.log[-5:]
