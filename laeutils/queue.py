@@ -3,6 +3,7 @@
     python -m laeutils.queue --seeds 1 2 --ablation          # one experiment per (ablation run, seed)
     python -m laeutils.queue --seeds 1 --runs madp-u1-s0     # a seed of named runs
     python -m laeutils.queue --seeds 1 --ablation --dry-run  # print the commands only
+    python -m laeutils.queue --seeds 1 --ablation --stage ablations   # reproduce only up to notebook 10
     dvc queue start -j 2                                     # then: N workers on this machine
     dvc queue status; dvc exp show                           # follow them, compare their metrics
     dvc exp apply <name>                                     # bring one into the workspace
@@ -10,7 +11,8 @@
 Each experiment adds one `planner_runs` entry, a copy of an existing run with another seed, through DVC's
 `-S '+planner_runs.<name>={...}'` override, so the queued workspace trains exactly that run (the DVC stage
 train_planner@<name>) and reruns what depends on it (notebooks 08, 10, the summary); the experiment name is
-the run's. Nothing here runs a stage itself.
+the run's. `--stage ablations` makes each experiment reproduce only what that stage needs (its new run and
+notebook 10, not 08 and the summary). Nothing here runs a stage itself.
 """
 from __future__ import annotations
 
@@ -35,8 +37,9 @@ def override(name: str, run: dict) -> str:
     return f"+planner_runs.{name}={{" + ",".join(f"{k}:{value(v)}" for k, v in run.items()) + "}"
 
 
-def commands(params: dict, runs: list[str], seeds: list[int]) -> list[list[str]]:
-    """`dvc exp run --queue` commands, one per (run, seed) not already in planner_runs; unknown runs are an error."""
+def commands(params: dict, runs: list[str], seeds: list[int], stage: str | None = None) -> list[list[str]]:
+    """`dvc exp run --queue` commands, one per (run, seed) not already in planner_runs; unknown runs are an error.
+    `stage`: a dvc.yaml stage the experiment reproduces up to (and no further); None: the whole pipeline."""
     existing = params["planner_runs"]
     out = []
     for name in runs:
@@ -47,7 +50,7 @@ def commands(params: dict, runs: list[str], seeds: list[int]) -> list[list[str]]
             spec = {**existing[name], "seed": seed}
             if any(r == spec for r in existing.values()):
                 continue  # already a run of the profile
-            out.append(["dvc", "exp", "run", "--queue", "-n", new, "-S", override(new, spec)])
+            out.append(["dvc", "exp", "run", "--queue", "-n", new, "-S", override(new, spec), *([stage] if stage else [])])
     return out
 
 
@@ -67,12 +70,13 @@ def main(argv=None) -> int:
     group.add_argument("--runs", nargs="+", help="planner_runs entries to copy with the new seeds")
     group.add_argument("--ablation", action="store_true", help="every configuration of the ablation (notebook 10)")
     ap.add_argument("--params", default=None, help="params file (default: the project's params.yaml)")
+    ap.add_argument("--stage", default=None, help="reproduce only up to this dvc.yaml stage (e.g. ablations)")
     ap.add_argument("--dry-run", action="store_true", help="print the commands, queue nothing")
     args = ap.parse_args(argv)
     if any(s < 0 for s in args.seeds):
         ap.error(f"--seeds {args.seeds}: seeds must be integers >= 0")
     params = P.load(args.params)
-    cmds = commands(params, ablation_runs(params) if args.ablation else args.runs, args.seeds)
+    cmds = commands(params, ablation_runs(params) if args.ablation else args.runs, args.seeds, args.stage)
     for cmd in cmds:
         print(shlex.join(cmd))
         if not args.dry_run:

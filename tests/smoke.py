@@ -142,9 +142,10 @@ SEED_EXPERIMENTS = ("madp-u1-s0", "madp-sp4-s0")  # seed 1 of each, queued and r
 
 
 def run_seed_experiments(repo: Path, timeout: float = 1800) -> None:
-    """Queues seed 1 of SEED_EXPERIMENTS (`python -m laeutils.queue`) and runs them with `dvc queue start -j 2`
-    (two 1-thread experiments on the two cores), until none is queued or running."""
-    sh(f"{sys.executable} -m laeutils.queue --seeds 1 --runs {' '.join(SEED_EXPERIMENTS)}", repo)
+    """Queues seed 1 of SEED_EXPERIMENTS (`python -m laeutils.queue`), each reproducing up to the ablations
+    stage, and runs them with `dvc queue start -j 2` (two 1-thread experiments on the two cores), until none
+    is queued or running."""
+    sh(f"{sys.executable} -m laeutils.queue --seeds 1 --runs {' '.join(SEED_EXPERIMENTS)} --stage ablations", repo)
     sh("dvc queue start -j 2", repo)
     deadline = time.time() + timeout
     while time.time() < deadline:

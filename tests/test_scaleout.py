@@ -17,7 +17,8 @@ def test_seed_names_and_overrides():
         "+planner_runs.x-s1={planner:madp,seed:1,static_spacing:null}"
     params = resolve_profile("smoke")
     cmds = queue.commands(params, ["madp-u1-s0"], [0, 1])  # seed 0 is already a run: not queued again
-    assert len(cmds) == 1 and cmds[0][:6] == ["dvc", "exp", "run", "--queue", "-n", "madp-u1-s1"]
+    assert len(cmds) == 1 and cmds[0][:6] == ["dvc", "exp", "run", "--queue", "-n", "madp-u1-s1"] and len(cmds[0]) == 8
+    assert queue.commands(params, ["madp-u1-s0"], [1], stage="ablations")[0][-1] == "ablations"
     with pytest.raises(ValueError, match="'nope' is not in planner_runs"):
         queue.commands(params, ["nope"], [1])
     assert set(queue.ablation_runs(params)) >= {"madp-sp4-s0", "madp-u1-s0", "madp-nostatic-s0"}
