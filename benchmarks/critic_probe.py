@@ -22,9 +22,9 @@ import argparse
 import time
 
 import numpy as np
+from planner_probe import DEFAULT_RUNS, first_test_maps  # benchmarks/ is on sys.path when run as a script
 
-from laeutils import io, runtime
-from laeutils import params as P
+from laeutils import io
 from laeutils.paths import input_dir, project_root
 from laeutils.planning.maddpg import coords_of
 from laeutils.planning.networks import pool
@@ -33,10 +33,6 @@ from laeutils.planning.probe import candidate_errors, candidate_moves, critic_va
 from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import load_policy, run_params
 from laeutils.reporting.text import md_table, num
-from laeutils.world import dataset as D
-
-DEFAULT_RUNS = ["madp-stage1-s0", "madp-stage1-s1", "madp-stage1-s2", "cnn_attention-stage1-s0",
-                "cnn_attention-stage1-s1", "cnn_attention-stage1-s2", "cnn-stage1-s0", "cnn-stage1-s1", "cnn-stage1-s2"]
 
 
 class Scoring(Planner):
@@ -69,10 +65,7 @@ def main(argv=None):
     ap.add_argument("--test-episodes", type=int, default=10)
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
-    runtime.configure(args.threads)
-    params, data = P.load(), project_root() / "data"
-    test = D.load_split(input_dir(data, "dataset"), "test", params)
-    maps = np.asarray(test.maps)[: args.test_episodes]
+    params, data, maps = first_test_maps(args.test_episodes, args.threads)
     out = {"test_episodes": len(maps), "runs": {}}
     for name in args.runs:
         if name not in params["planner_runs"]:

@@ -12,6 +12,7 @@ initial one has learned to ignore the state. Writes results/benchmarks/planner_p
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -65,6 +66,14 @@ def probe(agent: MADDPG, obs: np.ndarray, coords: np.ndarray, episodes: int, dra
     return out
 
 
+def first_test_maps(n: int, threads: int) -> tuple[dict, Path, np.ndarray]:
+    """Threads set; -> (the project's params, its data/ folder, the first n test episodes' maps [n, n_T, T, H, W])."""
+    runtime.configure(threads)
+    params, data = P.load(), project_root() / "data"
+    test = D.load_split(input_dir(data, "dataset"), "test", params)
+    return params, data, np.asarray(test.maps)[:n]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", nargs="+", default=DEFAULT_RUNS)
@@ -72,10 +81,7 @@ def main(argv=None):
     ap.add_argument("--draws", type=int, default=16, help="noise draws K shared by all states (MADP only)")
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
-    runtime.configure(args.threads)
-    params, data = P.load(), project_root() / "data"
-    test = D.load_split(input_dir(data, "dataset"), "test", params)
-    maps = np.asarray(test.maps)[: args.test_episodes]
+    params, data, maps = first_test_maps(args.test_episodes, args.threads)
     out = {"test_episodes": len(maps), "draws": args.draws, "runs": {}}
     for name in args.runs:
         run = params["planner_runs"][name]

@@ -23,6 +23,7 @@ import time
 
 import numpy as np
 import yaml
+from critic_probe import Scoring  # benchmarks/ is on sys.path when run as a script
 
 from laeutils import io, runtime
 from laeutils import params as P
@@ -30,6 +31,7 @@ from laeutils.paths import project_root
 from laeutils.planning.diagnostics import collapse_flags
 from laeutils.planning.maddpg import LearnedPlanner, Trainer
 from laeutils.planning.planners import RandomMoves, StaticOnly, evaluate_planner
+from laeutils.planning.probe import move_agreement
 from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import PLANNERS, config_for
 from laeutils.planning.spatial_critic import use_spatial_critic
@@ -60,6 +62,8 @@ def main(argv=None):
                     help="planner_training overrides of every run (e.g. bc_weight=1.0), recorded in the run's key")
     ap.add_argument("--critic", default="mlp", choices=["mlp", "spatial"],
                     help="spatial: the post-move positions drawn onto the critic's map (laeutils/planning/spatial_critic.py)")
+    ap.add_argument("--probe", action="store_true",
+                    help="also score the trained critic's ranking of each UAV's moves on the test episodes (critic_probe.py)")
     ap.add_argument("--test-episodes", type=int, default=10)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--open-loop-episodes", type=int, default=16, help="training episodes the open loop is searched on")
@@ -93,8 +97,8 @@ def main(argv=None):
         for variant in ["recipe", *[f"without_{k}" for k in args.without]]:
             for seed in args.seeds:
                 key = f"{planner}/{variant}{tag}/episodes_{args.episodes}/s{seed}"
-                if key in runs:  # measured already (delete it from the file to measure again)
-                    continue
+                if key in runs and not (args.probe and "critic_probe" not in runs[key]):
+                    continue  # measured already (delete it from the file to measure again)
                 cfg = config_for(params, {"planner": planner, "reward": args.reward, "seed": seed,
                                           "episodes": args.episodes, "static_spacing": pl["static_spacing"],
                                           "n_uavs": pl["n_uavs"]})
@@ -123,6 +127,11 @@ def main(argv=None):
                     "curve": [{k: r.get(k) for k in ("episodes", "charts/cumulative_mse_db2",
                                                      "charts/static_cumulative_mse_db2", "diagnostics/saturated_share",
                                                      "diagnostics/action_std_mean", "losses/td_rms")} for r in tr.log]}
+                if args.probe:  # the critic probe on the test episodes (benchmarks/critic_probe.py)
+                    scoring = Scoring(LearnedPlanner(tr.agent, planner, planner))
+                    evaluate_planner(scoring, test_env, eps, 1, pl["seed"], False)
+                    q, err, chosen = (np.concatenate(x) for x in (scoring.q, scoring.err, scoring.chosen))
+                    runs[key]["critic_probe"] = move_agreement(q, err, chosen)
                 save(out_path, out)
                 r = runs[key]
                 print(json.dumps({k: v for k, v in r.items() if k != "curve"}, indent=1), out["heuristics"])
