@@ -130,8 +130,7 @@ def main(argv=None):
                 if args.probe:  # the critic probe on the test episodes (benchmarks/critic_probe.py)
                     scoring = Scoring(LearnedPlanner(tr.agent, planner, planner))
                     evaluate_planner(scoring, test_env, eps, 1, pl["seed"], False)
-                    q, err, chosen = (np.concatenate(x) for x in (scoring.q, scoring.err, scoring.chosen))
-                    runs[key]["critic_probe"] = move_agreement(q, err, chosen)
+                    runs[key]["critic_probe"] = move_agreement(*scoring.collected()[:3])
                 save(out_path, out)
                 r = runs[key]
                 print(json.dumps({k: v for k, v in r.items() if k != "curve"}, indent=1), out["heuristics"])

@@ -42,11 +42,11 @@ def pytest_collection_modifyitems(items):
 def _smoke_dvc_build(request, tmp_path_factory):
     """Starts the DVC smoke build with the session when a collected test asks for `smoke_dvc`: it runs beside the
     rest of the suite (one thread each), so `make test` waits for one smoke build, not two in a row. When the
-    scale-out test is collected, its queued experiments follow the build in the same background thread."""
+    scale-out experiments are asked for (fixture `smoke_dvc_experiments`), they follow the build in the same
+    background thread."""
     items = request.session.items
     if any("smoke_dvc" in item.fixturenames for item in items):
-        experiments = any(item.originalname == "test_queued_seeds_run_two_at_a_time_and_are_collected"
-                          for item in items)
+        experiments = any("smoke_dvc_experiments" in item.fixturenames for item in items)
         build = DvcSmoke(tmp_path_factory.mktemp("smoke_dvc"), experiments=experiments)
         yield build
         if os.environ.get("LAE_SUITE_TIMINGS"):  # benchmarks/test_suite.py: when the background work ended
@@ -59,3 +59,10 @@ def _smoke_dvc_build(request, tmp_path_factory):
 def smoke_dvc(_smoke_dvc_build):
     """The smoke pipeline built by `dvc repro` in a fresh git copy of the project (tests/smoke.py: DvcSmoke)."""
     return _smoke_dvc_build.ready()
+
+
+@pytest.fixture(scope="session")
+def smoke_dvc_experiments(smoke_dvc):
+    """`dvc queue status` after the scale-out experiments that the build's thread queued and ran
+    (tests/smoke.py: run_seed_experiments)."""
+    return smoke_dvc.experiments_ready()

@@ -92,7 +92,7 @@ class DvcSmoke:
     def __init__(self, root: Path, experiments: bool = False):
         self.root, self.repo, self.results = root, root / "repo", root / "results_after_repro"
         self.experiments = experiments
-        self.seconds: dict[str, float] = {}  # build_s and experiments_s, from the session's start (make bench-tests)
+        self.seconds: dict[str, float] = {}  # build_s, experiments_done_s: from construction (benchmarks/test_suite.py)
         self._built = threading.Event()
         self._error: BaseException | None = None
         self._exp_error: BaseException | None = None

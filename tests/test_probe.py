@@ -6,12 +6,12 @@ import torch
 from laeutils.planning.networks import ENCODERS, Actor
 from laeutils.planning.probe import (
     candidate_errors,
-    candidate_moves,
     critic_values,
     fixed_noise_pretanh,
     move_agreement,
     state_dependence,
 )
+from laeutils.planning.yardsticks import local_moves
 from tests.test_env import make_env, scenarios
 
 
@@ -97,7 +97,7 @@ def test_candidate_errors_match_flying_each_move():
     env.reset([0, 1])
     moves = np.zeros((2, env.n_uavs, 2), np.int64)
     moves[:, 0] = [1, -1]
-    cand = candidate_moves(env.max_move)
+    cand = local_moves(env.max_move)
     assert len(cand) == (2 * env.max_move + 1) ** 2 and cand[0].tolist() == [0, 0]
     err = candidate_errors(env, moves, 1, cand)
     assert err.shape == (2, len(cand))

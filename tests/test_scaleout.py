@@ -24,11 +24,10 @@ def test_seed_names_and_overrides():
     assert set(queue.ablation_runs(params)) >= {"madp-sp4-s0", "madp-u1-s0", "madp-nostatic-s0"}
 
 
-def test_queued_seeds_run_two_at_a_time_and_are_collected(smoke_dvc):
+def test_queued_seeds_run_two_at_a_time_and_are_collected(smoke_dvc, smoke_dvc_experiments):
     """The experiments were queued and started by the fixture's build thread right after `dvc repro`
     (tests/smoke.py: run_seed_experiments), so they run beside the rest of the suite."""
-    repo = smoke_dvc.repo
-    status = smoke_dvc.experiments_ready()
+    repo, status = smoke_dvc.repo, smoke_dvc_experiments
     assert status.count("Success") == 2, status
     shown = json.loads(sh("dvc exp show --json", repo))
     exps = {x["name"]: x["revs"][0]["data"] for rev in shown for x in (rev.get("experiments") or [])}

@@ -13,6 +13,7 @@ K noise draws; A = 2 axes; actions in [−1, 1], moves rint(a · max_move) cells
 Does the critic rank one UAV's moves as the ground truth does? Scored on the states a policy meets:
 
     candidate_errors(env, moves, i, cand)    E_{t+1} [n, C] (dB²) of each candidate move of UAV i, the others fixed
+                                             (cand: e.g. yardsticks.local_moves(max_move), every move)
     critic_values(agent, s, a, c, i, cand)   Q_i(s, a with a_i = candidate) [n, C] from the critic the actor follows
     move_agreement(q, err, chosen)           rank correlation, top-1 agreement and regrets (dB²) of the critic's
                                              best move, the policy's move and a uniform pick, against the best move
@@ -25,9 +26,9 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+from scipy.stats import rankdata
 
 from laeutils.planning.diffusion import DiffusionHead
-from laeutils.planning.yardsticks import local_moves
 
 
 def fixed_noise_pretanh(actor, o: torch.Tensor, ids: torch.Tensor, coords: torch.Tensor | None,
@@ -73,11 +74,6 @@ def state_dependence(pretanh: np.ndarray, max_move: int) -> dict:
             "saturated_share": float((np.abs(a) > 0.99).mean()), "draws": len(a), "states": a.shape[1]}
 
 
-def candidate_moves(max_move: int) -> np.ndarray:
-    """[C, 2] every move within ±max_move cells per axis (staying first): C = (2·max_move + 1)²."""
-    return local_moves(max_move)
-
-
 def candidate_errors(env, moves: np.ndarray, i: int, cand: np.ndarray) -> np.ndarray:
     """E_{t+1} [n, C] dB² if UAV i flew candidate move c while the others fly `moves` [n, M, 2] (cells), from the
     env's current positions and slot t (clipped to the grid as a step would be). Costs n · C reconstructions."""
@@ -106,12 +102,6 @@ def critic_values(agent, s: np.ndarray, a: np.ndarray, c: np.ndarray | None, i: 
     return q[:, i].reshape(n, cc).numpy().astype(np.float64)
 
 
-def _ranks(x: np.ndarray) -> np.ndarray:
-    """Average ranks along the last axis (ties share their mean rank)."""
-    from scipy.stats import rankdata
-    return rankdata(x, axis=-1)
-
-
 def move_agreement(q: np.ndarray, err: np.ndarray, chosen: np.ndarray | None = None) -> dict:
     """How the critic's values q [B, C] of C candidate moves rank them against their true errors err [B, C] (dB²).
 
@@ -125,7 +115,7 @@ def move_agreement(q: np.ndarray, err: np.ndarray, chosen: np.ndarray | None = N
         raise ValueError(f"q {q.shape} and err {err.shape} must both be [B states, C candidates]")
     best = err.min(axis=1)
     live = err.max(axis=1) > best
-    rq, re = _ranks(q[live]), _ranks(-err[live])
+    rq, re = rankdata(q[live], axis=-1), rankdata(-err[live], axis=-1)  # average ranks: ties share their mean
     rq, re = rq - rq.mean(axis=1, keepdims=True), re - re.mean(axis=1, keepdims=True)
     den = np.sqrt((rq ** 2).sum(axis=1) * (re ** 2).sum(axis=1))
     rho = np.where(den > 0, (rq * re).sum(axis=1) / np.where(den > 0, den, 1.0), 0.0)
