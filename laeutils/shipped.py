@@ -6,7 +6,10 @@ first looks for `checkpoints/<sub>`. It adopts that file only if
 
 - its sha256 is the one in `checkpoints/MANIFEST.json` (what was committed is what is read),
 - the settings it was trained with equal the active ones (the caller's `mismatch(state)` returns None): the
-  training configuration, the model and normalisation, the run, the reward checkpoint's sha256;
+  training configuration, the model and normalisation, the run, the reward checkpoint's sha256. Floats are
+  equal within REL_TOL (relative): the normaliser's mean (dBm) and std (dB) are sums over the dataset, whose
+  last float32 digits differ between CPUs (numpy's AVX-512 and AVX2 kernels), and a check for exact equality
+  refused every shipped checkpoint on another CPU;
 
 and else says why and trains from scratch. An adopted checkpoint is the finished file the same training
 would write, so the stage resumes at its last epoch and goes straight to evaluation.
@@ -14,12 +17,14 @@ would write, so the stage resumes at its last epoch and goes straight to evaluat
     counterpart(path)         checkpoints/<sub> for a path <data>/<sub> below a folder named `data`, or None
     adopt(path, mismatch)     copy the shipped counterpart to `path` when it matches (-> True), else False
     freeze(data, root)        copy data/'s finished checkpoints into checkpoints/ and write the manifest
+    same(a, b)                settings equal: floats within REL_TOL, containers item by item, the rest exactly
 
 `LAE_SHIPPED=0` turns adoption off (`make repro-scratch` retrains everything).
 """
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import reprlib
 import shutil
@@ -35,7 +40,11 @@ FOLDER = "checkpoints"
 MANIFEST = "MANIFEST.json"
 SWITCH = "LAE_SHIPPED"  # "0": never adopt
 PATTERNS = ("recmae/checkpoint.pt", "ae/checkpoint.pt", "recmae_tps/checkpoint.pt", "planning_rec/checkpoint.pt",
-            "planners/*/policy.pt")
+            "planners/*/policy.pt", "training_seeds/*.pt")  # the last: notebook 12's extra training seeds
+# Relative tolerance for float settings. The normaliser of the dataset generated here (AVX2) differs from the
+# committed one's (AVX-512) by 1.2e-7 (mean, dBm) and 2.8e-7 (std, dB) relative; a normalised input moves by
+# under 1e-4 of a std within 1e-5, far below what training resolves.
+REL_TOL = 1e-5
 
 
 def enabled() -> bool:
@@ -106,13 +115,26 @@ def finished(state: dict) -> bool:
     return state.get("epoch") == state.get("config", {}).get("epochs")
 
 
+def same(a, b, rel_tol: float = REL_TOL) -> bool:
+    """Two settings values are equal: numbers with a float among them within `rel_tol` (relative), dicts and
+    lists (or tuples) item by item, anything else (ints, strings, bools, None) exactly."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(same(a[k], b[k], rel_tol) for k in a)
+    if isinstance(a, (list, tuple)) and type(a) is type(b):
+        return len(a) == len(b) and all(same(x, y, rel_tol) for x, y in zip(a, b))
+    numbers = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in (a, b))
+    if numbers and (isinstance(a, float) or isinstance(b, float)):
+        return math.isclose(a, b, rel_tol=rel_tol, abs_tol=0.0)
+    return a == b
+
+
 def differing(saved: dict, active: dict, what: str) -> list[str]:
-    """The keys of two settings dicts whose values differ, as 'what.key: saved → active'."""
+    """The keys of two settings dicts whose values differ (`same`), as 'what.key: saved → active'."""
     keys, r = sorted(set(saved) | set(active)), reprlib.Repr()
     r.maxstring = r.maxother = 24
     short = r.repr
     return [f"{what}.{k}: {short(saved.get(k, '—'))} shipped, {short(active.get(k, '—'))} active"
-            for k in keys if saved.get(k) != active.get(k)]
+            for k in keys if not same(saved.get(k), active.get(k))]
 
 
 def reason(diffs: list[str], shown: int = 3) -> str | None:

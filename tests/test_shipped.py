@@ -147,3 +147,37 @@ def test_the_committed_manifest_lists_exactly_the_shipped_files_with_their_sha25
     for sub, f in files.items():
         assert sha256_file(root / sub) == f["sha256"] and (root / sub).stat().st_size == f["bytes"], sub
     assert sum(f["bytes"] for f in files.values()) <= 100e6, "the shipped checkpoints stay within 100 MB"
+
+
+def test_same_compares_floats_within_the_relative_tolerance_and_the_rest_exactly():
+    assert shipped.same(65.46289825, 65.46290588)  # the normaliser's mean (dBm) of two CPUs: 1.2e-7 relative
+    assert shipped.same({"normaliser": {"std_db": 10.2421179}}, {"normaliser": {"std_db": 10.2421207}})
+    assert not shipped.same(65.4629, 65.4629 * (1 + 1e-4))  # 10x the tolerance
+    assert shipped.same(1, 1.0) and not shipped.same(1, 1 + 2e-5)
+    assert not shipped.same(1, 2) and not shipped.same("a", "b")
+    assert shipped.same([1.0, [2.0]], [1.0 + 1e-9, [2.0]]) and not shipped.same([1.0], [1.0, 2.0])
+    assert not shipped.same([1.0], (1.0,)), "a list and a tuple differ, as they did before the tolerance"
+    assert not shipped.same({"a": 1.0}, {"b": 1.0}) and not shipped.same(float("nan"), float("nan"))
+    assert shipped.same(None, None) and not shipped.same(None, 0.0)
+
+
+@pytest.mark.parametrize("rel, adopted", [(3e-7, True), (1e-3, False)])
+def test_a_normaliser_from_another_cpu_is_the_same_setting_a_changed_one_is_not(project, capsys, rel, adopted):
+    """The shipped checkpoint's normaliser differs in the last float32 digits from the one computed here (a
+    dataset regenerated on another CPU): adopted, and then resumed as finished, not restarted."""
+    meta = {"normaliser": {"mean_dbm": -65.46289825439453, "std_db": 10.242117881774902}}
+    _, history, _ = _train(project / "data" / "m" / "checkpoint.pt", _cfg(), meta)
+    shipped.PATTERNS, saved = ("m/checkpoint.pt",), shipped.PATTERNS
+    try:
+        shipped.freeze(project / "data", project)
+    finally:
+        shipped.PATTERNS = saved
+    (project / "data" / "m" / "checkpoint.pt").unlink()
+    here = {"normaliser": {k: v * (1 + rel) for k, v in meta["normaliser"].items()}}
+    _, again, calls = _train(project / "data" / "m" / "checkpoint.pt", _cfg(), here)
+    out = capsys.readouterr().out
+    if adopted:
+        assert calls == 0 and again == history and "adopted the shipped" in out
+        assert "another configuration" not in out
+    else:
+        assert calls > 0 and "meta.normaliser:" in out and "training from scratch" in out

@@ -159,9 +159,9 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
     """Train `model` in place; resume from `checkpoint` if it exists. Returns the per-epoch history.
 
     loss_fn(model, idx, generator) -> (loss, extra metrics) for the training samples `idx` [B].
-    `meta` (plain values: model config, normalisation...) is stored in the checkpoint; a checkpoint
-    with another TrainConfig or meta is never continued: on_mismatch="raise" stops with an error,
-    "restart" starts afresh (the pipeline's choice: a changed parameter means a new run).
+    `meta` (plain values: model config, normalisation...) is stored in the checkpoint; a checkpoint with another
+    TrainConfig or meta (`shipped.same`: floats within its REL_TOL) is never continued: on_mismatch="raise" stops
+    with an error, "restart" starts afresh (the pipeline's choice: a changed parameter means a new run).
     A missing checkpoint is first sought among the shipped ones (`laeutils.shipped`: same settings only).
     `stop_after_epochs` ends the call early (as an interruption would), after checkpointing.
     desc labels the progress bar (e.g. "RecMAE epochs"). loss_fn receives the model wrapped in
@@ -181,7 +181,7 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
     if not checkpoint.exists():  # a fresh clone: the shipped checkpoint of the same settings, if there is one
         shipped.adopt(checkpoint, lambda s: settings_mismatch(s, cfg, meta))
     state = load_checkpoint(checkpoint) if checkpoint.exists() else None
-    if state is not None and (saved_config(state) != asdict(cfg) or state["meta"] != meta):
+    if state is not None and not (shipped.same(saved_config(state), asdict(cfg)) and shipped.same(state["meta"], meta)):
         if on_mismatch == "raise":
             raise ValueError(f"{checkpoint} was written with another configuration: "
                              f"{state['config']} / {state['meta']}; delete it to start afresh")
