@@ -372,6 +372,7 @@ stages:
         - laeutils/planning/diagnostics.py
         - laeutils/planning/diffusion.py
         - laeutils/planning/env.py
+        - laeutils/planning/glimpse.py
         - laeutils/planning/maddpg.py
         - laeutils/planning/networks.py
         - laeutils/planning/planners.py
@@ -452,6 +453,7 @@ stages:
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
       - laeutils/planning/evaluation.py
+      - laeutils/planning/glimpse.py
       - laeutils/planning/maddpg.py
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py
@@ -525,6 +527,7 @@ stages:
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
       - laeutils/planning/evaluation.py
+      - laeutils/planning/glimpse.py
       - laeutils/planning/maddpg.py
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py
@@ -599,6 +602,7 @@ stages:
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
       - laeutils/planning/evaluation.py
+      - laeutils/planning/glimpse.py
       - laeutils/planning/maddpg.py
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py

@@ -149,6 +149,8 @@ paper:
     pretanh_free: 1.0986       # atanh(0.8): |a| up to 0.8 is free, and rint(0.8 · max_move) reaches every move (ours)
     reward_baseline: static    # learn from E_t^Static - E_t (same optimum as -E_t, no action-independent part; ours)
     position_inputs: true      # every UAV's (row, col) into the actors and critics (pooling blurs positions; ours)
+    critic: mlp                # 'glimpse' adds a 13 x 13-cell full-resolution window at the post-move cell (ours; issue 24 experiment)
+    glimpse_radius: 6          # cells: the glimpse window is (2r + 1)^2 = 13 x 13 cells, 52 m (ours)
     reward_normalise: true     # learning rewards divided by their std over the random warm-up (ours)
     checkpoint_every: 25       # training iterations between resume checkpoints
   planner_runs:                # one training run each (notebook 07, DVC stage train_planner@<name>)

@@ -26,6 +26,7 @@ from planner_probe import DEFAULT_RUNS, first_test_maps  # benchmarks/ is on sys
 
 from laeutils import io
 from laeutils.paths import input_dir, project_root
+from laeutils.planning.glimpse import glimpse_channels
 from laeutils.planning.maddpg import coords_of
 from laeutils.planning.networks import pool
 from laeutils.planning.planners import Planner, evaluate_planner
@@ -50,11 +51,13 @@ class Scoring(Planner):
         cand = local_moves(env.max_move)  # every move within ±max_move cells, staying first
         index = {tuple(m): k for k, m in enumerate(cand.tolist())}
         moves = np.rint(np.clip(a, -1, 1) * env.max_move).astype(np.int64)  # [n, M, 2] cells (before the grid clip)
-        s = pool(env.state(), agent.cfg.pool)
+        raw = env.state()
+        s = pool(raw, agent.cfg.pool)
         c = coords_of(env) if agent.cfg.position_inputs else None
+        f = glimpse_channels(raw) if agent.full_shape is not None else None
         for i in range(env.n_uavs):
             self.err.append(candidate_errors(env, moves, i, cand))
-            self.q.append(critic_values(agent, s, a, c, i, (cand / env.max_move).astype(np.float32)))
+            self.q.append(critic_values(agent, s, a, c, i, (cand / env.max_move).astype(np.float32), f))
             self.chosen.append(np.array([index[tuple(m)] for m in moves[:, i].tolist()]))
             self.slot.append(np.full(len(moves), env.t))
         return a

@@ -217,6 +217,9 @@ SCHEMA: dict[str, dict[str, Spec]] = {
                                 "'static' (learn from E_t^Static - E_t) or 'none' (30 - E_t)"),
         "position_inputs": Spec("bool", allowed="true or false (UAV coordinates into the actors and critics)"),
         "reward_normalise": Spec("bool", allowed="true or false (learning rewards / their warm-up std)"),
+        "critic": Spec("str", lambda v: v in ("mlp", "glimpse"),
+                       "'mlp' (networks.Critic) or 'glimpse' (plus a full-resolution window at the post-move cell)"),
+        "glimpse_radius": Spec("int", _pos, "an integer >= 1 (cells: the glimpse window is (2r + 1)² cells)"),
         "checkpoint_every": Spec("int", _pos, "an integer >= 1 (training iterations between resume checkpoints)"),
     },
     "ablations": {  # notebook 10: MADP vs static spacing and UAV count (runs: planner_runs entries, see run_episodes)

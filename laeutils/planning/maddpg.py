@@ -38,12 +38,14 @@ from torch import nn
 from laeutils.params import SCHEMA, ParamError, check_values
 from laeutils.paths import rel
 from laeutils.planning.diagnostics import discounted_returns, rollout_stats, value_stats, write_csv
+from laeutils.planning.glimpse import GlimpseCritic, glimpse_channels
 from laeutils.planning.networks import ACTOR_HEADS, ENCODERS, Actor, Critic, pool
 from laeutils.planning.planners import Planner
 from laeutils.progress import bar
 from laeutils.reconstruction.training import DIGEST_KEY, CheckpointError, save_checkpoint, state_digest
 
 REWARD_BASELINES = ("static", "none")
+CRITICS = ("mlp", "glimpse")
 
 
 @dataclass(frozen=True)
@@ -121,6 +123,12 @@ class MADDPGConfig:
     reward_normalise: bool = True
     """divide the learning rewards by their std over the uniform random warm-up (fixed from then on: the optimum
     is unchanged, the critic sees unit-scale rewards whatever the reward reconstructor)"""
+    critic: str = "mlp"
+    """"mlp": networks.Critic (the pooled state, the joint action, the id, the coordinates); "glimpse": the same
+    inputs plus a window of the full-resolution state at UAV i's post-move cell (laeutils/planning/glimpse.py;
+    ours, issue 24: the MLP critic ranks a UAV's moves at 0.15 even when fitted to counterfactual labels)"""
+    glimpse_radius: int = 6
+    """the glimpse critic's window is (2r + 1)² cells around the post-move cell (6: 13 × 13 cells, 52 m)"""
     seed: int = 0
     """seed of the networks, the episode draw, the exploration and the buffer sampling"""
 
@@ -135,6 +143,15 @@ class MADDPGConfig:
         if self.reward_baseline not in REWARD_BASELINES:
             raise ParamError(f"parameter 'MADDPGConfig.reward_baseline' = {self.reward_baseline!r} is not allowed: "
                              f"expected one of {list(REWARD_BASELINES)}")
+        if self.critic not in CRITICS:
+            raise ParamError(f"parameter 'MADDPGConfig.critic' = {self.critic!r} is not allowed: expected one of "
+                             f"{list(CRITICS)}")
+        if self.critic == "glimpse" and not self.position_inputs:
+            raise ParamError("parameter 'MADDPGConfig.critic' = 'glimpse' is not allowed with position_inputs=False: "
+                             "the glimpse is read at each UAV's coordinates")
+        if isinstance(self.glimpse_radius, bool) or not isinstance(self.glimpse_radius, int) or self.glimpse_radius < 1:
+            raise ParamError(f"parameter 'MADDPGConfig.glimpse_radius' = {self.glimpse_radius!r} is not allowed: "
+                             "expected an integer >= 1 (cells)")
         ruled = SCHEMA["planner_training"]
         check_values("planner_training", {k: v for k, v in asdict(self).items() if k in ruled})
         if self.seed < 0 or isinstance(self.seed, bool) or not isinstance(self.seed, int):
@@ -152,7 +169,9 @@ class ReplayBuffer:
 
     SHARED = (0, 1, 4)  # observation channels common to all agents: reconstruction, sensed, clock
 
-    def __init__(self, capacity: int, obs_shape, state_shape, n_agents: int, action_dim: int):
+    def __init__(self, capacity: int, obs_shape, state_shape, n_agents: int, action_dim: int, full_shape=None):
+        """full_shape: [C_f, H, W] of the full-resolution glimpse channels stored beside each state (float16), or
+        None (the MLP critic needs none)."""
         k, c, h, w = obs_shape
         if c != 5 or tuple(state_shape) != (k, 4, h, w):
             raise ValueError(f"ReplayBuffer expects observations [K, 5, h, w] and state [K, 4, h, w], got "
@@ -164,6 +183,8 @@ class ReplayBuffer:
             self.arrays["opos" + tag] = np.zeros((capacity, n_agents, k, 2, h, w), np.uint8)
             self.arrays["spos" + tag] = np.zeros((capacity, k, h, w), np.uint8)
             self.arrays["c" + tag] = np.zeros((capacity, n_agents, 2), np.float32)  # UAV coordinates / grid size
+            if full_shape is not None:
+                self.arrays["f" + tag] = np.zeros((capacity, *full_shape), np.float16)
         self.arrays["a"] = np.zeros((capacity, n_agents, action_dim), np.float32)
         self.arrays["r"] = np.zeros(capacity, np.float32)
         self.arrays["d"] = np.zeros(capacity, np.float32)
@@ -179,15 +200,20 @@ class ReplayBuffer:
         return (o[:, 0][:, :, self.SHARED], self._counts(o[:, :, :, 2:4], "observation channels 2-3"),
                 self._counts(s[:, :, 2], "state channel 2"))
 
-    def add(self, o, s, a, r, o2, s2, done, c=None, c2=None) -> None:
+    def add(self, o, s, a, r, o2, s2, done, c=None, c2=None, f=None, f2=None) -> None:
         """Add a batch of n transitions (leading axis n), overwriting the oldest when full. c, c2: the UAVs'
-        coordinates [n, M, 2] before and after (zeros when not given)."""
+        coordinates [n, M, 2] before and after (zeros when not given); f, f2: the full-resolution glimpse channels
+        [n, C_f, H, W] before and after (a buffer made with full_shape needs them)."""
         n = len(r)
         j = (self.next + np.arange(n)) % self.capacity
-        for tag, (oo, ss, cc) in (("", (o, s, c)), ("2", (o2, s2, c2))):
+        if ("f" in self.arrays) != (f is not None and f2 is not None):
+            raise ValueError("pass f and f2 exactly when the buffer was made with full_shape")
+        for tag, (oo, ss, cc, ff) in (("", (o, s, c, f)), ("2", (o2, s2, c2, f2))):
             shared, opos, spos = self._split(np.asarray(oo, np.float32), np.asarray(ss, np.float32))
             self.arrays["shared" + tag][j], self.arrays["opos" + tag][j], self.arrays["spos" + tag][j] = shared, opos, spos
             self.arrays["c" + tag][j] = 0.0 if cc is None else cc
+            if ff is not None:
+                self.arrays["f" + tag][j] = ff
         self.arrays["a"][j], self.arrays["r"][j], self.arrays["d"][j] = a, r, done
         self.next, self.size = (self.next + n) % self.capacity, min(self.size + n, self.capacity)
 
@@ -203,7 +229,9 @@ class ReplayBuffer:
     def sample(self, rng: np.random.Generator, n: int) -> dict[str, torch.Tensor]:
         idx = rng.integers(0, self.size, n)
         (o, s), (o2, s2) = self._rebuild(idx, ""), self._rebuild(idx, "2")
-        out = {"o": o, "s": s, "o2": o2, "s2": s2, **{k: self.arrays[k][idx] for k in ("a", "r", "d", "c", "c2")}}
+        keys = ("a", "r", "d", "c", "c2") + (("f", "f2") if "f" in self.arrays else ())
+        out = {"o": o, "s": s, "o2": o2, "s2": s2, **{k: self.arrays[k][idx] for k in keys}}
+        out.update({k: out[k].astype(np.float32) for k in ("f", "f2") if k in out})
         return {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in out.items()}
 
     def state_dict(self) -> dict:
@@ -221,15 +249,29 @@ class ReplayBuffer:
 class MADDPG:
     """Shared actor and critic(s) (with target copies) for M agents; `act` for rollouts, `update` for learning."""
 
-    def __init__(self, cfg: MADDPGConfig, obs_shape, state_shape, n_agents: int, action_dim: int = 2):
+    def __init__(self, cfg: MADDPGConfig, obs_shape, state_shape, n_agents: int, action_dim: int = 2,
+                 grid: tuple[int, int] | None = None, max_move: int | None = None):
+        """grid (H, W cells) and max_move (cells): needed by the glimpse critic only."""
         torch.manual_seed(cfg.seed)
         self.cfg, self.m, self.action_dim = cfg, n_agents, action_dim
         k, c = obs_shape[0], obs_shape[1]
         coord_dim = 2 * n_agents if cfg.position_inputs else 0
         enc = ENCODERS[cfg.encoder](c, cfg.width, cfg.dim, k)
         self.actor = Actor(enc, n_agents, action_dim, cfg.actor_head, cfg.hidden, cfg.diffusion_steps, coord_dim)
-        self.critics = nn.ModuleList(Critic(state_shape[1], k, n_agents, action_dim, cfg.width, cfg.dim, cfg.hidden,
-                                            coord_dim) for _ in range(2 if cfg.twin_critics else 1))
+        if cfg.critic == "glimpse":
+            if grid is None or max_move is None:
+                raise ValueError("the glimpse critic needs the grid (H, W) and max_move: pass them to MADDPG")
+            self.full_shape = (2 * k + 1, *grid)
+
+            def make():
+                return GlimpseCritic(state_shape[1], k, n_agents, action_dim, cfg.width, cfg.dim, cfg.hidden, coord_dim,
+                                     self.full_shape[0], tuple(grid), max_move, cfg.glimpse_radius)
+        else:
+            self.full_shape = None
+
+            def make():
+                return Critic(state_shape[1], k, n_agents, action_dim, cfg.width, cfg.dim, cfg.hidden, coord_dim)
+        self.critics = nn.ModuleList(make() for _ in range(2 if cfg.twin_critics else 1))
         self.actor_t, self.critics_t = copy.deepcopy(self.actor), copy.deepcopy(self.critics)
         for p in (*self.actor_t.parameters(), *self.critics_t.parameters()):
             p.requires_grad_(False)
@@ -259,15 +301,19 @@ class MADDPG:
         return actor.pretanh(o.flatten(0, 1), ids, self._coords(c, b), differentiable=differentiable,
                              generator=generator).reshape(b, self.m, -1)
 
-    def _q_each(self, critic, s, joints, c=None) -> torch.Tensor:
-        """Q_i(s, joints[:, i]) for every agent i, in one critic call: joints [B, M, M, A] -> [B, M]."""
+    def _q_each(self, critic, s, joints, c=None, f=None) -> torch.Tensor:
+        """Q_i(s, joints[:, i]) for every agent i, in one critic call: joints [B, M, M, A] -> [B, M]. f: the
+        full-resolution glimpse channels [B, C_f, H, W] (the glimpse critic only)."""
         b = s.shape[0]
+        if (f is None) != (self.full_shape is None):
+            raise ValueError(f"critic {self.cfg.critic!r}: pass the full-resolution channels f exactly for 'glimpse'")
+        extra = () if f is None else (f,)
         return critic(s.repeat_interleave(self.m, dim=0), joints.flatten(0, 1), self.ids.repeat(b, 1),
-                      self._coords(c, b)).reshape(b, self.m)
+                      self._coords(c, b), *extra).reshape(b, self.m)
 
-    def _q_all(self, critic, s, joint, c=None) -> torch.Tensor:
+    def _q_all(self, critic, s, joint, c=None, f=None) -> torch.Tensor:
         """Q_i(s, joint) for every agent i, the same joint action [B, M, A] for all: [B, M]."""
-        return self._q_each(critic, s, joint[:, None].expand(-1, self.m, -1, -1), c)
+        return self._q_each(critic, s, joint[:, None].expand(-1, self.m, -1, -1), c, f)
 
     def policy(self, o: np.ndarray, rng: np.random.Generator, c: np.ndarray | None = None):
         """Pooled observations [n, M, K, C, h, w] (and coordinates [n, M, 2]) -> (noiseless actions, pre-tanh) [n, M, A]."""
@@ -292,7 +338,8 @@ class MADDPG:
             if cfg.target_noise > 0:
                 noise = (torch.randn_like(a2) * cfg.target_noise).clamp(-cfg.target_noise_clip, cfg.target_noise_clip)
                 a2 = (a2 + noise).clamp(-1.0, 1.0)
-            q2 = torch.stack([self._q_all(q, batch["s2"], a2, batch.get("c2")) for q in self.critics_t]).min(dim=0).values
+            q2 = torch.stack([self._q_all(q, batch["s2"], a2, batch.get("c2"), batch.get("f2"))
+                              for q in self.critics_t]).min(dim=0).values
             return batch["r"][:, None] + cfg.gamma * (1 - batch["d"])[:, None] * q2
 
     def _step(self, opt, params, loss) -> float:
@@ -310,7 +357,7 @@ class MADDPG:
             for g in opt.param_groups:
                 g["lr"] = lr * lr_factor
         y = self.critic_target(batch)
-        qs = [self._q_all(q, batch["s"], batch["a"], batch.get("c")) for q in self.critics]
+        qs = [self._q_all(q, batch["s"], batch["a"], batch.get("c"), batch.get("f")) for q in self.critics]
         losses = [F.mse_loss(q, y) for q in qs]
         critic_norm = self._step(self.opt_critic, self.critics.parameters(), sum(losses))
         self.updates += 1
@@ -323,7 +370,7 @@ class MADDPG:
         new = torch.tanh(pre)
         own = self.ids.bool()[None, :, :, None]  # joints[:, i]: agent i's action from the actor, the others' from the buffer
         joints = torch.where(own, new[:, None], batch["a"][:, None])
-        q_pi = self._q_each(self.critic, batch["s"], joints, batch.get("c"))
+        q_pi = self._q_each(self.critic, batch["s"], joints, batch.get("c"), batch.get("f"))
         actor_loss = -q_pi.mean()
         if cfg.actor_head == "diffusion" and cfg.bc_weight > 0:  # Diffusion-QL: −Q/|Q| + η L_d on replayed actions
             feats = self.actor.features(batch["o"].flatten(0, 1), self.ids.repeat(b, 1), self._coords(batch.get("c"), b))
@@ -342,7 +389,8 @@ class MADDPG:
 
 
 # fields added to MADDPGConfig after policies were saved, at the value that reproduces the training before them
-ADDED_FIELDS = {"pretanh_free": 0.0}  # 0: the penalty on the whole square, as before the field
+ADDED_FIELDS = {"pretanh_free": 0.0,  # 0: the penalty on the whole square, as before the field
+                "critic": "mlp", "glimpse_radius": 6}
 
 
 def saved_config(saved: dict) -> dict:
@@ -392,8 +440,10 @@ class Trainer:
         obs = pool(env.reset(self.pool_ids[:1]), cfg.pool)  # a probe for the shapes (draws nothing)
         state = pool(env.state(), cfg.pool)
         self.obs_shape, self.state_shape, self.n_agents = obs.shape[2:], state.shape[1:], obs.shape[1]
-        self.agent = MADDPG(cfg, self.obs_shape, self.state_shape, self.n_agents)
-        self.buffer = ReplayBuffer(cfg.buffer_size, self.obs_shape, self.state_shape, self.n_agents, 2)
+        self.agent = MADDPG(cfg, self.obs_shape, self.state_shape, self.n_agents, grid=tuple(env.shape),
+                            max_move=getattr(env, "max_move", None))
+        self.buffer = ReplayBuffer(cfg.buffer_size, self.obs_shape, self.state_shape, self.n_agents, 2,
+                                   self.agent.full_shape)
         self.log: list[dict] = []
         self.iteration, self.episodes_done, self.train_s = 0, 0, 0.0
         self.iterations = -(-cfg.episodes // cfg.n_envs)
@@ -417,7 +467,7 @@ class Trainer:
         cfg, env, t0 = self.cfg, self.env, time.perf_counter()
         episodes = self.rng.choice(self.pool_ids, cfg.n_envs)
         obs = pool(env.reset(episodes), cfg.pool)
-        state = pool(env.state(), cfg.pool)  # the state's channels 2 (positions) and 3 (clock) pool as the observations' do
+        state, full = self._states()
         coords = coords_of(env) if cfg.position_inputs else None
         static = self.static_errors(episodes) if cfg.reward_baseline == "static" else None
         sigma, lr = schedules(cfg, self.episodes_done)
@@ -430,17 +480,17 @@ class Trainer:
             else:
                 a = np.clip(a0 + self.rng.normal(0.0, sigma, a0.shape), -1.0, 1.0) if sigma > 0 else a0
             obs2, r, done = env.step(a)
-            obs2, state2 = pool(obs2, cfg.pool), pool(env.state(), cfg.pool)
+            obs2, (state2, full2) = pool(obs2, cfg.pool), self._states()
             coords2 = coords_of(env) if cfg.position_inputs else None
             learn_r = cfg.reward_scale * (static[:, env.t] - env.errors[:, env.t] if static is not None else r)
             if self.reward_std is not None:
                 learn_r = learn_r / self.reward_std
-            self.buffer.add(obs, state, a, learn_r, obs2, state2, np.full(len(r), done), coords, coords2)
+            self.buffer.add(obs, state, a, learn_r, obs2, state2, np.full(len(r), done), coords, coords2, full, full2)
             if cfg.reward_normalise and self.reward_std is None and self.buffer.size >= cfg.learning_starts:
                 self._normalise_rewards()
             noiseless.append(a0), pretanh.append(pre), executed.append(a), rewards.append(learn_r)
-            transitions.append((state, a, coords))
-            ret, obs, state, coords, steps = ret + r, obs2, state2, coords2, steps + 1
+            transitions.append((state, a, coords, full))
+            ret, obs, state, coords, full, steps = ret + r, obs2, state2, coords2, full2, steps + 1
             if self.buffer.size >= max(cfg.learning_starts, 1):
                 for _ in range(cfg.updates_per_step):
                     losses.append(self.agent.update(self.buffer.sample(self.rng, cfg.batch_size), lr,
@@ -464,6 +514,12 @@ class Trainer:
         self.log.append(row)
         return row
 
+    def _states(self) -> tuple[np.ndarray, np.ndarray | None]:
+        """(the pooled state [n, K, 4, h, w], the glimpse critic's full-resolution channels or None). The state's
+        channels 2 (positions) and 3 (clock) pool as the observations' do."""
+        raw = self.env.state()
+        return pool(raw, self.cfg.pool), (glimpse_channels(raw) if self.agent.full_shape is not None else None)
+
     def _normalise_rewards(self) -> None:
         """Fix the reward std from the warm-up's transitions and rescale those already stored."""
         stored = self.buffer.arrays["r"][: self.buffer.size]
@@ -474,8 +530,9 @@ class Trainer:
         """Q_1(s_t, a_t) (mean over the agents) of this iteration's executed transitions, [S, n]."""
         with torch.no_grad():
             return np.stack([self.agent._q_all(self.agent.critic, torch.from_numpy(s), torch.from_numpy(a).float(),
-                                               None if c is None else torch.from_numpy(c)).mean(dim=1).numpy()
-                             for s, a, c in transitions])
+                                               None if c is None else torch.from_numpy(c),
+                                               None if f is None else torch.from_numpy(f.astype(np.float32)))
+                             .mean(dim=1).numpy() for s, a, c, f in transitions])
 
     def train(self, checkpoint: Path | None = None, checkpoint_every: int = 25, progress: bool = True,
               desc: str = "MADDPG", stop_after: int | None = None, on_mismatch: str = "raise",

@@ -15,6 +15,7 @@ Does the critic rank one UAV's moves as the ground truth does? Scored on the sta
     candidate_errors(env, moves, i, cand)    E_{t+1} [n, C] (dB²) of each candidate move of UAV i, the others fixed
                                              (cand: e.g. yardsticks.local_moves(max_move), every move)
     critic_values(agent, s, a, c, i, cand)   Q_i(s, a with a_i = candidate) [n, C] from the critic the actor follows
+                                             (f: the glimpse critic's full-resolution channels)
     move_agreement(q, err, chosen)           rank correlation, top-1 agreement and regrets (dB²) of the critic's
                                              best move, the policy's move and a uniform pick, against the best move
 
@@ -88,17 +89,19 @@ def candidate_errors(env, moves: np.ndarray, i: int, cand: np.ndarray) -> np.nda
     return env.reconstruction_error(pos, truth)[0].reshape(n, c)
 
 
-def critic_values(agent, s: np.ndarray, a: np.ndarray, c: np.ndarray | None, i: int, cand_actions: np.ndarray) -> np.ndarray:
+def critic_values(agent, s: np.ndarray, a: np.ndarray, c: np.ndarray | None, i: int, cand_actions: np.ndarray,
+                  f: np.ndarray | None = None) -> np.ndarray:
     """Q_i(s, a') [n, C] of the agent's first critic (the one its actor follows), a' = the joint action a [n, M, A]
     with UAV i's action replaced by each candidate [C, A]. s: the pooled state [n, K, 4, h, w]; c: coordinates
-    [n, M, 2] or None."""
+    [n, M, 2] or None; f: the glimpse critic's full-resolution channels [n, C_f, H, W] (glimpse.glimpse_channels)."""
     n, cc = len(a), len(cand_actions)
     joint = np.repeat(np.asarray(a, np.float32)[:, None], cc, axis=1)
     joint[:, :, i] = cand_actions[None]
     with torch.no_grad():
         s_rep = torch.from_numpy(np.repeat(np.asarray(s, np.float32), cc, axis=0))
         c_rep = None if c is None else torch.from_numpy(np.repeat(np.asarray(c, np.float32), cc, axis=0))
-        q = agent._q_all(agent.critic, s_rep, torch.from_numpy(joint.reshape(n * cc, *joint.shape[2:])), c_rep)
+        f_rep = None if f is None else torch.from_numpy(np.repeat(np.asarray(f, np.float32), cc, axis=0))
+        q = agent._q_all(agent.critic, s_rep, torch.from_numpy(joint.reshape(n * cc, *joint.shape[2:])), c_rep, f_rep)
     return q[:, i].reshape(n, cc).numpy().astype(np.float64)
 
 

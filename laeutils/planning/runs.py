@@ -69,7 +69,8 @@ def save_policy(path: Path, trainer: Trainer, run: dict, reward: dict | None = N
     """The trained networks (actor, critic), the training log and what rebuilds them, atomically, with a sha256.
     reward: the run's reward_identity (what it was trained against)."""
     state = {"kind": "maddpg-policy", "run": dict(run), "reward_identity": reward, "config": asdict(trainer.cfg),
-             "shapes": {"obs": list(trainer.obs_shape), "state": list(trainer.state_shape), "n_agents": trainer.n_agents},
+             "shapes": {"obs": list(trainer.obs_shape), "state": list(trainer.state_shape), "n_agents": trainer.n_agents,
+                        "grid": list(trainer.env.shape), "max_move": getattr(trainer.env, "max_move", None)},
              "actor": trainer.agent.actor.state_dict(), "critic": trainer.agent.critic.state_dict(),
              "episodes_done": trainer.episodes_done, "finished": trainer.finished, "train_s": trainer.train_s,
              "threads": torch.get_num_threads(), "log": trainer.log}
@@ -82,7 +83,8 @@ def _load_policy_state(path: Path) -> dict:
 
 def _planner_from(state: dict) -> LearnedPlanner:
     cfg, sh = MADDPGConfig(**saved_config(state["config"])), state["shapes"]
-    agent = MADDPG(cfg, tuple(sh["obs"]), tuple(sh["state"]), sh["n_agents"])
+    agent = MADDPG(cfg, tuple(sh["obs"]), tuple(sh["state"]), sh["n_agents"],
+                   grid=tuple(sh["grid"]) if sh.get("grid") else None, max_move=sh.get("max_move"))
     agent.actor.load_state_dict(state["actor"])
     agent.critic.load_state_dict(state["critic"])
     return LearnedPlanner(agent, PLANNERS[state["run"]["planner"]][0], state["run"]["planner"])
