@@ -1,7 +1,7 @@
 """How well can a network rank a UAV's moves from what it observes? The move-ranking ceiling of issue 24.
 
-    .venv/bin/python benchmarks/move_ceiling.py [--reward stage1] [--train-episodes 240] [--test-episodes 40]
-        [--epochs 40] [--threads 1]
+    .venv/bin/python benchmarks/move_ceiling.py [--reward stage1] [--train-episodes 100] [--test-episodes 20]
+        [--epochs 40] [--fit-seeds 0 1 2] [--threads 1]
 
 The critic probe (`critic_probe.py`) found that the trained critics rank one UAV's moves at a rank correlation of
 0.04–0.17 with the truth one slot ahead, even with γ = 0.01. Two explanations predict different things:
@@ -18,7 +18,10 @@ minus the mean over moves: only the ranking is asked for). Scored on states of h
   - glimpse: laeutils/planning/glimpse.py, a window of the full-resolution state around the post-move cell;
   - farthest: GreedyInformative's score, the distance (cells) from the post-move cell to the nearest sensed cell;
   - one-step truth ranks itself at 1 (the yardstick the numbers are read against: 0 is no information).
-Writes results/benchmarks/move_ceiling.json (and .md).
+Each learned scorer is fitted once per fit seed (initialisation and batch order); the table gives the mean and
+std over fit seeds. The labels (the costly part: (2·max_move + 1)² reconstructions per state) are kept in
+data/move_ceiling/ and reused by a later call with the same settings. Writes results/benchmarks/move_ceiling.json
+(and .md).
 """
 from __future__ import annotations
 
@@ -81,6 +84,19 @@ def label(rp: dict, maps: np.ndarray, reward: str, data, chunk: int, pool_factor
         parts.append(planner.collected())
         print(f"  labelled {min(k + chunk, len(maps))}/{len(maps)} episodes", flush=True)
     return {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+
+
+def cached_labels(path, make) -> dict:
+    """The labels in `path` (.npz) if there, else make() saved there (atomically)."""
+    if path.is_file():
+        with np.load(path) as z:
+            return {k: z[k] for k in z.files}
+    lab = make()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".tmp.npz")
+    np.savez(tmp, **lab)
+    tmp.replace(path)
+    return lab
 
 
 def farthest_scores(lab: dict, cand: np.ndarray) -> np.ndarray:
@@ -158,9 +174,10 @@ def fit(score, inputs: dict, err: np.ndarray, test_inputs: dict, test_err: np.nd
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reward", default="stage1")
-    ap.add_argument("--train-episodes", type=int, default=240)
-    ap.add_argument("--test-episodes", type=int, default=40)
+    ap.add_argument("--train-episodes", type=int, default=100, help="training episodes labelled (the cpu split has 100)")
+    ap.add_argument("--test-episodes", type=int, default=20, help="test episodes labelled (the cpu split has 20)")
     ap.add_argument("--epochs", type=int, default=40)
+    ap.add_argument("--fit-seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--chunk", type=int, default=24, help="episodes labelled together (memory: chunk · C slots)")
     ap.add_argument("--threads", type=int, default=1)
     args = ap.parse_args(argv)
@@ -174,9 +191,13 @@ def main(argv=None):
     cand_actions = torch.from_numpy((cand / pl["max_move"]).astype(np.float32))
     t0 = time.perf_counter()
     split = {s: np.asarray(D.load_split(input_dir(data, "dataset"), s, params).maps) for s in ("train", "test")}
-    print(f"labelling {args.train_episodes} training and {args.test_episodes} test episodes ({len(cand)} moves each)")
-    tr = label(rp, split["train"][: args.train_episodes], args.reward, data, args.chunk, cfg.pool, 1000)
-    te = label(rp, split["test"][: args.test_episodes], args.reward, data, args.chunk, cfg.pool, 2000)
+    cache = data / "move_ceiling"
+    n_tr, n_te = min(args.train_episodes, len(split["train"])), min(args.test_episodes, len(split["test"]))
+    print(f"labelling {n_tr} training and {n_te} test episodes ({len(cand)} moves each; cache {cache.relative_to(root)})")
+    tr = cached_labels(cache / f"{args.reward}_train_{n_tr}.npz",
+                       lambda: label(rp, split["train"][:n_tr], args.reward, data, args.chunk, cfg.pool, 1000))
+    te = cached_labels(cache / f"{args.reward}_test_{n_te}.npz",
+                       lambda: label(rp, split["test"][:n_te], args.reward, data, args.chunk, cfg.pool, 2000))
     label_s = time.perf_counter() - t0
     m = pl["n_uavs"]
     t = {k: (torch.from_numpy(tr[k].astype(np.float32)) if tr[k].dtype.kind == "f" else torch.from_numpy(tr[k]))
@@ -189,34 +210,48 @@ def main(argv=None):
     out["scorers"]["farthest"] = {"train": move_agreement(farthest_scores(tr, cand), tr["err"]),
                                   "test": move_agreement(farthest_scores(te, cand), te["err"])}
     print(f"farthest from sensed: test rank corr. {out['scorers']['farthest']['test']['spearman']:.3f}")
-    k = pl["history"]
-    critic = Critic(4, k, m, 2, cfg.width, cfg.dim, cfg.hidden, 2 * m)
-    for name, score, keys in (
-            ("mlp_critic", MLPCriticScorer(critic, m), ("pooled", "a", "i", "coords")),
-            ("glimpse", GlimpseBatch(GlimpseScorer(2 * k + 1, m, tuple(split["train"].shape[-2:]), pl["max_move"]), m),
-             ("full", "pos", "i"))):
-        print(f"fitting {name}")
-        t1 = time.perf_counter()
-        res = fit(score, {**{x: t[x] for x in keys}, "cand_actions": cand_actions}, tr["err"],
-                  {**{x: v[x] for x in keys}, "cand_actions": cand_actions}, te["err"], args.epochs, seed=0)
-        out["scorers"][name] = {**res, "fit_s": round(time.perf_counter() - t1, 1)}
-        print(f"  {name}: train rank corr. {res['train']['spearman']:.3f}, test {res['test']['spearman']:.3f}")
+    k, grid = pl["history"], tuple(split["train"].shape[-2:])
+    scorers = {"mlp_critic": (lambda: MLPCriticScorer(Critic(4, k, m, 2, cfg.width, cfg.dim, cfg.hidden, 2 * m), m),
+                              ("pooled", "a", "i", "coords")),
+               "glimpse": (lambda: GlimpseBatch(GlimpseScorer(2 * k + 1, m, grid, pl["max_move"]), m), ("full", "pos", "i"))}
+    for name, (make, keys) in scorers.items():
+        fits = []
+        for fs in args.fit_seeds:
+            print(f"fitting {name}, fit seed {fs}")
+            t1 = time.perf_counter()
+            torch.manual_seed(fs)  # the initialisation
+            res = fit(make(), {**{x: t[x] for x in keys}, "cand_actions": cand_actions}, tr["err"],
+                      {**{x: v[x] for x in keys}, "cand_actions": cand_actions}, te["err"], args.epochs, seed=fs)
+            fits.append({**res, "fit_seed": fs, "fit_s": round(time.perf_counter() - t1, 1)})
+            print(f"  {name}: train rank corr. {res['train']['spearman']:.3f}, test {res['test']['spearman']:.3f}")
+        out["scorers"][name] = {
+            "fits": fits, **{f"{part}_{key}_{stat}": float(fn([f[part][key] for f in fits]))
+                             for part in ("train", "test") for key in ("spearman", "top1_share", "regret_critic_db2")
+                             for stat, fn in (("mean", np.mean), ("std", np.std))}}
     dest = root / "results" / "benchmarks" / "move_ceiling"
     io.save_json(dest.with_suffix(".json"), out)
+    f = out["scorers"]["farthest"]
+    for part in ("train", "test"):
+        for key in ("spearman", "top1_share", "regret_critic_db2"):
+            f[f"{part}_{key}_mean"], f[f"{part}_{key}_std"] = f[part][key], 0.0
+    uniform = move_agreement(np.zeros_like(te["err"]), te["err"])["regret_uniform_db2"]
+
+    def pm(key, fmt):
+        return lambda r: f"{num(r[key + '_mean'], fmt)} ± {num(r[key + '_std'], fmt)}"
+
     rows = [{"scorer": n, **s} for n, s in out["scorers"].items()]
-    cols = {"scorer": lambda r: r["scorer"],
-            "train rank corr.": lambda r: num(r["train"]["spearman"], ".3f"),
-            "test rank corr.": lambda r: num(r["test"]["spearman"], ".3f"),
-            "test: best = a best move": lambda r: num(r["test"]["top1_share"], ".0%"),
-            "test regret of its best (dB²)": lambda r: num(r["test"]["regret_critic_db2"], ".3f"),
-            "uniform pick (dB²)": lambda r: num(r["test"]["regret_uniform_db2"], ".3f")}
+    cols = {"scorer": lambda r: r["scorer"], "train rank corr.": pm("train_spearman", ".3f"),
+            "test rank corr.": pm("test_spearman", ".3f"), "test: best = a best move": pm("test_top1_share", ".2f"),
+            "test regret of its best (dB²)": pm("test_regret_critic_db2", ".3f"),
+            "uniform pick (dB²)": lambda r: num(uniform, ".3f")}
     io.atomic_write_text(dest.with_suffix(".md"), "\n".join([
         "# Move-ranking ceiling: how well can a scorer of the observations rank a UAV's moves?", "",
         f"Generated by `benchmarks/move_ceiling.py` (profile `{params['profile']}`, reward `{args.reward}`): "
         f"{out['train_states']} training and {out['test_states']} test states met by Random moves in the main "
         f"setting, each with E_{{t+1}} (dB²) of all {len(cand)} moves of one UAV (the others flying their moves). "
         "The scorers are fitted to the centred labels (a regression on each move's error minus the mean over the "
-        "moves). 'rank corr.' is the Spearman correlation of the score with −E_{t+1} over the moves, averaged over "
+        f"moves), once per fit seed {args.fit_seeds} (mean ± std over them; farthest has none). 'rank corr.' is "
+        "the Spearman correlation of the score with −E_{t+1} over the moves, averaged over "
         f"states; the moves' errors spread by {out['err_spread_db2']:.3f} dB² per test state (best to worst).", "",
         *md_table(rows, cols), ""]))
 
