@@ -145,6 +145,7 @@ planner_training:
   position_inputs: true
   critic: mlp
   glimpse_radius: 6
+  actor_glimpse: false
   reward_normalise: true
   checkpoint_every: 25
 planner_runs:

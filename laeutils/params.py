@@ -220,6 +220,7 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "critic": Spec("str", lambda v: v in ("mlp", "glimpse"),
                        "'mlp' (networks.Critic) or 'glimpse' (plus a full-resolution window at the post-move cell)"),
         "glimpse_radius": Spec("int", _pos, "an integer >= 1 (cells: the glimpse window is (2r + 1)² cells)"),
+        "actor_glimpse": Spec("bool", allowed="true or false (the actor also sees a full-resolution window around its UAV)"),
         "checkpoint_every": Spec("int", _pos, "an integer >= 1 (training iterations between resume checkpoints)"),
     },
     "ablations": {  # notebook 10: MADP vs static spacing and UAV count (runs: planner_runs entries, see run_episodes)

@@ -94,7 +94,7 @@ def test_agent_i_s_value_reads_the_full_state_at_its_own_post_move_cell_only():
     q1 = agent._q_all(agent.critic, s, a, coords, near_1)
     assert q1[0, 0].item() == q[0, 0].item(), "UAV 0's window does not reach UAV 1's post-move cell"
     assert q1[0, 1].item() != q[0, 1].item()
-    with pytest.raises(ValueError, match="pass the full-resolution channels f exactly"):
+    with pytest.raises(ValueError, match="pass the full-resolution channels f"):
         agent._q_all(agent.critic, s, a, coords)
 
 
@@ -128,3 +128,35 @@ def test_a_glimpse_run_stores_full_states_resumes_bit_identically_and_saves_a_lo
     assert loaded.cfg.critic == "glimpse" and loaded.full_shape == (5, 16, 16)
     for x, y in zip(straight.agent.critic.state_dict().values(), loaded.critic.state_dict().values()):
         assert torch.equal(x, y)
+
+
+def test_an_actor_with_a_local_view_reads_the_window_around_its_own_uav():
+    from laeutils.planning.maddpg import MADDPG
+
+    cfg = _cfg(actor_head="deterministic", actor_glimpse=True, critic="mlp")
+    agent = MADDPG(cfg, (2, 5, 4, 4), (2, 4, 4, 4), 2, grid=(16, 16), max_move=2)
+    assert agent.full_shape == (5, 16, 16) and agent.view_radius == 4  # glimpse_radius 2 + max_move 2
+    o = torch.zeros(1, 2, 2, 5, 4, 4)
+    c = torch.tensor([[[2.0, 2.0], [13.0, 13.0]]]) / 15
+    f = torch.zeros(1, 5, 16, 16)
+    pre = agent._pretanh(agent.actor, o, c, differentiable=False, f=f)
+    near_1 = f.clone()
+    near_1[0, :, 12:15, 12:15] = 3.0  # within 4 cells of UAV 1, more than 4 from UAV 0
+    pre1 = agent._pretanh(agent.actor, o, c, differentiable=False, f=near_1)
+    assert torch.equal(pre1[0, 0], pre[0, 0]) and not torch.equal(pre1[0, 1], pre[0, 1])
+    with pytest.raises(ValueError, match="actor_glimpse"):
+        agent._pretanh(agent.actor, o, c, differentiable=False)
+
+
+def test_a_run_whose_actor_has_a_local_view_trains_and_its_policy_acts_in_the_env(tmp_path):
+    from laeutils.planning.maddpg import LearnedPlanner, Trainer
+    from laeutils.planning.planners import evaluate_planner
+    from laeutils.planning.runs import load_policy, save_policy
+
+    tr = Trainer(_env(), np.arange(3), _cfg(actor_glimpse=True, critic="mlp", actor_starts=4)).train(progress=False)
+    assert any("losses/actor_loss" in r for r in tr.log)
+    save_policy(tmp_path / "policy.pt", tr, {"planner": "madp", "seed": 3})
+    planner = load_policy(tmp_path / "policy.pt")
+    res = evaluate_planner(planner, _env(), np.arange(3), 1, 0, progress=False)
+    again = evaluate_planner(LearnedPlanner(tr.agent, "madp", "madp"), _env(), np.arange(3), 1, 0, progress=False)
+    assert res["cumulative_mse_mean"] == again["cumulative_mse_mean"], "the loaded policy flies as the trained one"

@@ -38,7 +38,7 @@ from torch import nn
 from laeutils.params import SCHEMA, ParamError, check_values
 from laeutils.paths import rel
 from laeutils.planning.diagnostics import discounted_returns, rollout_stats, value_stats, write_csv
-from laeutils.planning.glimpse import GlimpseCritic, glimpse_channels
+from laeutils.planning.glimpse import GlimpseCritic, GlimpseFeatures, glimpse, glimpse_channels
 from laeutils.planning.networks import ACTOR_HEADS, ENCODERS, Actor, Critic, pool
 from laeutils.planning.planners import Planner
 from laeutils.progress import bar
@@ -129,6 +129,9 @@ class MADDPGConfig:
     ours, issue 24: the MLP critic ranks a UAV's moves at 0.15 even when fitted to counterfactual labels)"""
     glimpse_radius: int = 6
     """the glimpse critic's window is (2r + 1)² cells around the post-move cell (6: 13 × 13 cells, 52 m)"""
+    actor_glimpse: bool = False
+    """the actor also sees a full-resolution window of (2(r + max_move) + 1)² cells around its UAV (r =
+    glimpse_radius), which holds every post-move cell's window: the paper's local observation o_t^i (ours)"""
     seed: int = 0
     """seed of the networks, the episode draw, the exploration and the buffer sampling"""
 
@@ -149,6 +152,9 @@ class MADDPGConfig:
         if self.critic == "glimpse" and not self.position_inputs:
             raise ParamError("parameter 'MADDPGConfig.critic' = 'glimpse' is not allowed with position_inputs=False: "
                              "the glimpse is read at each UAV's coordinates")
+        if self.actor_glimpse and not self.position_inputs:
+            raise ParamError("parameter 'MADDPGConfig.actor_glimpse' = True is not allowed with position_inputs=False: "
+                             "the window is read at each UAV's coordinates")
         if isinstance(self.glimpse_radius, bool) or not isinstance(self.glimpse_radius, int) or self.glimpse_radius < 1:
             raise ParamError(f"parameter 'MADDPGConfig.glimpse_radius' = {self.glimpse_radius!r} is not allowed: "
                              "expected an integer >= 1 (cells)")
@@ -257,18 +263,18 @@ class MADDPG:
         k, c = obs_shape[0], obs_shape[1]
         coord_dim = 2 * n_agents if cfg.position_inputs else 0
         enc = ENCODERS[cfg.encoder](c, cfg.width, cfg.dim, k)
-        self.actor = Actor(enc, n_agents, action_dim, cfg.actor_head, cfg.hidden, cfg.diffusion_steps, coord_dim)
+        full = cfg.critic == "glimpse" or cfg.actor_glimpse
+        if full and (grid is None or max_move is None):
+            raise ValueError("a glimpse critic or actor needs the grid (H, W) and max_move: pass them to MADDPG")
+        self.full_shape = (2 * k + 1, *grid) if full else None
+        self.grid, self.view_radius = grid, (cfg.glimpse_radius + max_move if cfg.actor_glimpse else 0)
+        local = GlimpseFeatures(2 * k + 1, cfg.width) if cfg.actor_glimpse else None
+        self.actor = Actor(enc, n_agents, action_dim, cfg.actor_head, cfg.hidden, cfg.diffusion_steps, coord_dim, local)
         if cfg.critic == "glimpse":
-            if grid is None or max_move is None:
-                raise ValueError("the glimpse critic needs the grid (H, W) and max_move: pass them to MADDPG")
-            self.full_shape = (2 * k + 1, *grid)
-
             def make():
                 return GlimpseCritic(state_shape[1], k, n_agents, action_dim, cfg.width, cfg.dim, cfg.hidden, coord_dim,
                                      self.full_shape[0], tuple(grid), max_move, cfg.glimpse_radius)
         else:
-            self.full_shape = None
-
             def make():
                 return Critic(state_shape[1], k, n_agents, action_dim, cfg.width, cfg.dim, cfg.hidden, coord_dim)
         self.critics = nn.ModuleList(make() for _ in range(2 if cfg.twin_critics else 1))
@@ -293,21 +299,33 @@ class MADDPG:
             raise ValueError("this agent takes the UAVs' coordinates (position_inputs=True): pass them (coords_of(env))")
         return c.reshape(b, -1).repeat_interleave(self.m, dim=0)
 
+    def _views(self, c: torch.Tensor | None, f: torch.Tensor | None) -> torch.Tensor | None:
+        """[B·M, C_f, G, G]: each UAV's full-resolution window around its cell (actor_glimpse), else None.
+        c: coordinates [B, M, 2] in [0, 1]; f: the glimpse channels [B, C_f, H, W]."""
+        if not self.cfg.actor_glimpse:
+            return None
+        if f is None or c is None:
+            raise ValueError("this actor sees a window around its UAV (actor_glimpse): pass the coordinates c and "
+                             "the full-resolution channels f")
+        cells = c * torch.tensor([self.grid[0] - 1, self.grid[1] - 1], dtype=c.dtype)
+        return glimpse(f, cells, self.view_radius).flatten(0, 1)
+
     def _pretanh(self, actor, o: torch.Tensor, c: torch.Tensor | None, differentiable: bool,
-                 generator=None) -> torch.Tensor:
+                 generator=None, f: torch.Tensor | None = None) -> torch.Tensor:
         """o [B, M, K, C, h, w] -> pre-tanh actions [B, M, A], every agent through the shared actor."""
         b = o.shape[0]
         ids = self.ids.repeat(b, 1)
         return actor.pretanh(o.flatten(0, 1), ids, self._coords(c, b), differentiable=differentiable,
-                             generator=generator).reshape(b, self.m, -1)
+                             generator=generator, window=self._views(c, f)).reshape(b, self.m, -1)
 
     def _q_each(self, critic, s, joints, c=None, f=None) -> torch.Tensor:
         """Q_i(s, joints[:, i]) for every agent i, in one critic call: joints [B, M, M, A] -> [B, M]. f: the
         full-resolution glimpse channels [B, C_f, H, W] (the glimpse critic only)."""
         b = s.shape[0]
-        if (f is None) != (self.full_shape is None):
-            raise ValueError(f"critic {self.cfg.critic!r}: pass the full-resolution channels f exactly for 'glimpse'")
-        extra = () if f is None else (f,)
+        glimpse_critic = self.cfg.critic == "glimpse"
+        if glimpse_critic and f is None:
+            raise ValueError("critic 'glimpse': pass the full-resolution channels f")
+        extra = (f,) if glimpse_critic else ()
         return critic(s.repeat_interleave(self.m, dim=0), joints.flatten(0, 1), self.ids.repeat(b, 1),
                       self._coords(c, b), *extra).reshape(b, self.m)
 
@@ -315,17 +333,21 @@ class MADDPG:
         """Q_i(s, joint) for every agent i, the same joint action [B, M, A] for all: [B, M]."""
         return self._q_each(critic, s, joint[:, None].expand(-1, self.m, -1, -1), c, f)
 
-    def policy(self, o: np.ndarray, rng: np.random.Generator, c: np.ndarray | None = None):
-        """Pooled observations [n, M, K, C, h, w] (and coordinates [n, M, 2]) -> (noiseless actions, pre-tanh) [n, M, A]."""
+    def policy(self, o: np.ndarray, rng: np.random.Generator, c: np.ndarray | None = None,
+               f: np.ndarray | None = None):
+        """Pooled observations [n, M, K, C, h, w] (and coordinates [n, M, 2], and for an actor with a local view the
+        glimpse channels [n, C_f, H, W]) -> (noiseless actions, pre-tanh) [n, M, A]."""
         gen = torch.Generator().manual_seed(int(rng.integers(2**31 - 1)))
         with torch.no_grad():
             pre = self._pretanh(self.actor, torch.from_numpy(o), None if c is None else torch.from_numpy(c),
-                                differentiable=False, generator=gen)
+                                differentiable=False, generator=gen,
+                                f=None if f is None else torch.from_numpy(np.asarray(f, np.float32)))
         return torch.tanh(pre).numpy(), pre.numpy()
 
-    def act(self, o: np.ndarray, sigma: float, rng: np.random.Generator, c: np.ndarray | None = None) -> np.ndarray:
+    def act(self, o: np.ndarray, sigma: float, rng: np.random.Generator, c: np.ndarray | None = None,
+            f: np.ndarray | None = None) -> np.ndarray:
         """Actions [n, M, A]: the policy's with N(0, σ²) exploration, clipped to [−1, 1]."""
-        a, _ = self.policy(o, rng, c)
+        a, _ = self.policy(o, rng, c, f)
         if sigma > 0:
             a = a + rng.normal(0.0, sigma, a.shape)
         return np.clip(a, -1.0, 1.0)
@@ -334,7 +356,8 @@ class MADDPG:
         """y = r + γ (1 − done) min_j Q'_j(s', ã'), [B, M]; done = the n_T-th slot (no bootstrap)."""
         cfg = self.cfg
         with torch.no_grad():
-            a2 = torch.tanh(self._pretanh(self.actor_t, batch["o2"], batch.get("c2"), differentiable=False))
+            a2 = torch.tanh(self._pretanh(self.actor_t, batch["o2"], batch.get("c2"), differentiable=False,
+                                          f=batch.get("f2")))
             if cfg.target_noise > 0:
                 noise = (torch.randn_like(a2) * cfg.target_noise).clamp(-cfg.target_noise_clip, cfg.target_noise_clip)
                 a2 = (a2 + noise).clamp(-1.0, 1.0)
@@ -366,14 +389,15 @@ class MADDPG:
         if not actor or self.updates % cfg.policy_delay:
             return out
         b = batch["s"].shape[0]
-        pre = self._pretanh(self.actor, batch["o"], batch.get("c"), differentiable=True)  # graph through all T steps
+        pre = self._pretanh(self.actor, batch["o"], batch.get("c"), differentiable=True, f=batch.get("f"))  # all T steps
         new = torch.tanh(pre)
         own = self.ids.bool()[None, :, :, None]  # joints[:, i]: agent i's action from the actor, the others' from the buffer
         joints = torch.where(own, new[:, None], batch["a"][:, None])
         q_pi = self._q_each(self.critic, batch["s"], joints, batch.get("c"), batch.get("f"))
         actor_loss = -q_pi.mean()
         if cfg.actor_head == "diffusion" and cfg.bc_weight > 0:  # Diffusion-QL: −Q/|Q| + η L_d on replayed actions
-            feats = self.actor.features(batch["o"].flatten(0, 1), self.ids.repeat(b, 1), self._coords(batch.get("c"), b))
+            feats = self.actor.features(batch["o"].flatten(0, 1), self.ids.repeat(b, 1), self._coords(batch.get("c"), b),
+                                        self._views(batch.get("c"), batch.get("f")))
             bc = self.actor.head.loss(feats, batch["a"].flatten(0, 1))
             actor_loss = -q_pi.mean() / q_pi.abs().mean().detach().clamp_min(1e-6) + cfg.bc_weight * bc
             out["losses/bc_loss"] = bc.item()
@@ -390,7 +414,7 @@ class MADDPG:
 
 # fields added to MADDPGConfig after policies were saved, at the value that reproduces the training before them
 ADDED_FIELDS = {"pretanh_free": 0.0,  # 0: the penalty on the whole square, as before the field
-                "critic": "mlp", "glimpse_radius": 6}
+                "critic": "mlp", "glimpse_radius": 6, "actor_glimpse": False}
 
 
 def saved_config(saved: dict) -> dict:
@@ -474,7 +498,7 @@ class Trainer:
         ret, losses, steps = np.zeros(cfg.n_envs), [], 0
         noiseless, pretanh, executed, rewards, transitions = [], [], [], [], []
         while not env.done:
-            a0, pre = self.agent.policy(obs, self.rng, coords)
+            a0, pre = self.agent.policy(obs, self.rng, coords, full)
             if self.buffer.size < cfg.learning_starts:  # warm-up: uniform random moves
                 a = self.rng.uniform(-1.0, 1.0, a0.shape)
             else:
@@ -642,5 +666,6 @@ class LearnedPlanner(Planner):
         return self.agent.cfg.actor_head == "diffusion"
 
     def act(self, env, obs, rng):
+        full = glimpse_channels(env.state()) if self.agent.cfg.actor_glimpse else None
         return self.agent.act(pool(obs, self.agent.cfg.pool), 0.0, rng,
-                              coords_of(env) if self.agent.cfg.position_inputs else None)
+                              coords_of(env) if self.agent.cfg.position_inputs else None, full)
