@@ -9,7 +9,8 @@ the diagnostics of its last iterations (saturation, state dependence). `--withou
 named change with that change undone (twin_critics, policy_delay, target_noise, max_grad_norm,
 pretanh_penalty, reward_baseline, position_inputs, actor_starts, explore_sigma_min): what each buys.
 `--critic spatial` trains with the critic that draws the post-move positions onto its map
-(laeutils/planning/spatial_critic.py) in place of the MLP critic.
+(laeutils/planning/spatial_critic.py) in place of the MLP critic. `--set critic=glimpse [actor_glimpse=true]` trains with
+the glimpse critic (and the actor's local view) of laeutils/planning/glimpse.py.
 
 Needs data/dataset (and the reward's checkpoint for stage1 / tuned). Writes
 results/benchmarks/planner_recipe_<reward>.json (each run's final diagnostics and test cumulative MSE, dB²).

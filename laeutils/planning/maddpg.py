@@ -126,7 +126,9 @@ class MADDPGConfig:
     critic: str = "mlp"
     """"mlp": networks.Critic (the pooled state, the joint action, the id, the coordinates); "glimpse": the same
     inputs plus a window of the full-resolution state at UAV i's post-move cell (laeutils/planning/glimpse.py;
-    ours, issue 24: the MLP critic ranks a UAV's moves at 0.15 even when fitted to counterfactual labels)"""
+    ours, issue 24: fitted to counterfactual labels, the MLP critic ranks a UAV's held-out moves at 0.23, a glimpse
+    scorer at 0.36; as MADP's TD-trained critic the glimpse did not help: results/benchmarks/move_ceiling.md,
+    planner_recipe_stage1.json)"""
     glimpse_radius: int = 6
     """the glimpse critic's window is (2r + 1)² cells around the post-move cell (6: 13 × 13 cells, 52 m)"""
     actor_glimpse: bool = False
