@@ -259,7 +259,7 @@ class MADDPG:
 
     def __init__(self, cfg: MADDPGConfig, obs_shape, state_shape, n_agents: int, action_dim: int = 2,
                  grid: tuple[int, int] | None = None, max_move: int | None = None):
-        """grid (H, W cells) and max_move (cells): needed by the glimpse critic only."""
+        """grid (H, W cells) and max_move (cells): needed by the glimpse critic and the actor's local view only."""
         torch.manual_seed(cfg.seed)
         self.cfg, self.m, self.action_dim = cfg, n_agents, action_dim
         k, c = obs_shape[0], obs_shape[1]
