@@ -99,6 +99,11 @@ def cached_labels(path, make) -> dict:
     return lab
 
 
+def as_tensors(lab: dict) -> dict[str, torch.Tensor]:
+    """Labels as tensors, floats (float16 maps included) as float32."""
+    return {k: torch.from_numpy(x.astype(np.float32) if x.dtype.kind == "f" else x) for k, x in lab.items()}
+
+
 def farthest_scores(lab: dict, cand: np.ndarray) -> np.ndarray:
     """[S, C] distance (cells) from each clipped post-move cell to the nearest sensed cell."""
     h, w = lab["dist"].shape[-2:]
@@ -200,10 +205,7 @@ def main(argv=None):
                        lambda: label(rp, split["test"][:n_te], args.reward, data, args.chunk, cfg.pool, 2000))
     label_s = time.perf_counter() - t0
     m = pl["n_uavs"]
-    t = {k: (torch.from_numpy(tr[k].astype(np.float32)) if tr[k].dtype.kind == "f" else torch.from_numpy(tr[k]))
-         for k in tr}
-    v = {k: (torch.from_numpy(te[k].astype(np.float32)) if te[k].dtype.kind == "f" else torch.from_numpy(te[k]))
-         for k in te}
+    t, v = as_tensors(tr), as_tensors(te)
     out = {"reward": args.reward, "profile": params["profile"], "train_states": len(tr["err"]),
            "test_states": len(te["err"]), "candidates": len(cand), "labelling_s": round(label_s, 1),
            "err_spread_db2": float((te["err"].max(1) - te["err"].min(1)).mean()), "scorers": {}}

@@ -269,8 +269,9 @@ class MADDPG:
         if full and (grid is None or max_move is None):
             raise ValueError("a glimpse critic or actor needs the grid (H, W) and max_move: pass them to MADDPG")
         self.full_shape = (2 * k + 1, *grid) if full else None
-        self.grid, self.view_radius = grid, (cfg.glimpse_radius + max_move if cfg.actor_glimpse else 0)
-        local = GlimpseFeatures(2 * k + 1, cfg.width) if cfg.actor_glimpse else None
+        self.view_radius = cfg.glimpse_radius + max_move if cfg.actor_glimpse else 0
+        self.cell_scale = torch.tensor([grid[0] - 1, grid[1] - 1], dtype=torch.float32) if full else None  # [0, 1] -> cells
+        local = GlimpseFeatures(self.full_shape[0], cfg.width) if cfg.actor_glimpse else None
         self.actor = Actor(enc, n_agents, action_dim, cfg.actor_head, cfg.hidden, cfg.diffusion_steps, coord_dim, local)
         if cfg.critic == "glimpse":
             def make():
@@ -309,8 +310,7 @@ class MADDPG:
         if f is None or c is None:
             raise ValueError("this actor sees a window around its UAV (actor_glimpse): pass the coordinates c and "
                              "the full-resolution channels f")
-        cells = c * torch.tensor([self.grid[0] - 1, self.grid[1] - 1], dtype=c.dtype)
-        return glimpse(f, cells, self.view_radius).flatten(0, 1)
+        return glimpse(f, c * self.cell_scale, self.view_radius).flatten(0, 1)
 
     def _pretanh(self, actor, o: torch.Tensor, c: torch.Tensor | None, differentiable: bool,
                  generator=None, f: torch.Tensor | None = None) -> torch.Tensor:

@@ -145,9 +145,14 @@ def check_complete(state: dict, path: Path, require_complete: bool) -> None:
 LossFn = Callable[[torch.nn.Module, torch.Tensor, torch.Generator], tuple[torch.Tensor, dict]]
 
 
+def _setting_diffs(state: dict, cfg: TrainConfig, meta: dict) -> list[str]:
+    """The settings (config, meta) in which a checkpoint differs from `cfg` and `meta` (`shipped.differing`)."""
+    return shipped.differing(saved_config(state), asdict(cfg), "config") + shipped.differing(state["meta"], meta, "meta")
+
+
 def settings_mismatch(state: dict, cfg: TrainConfig, meta: dict) -> str | None:
     """Why a (shipped) checkpoint is not the finished training of `cfg` and `meta`, or None if it is."""
-    diffs = shipped.differing(saved_config(state), asdict(cfg), "config") + shipped.differing(state["meta"], meta, "meta")
+    diffs = _setting_diffs(state, cfg, meta)
     if not diffs and state["epoch"] < cfg.epochs:
         diffs = [f"it holds epoch {state['epoch']} of {cfg.epochs}"]
     return shipped.reason(diffs)
@@ -181,7 +186,7 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
     if not checkpoint.exists():  # a fresh clone: the shipped checkpoint of the same settings, if there is one
         shipped.adopt(checkpoint, lambda s: settings_mismatch(s, cfg, meta))
     state = load_checkpoint(checkpoint) if checkpoint.exists() else None
-    if state is not None and not (shipped.same(saved_config(state), asdict(cfg)) and shipped.same(state["meta"], meta)):
+    if state is not None and _setting_diffs(state, cfg, meta):
         if on_mismatch == "raise":
             raise ValueError(f"{checkpoint} was written with another configuration: "
                              f"{state['config']} / {state['meta']}; delete it to start afresh")
