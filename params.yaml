@@ -146,6 +146,7 @@ planner_training:
   critic: mlp
   glimpse_radius: 6
   actor_glimpse: false
+  counterfactual_moves: 0
   reward_normalise: true
   checkpoint_every: 25
 planner_runs:

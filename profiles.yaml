@@ -152,6 +152,7 @@ paper:
     critic: mlp                # 'glimpse' adds a 13 x 13-cell full-resolution window at the post-move cell (ours; issue 24 experiment)
     glimpse_radius: 6          # cells: the glimpse window is (2r + 1)^2 = 13 x 13 cells, 52 m (ours)
     actor_glimpse: false       # the actor also sees a full-resolution window of 2(r + max_move) + 1 cells around its UAV (ours)
+    counterfactual_moves: 0    # K other moves one UAV per episode also tries each step, fitted by the critics (ours; 0 = none)
     reward_normalise: true     # learning rewards divided by their std over the random warm-up (ours)
     checkpoint_every: 25       # training iterations between resume checkpoints
   planner_runs:                # one training run each (notebook 07, DVC stage train_planner@<name>)

@@ -221,6 +221,8 @@ SCHEMA: dict[str, dict[str, Spec]] = {
                        "'mlp' (networks.Critic) or 'glimpse' (plus a full-resolution window at the post-move cell)"),
         "glimpse_radius": Spec("int", _pos, "an integer >= 1 (cells: the glimpse window is (2r + 1)² cells)"),
         "actor_glimpse": Spec("bool", allowed="true or false (the actor also sees a full-resolution window around its UAV)"),
+        "counterfactual_moves": Spec("int", _nonneg, "an integer >= 0 (moves one UAV per episode also tries each step; "
+                                                      "at most (2·max_move + 1)²)"),
         "checkpoint_every": Spec("int", _pos, "an integer >= 1 (training iterations between resume checkpoints)"),
     },
     "ablations": {  # notebook 10: MADP vs static spacing and UAV count (runs: planner_runs entries, see run_episodes)

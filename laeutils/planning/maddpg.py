@@ -41,6 +41,8 @@ from laeutils.planning.diagnostics import discounted_returns, rollout_stats, val
 from laeutils.planning.glimpse import GlimpseCritic, GlimpseFeatures, glimpse, glimpse_channels
 from laeutils.planning.networks import ACTOR_HEADS, ENCODERS, Actor, Critic, pool
 from laeutils.planning.planners import Planner
+from laeutils.planning.sensors import apply_moves
+from laeutils.planning.yardsticks import local_moves
 from laeutils.progress import bar
 from laeutils.reconstruction.training import DIGEST_KEY, CheckpointError, save_checkpoint, state_digest
 
@@ -134,6 +136,13 @@ class MADDPGConfig:
     actor_glimpse: bool = False
     """the actor also sees a full-resolution window of (2(r + max_move) + 1)² cells around its UAV (r =
     glimpse_radius), which holds every post-move cell's window: the paper's local observation o_t^i (ours)"""
+    counterfactual_moves: int = 0
+    """K: in every step, one UAV drawn per episode also tries K other moves (drawn without replacement from its
+    (2·max_move + 1)² moves) in the same slot, the other UAVs at their executed moves, and the critics also fit
+    Q_j(s, a'_k) to r'_k + γ (1 − done) min_j Q'_j(s', ã'): the executed transition's continuation, so that
+    Q(s, a') − Q(s, a) is fitted to the immediate reward difference r' − r, which no move's TD error isolates
+    (ours, issue 24: a UAV's moves are ranked at 0.12–0.22 by the TD-trained critics, at 0.23 by the same
+    critic fitted to such labels). Costs K more reconstructions per episode and step; 0 = none"""
     seed: int = 0
     """seed of the networks, the episode draw, the exploration and the buffer sampling"""
 
@@ -160,6 +169,10 @@ class MADDPGConfig:
         if isinstance(self.glimpse_radius, bool) or not isinstance(self.glimpse_radius, int) or self.glimpse_radius < 1:
             raise ParamError(f"parameter 'MADDPGConfig.glimpse_radius' = {self.glimpse_radius!r} is not allowed: "
                              "expected an integer >= 1 (cells)")
+        if isinstance(self.counterfactual_moves, bool) or not isinstance(self.counterfactual_moves, int) \
+                or self.counterfactual_moves < 0:
+            raise ParamError(f"parameter 'MADDPGConfig.counterfactual_moves' = {self.counterfactual_moves!r} is not "
+                             "allowed: expected an integer >= 0 (moves tried per step beside the executed one)")
         ruled = SCHEMA["planner_training"]
         check_values("planner_training", {k: v for k, v in asdict(self).items() if k in ruled})
         if self.seed < 0 or isinstance(self.seed, bool) or not isinstance(self.seed, int):
@@ -177,9 +190,11 @@ class ReplayBuffer:
 
     SHARED = (0, 1, 4)  # observation channels common to all agents: reconstruction, sensed, clock
 
-    def __init__(self, capacity: int, obs_shape, state_shape, n_agents: int, action_dim: int, full_shape=None):
+    def __init__(self, capacity: int, obs_shape, state_shape, n_agents: int, action_dim: int, full_shape=None,
+                 counterfactuals: int = 0):
         """full_shape: [C_f, H, W] of the full-resolution glimpse channels stored beside each state (float16), or
-        None (the MLP critic needs none)."""
+        None (the MLP critic needs none). counterfactuals: K joint actions tried beside the executed one, and their
+        rewards, stored per transition (`counterfactual_moves`; 0 = none)."""
         k, c, h, w = obs_shape
         if c != 5 or tuple(state_shape) != (k, 4, h, w):
             raise ValueError(f"ReplayBuffer expects observations [K, 5, h, w] and state [K, 4, h, w], got "
@@ -195,6 +210,9 @@ class ReplayBuffer:
                 self.arrays["f" + tag] = np.zeros((capacity, *full_shape), np.float16)
         self.arrays["a"] = np.zeros((capacity, n_agents, action_dim), np.float32)
         self.arrays["r"] = np.zeros(capacity, np.float32)
+        if counterfactuals:
+            self.arrays["a_cf"] = np.zeros((capacity, counterfactuals, n_agents, action_dim), np.float32)
+            self.arrays["r_cf"] = np.zeros((capacity, counterfactuals), np.float32)
         self.arrays["d"] = np.zeros(capacity, np.float32)
 
     @staticmethod
@@ -208,14 +226,19 @@ class ReplayBuffer:
         return (o[:, 0][:, :, self.SHARED], self._counts(o[:, :, :, 2:4], "observation channels 2-3"),
                 self._counts(s[:, :, 2], "state channel 2"))
 
-    def add(self, o, s, a, r, o2, s2, done, c=None, c2=None, f=None, f2=None) -> None:
+    def add(self, o, s, a, r, o2, s2, done, c=None, c2=None, f=None, f2=None, a_cf=None, r_cf=None) -> None:
         """Add a batch of n transitions (leading axis n), overwriting the oldest when full. c, c2: the UAVs'
         coordinates [n, M, 2] before and after (zeros when not given); f, f2: the full-resolution glimpse channels
-        [n, C_f, H, W] before and after (a buffer made with full_shape needs them)."""
+        [n, C_f, H, W] before and after (a buffer made with full_shape needs them); a_cf [n, K, M, A], r_cf [n, K]:
+        the counterfactual joint actions and their rewards (a buffer made with counterfactuals needs them)."""
         n = len(r)
         j = (self.next + np.arange(n)) % self.capacity
         if ("f" in self.arrays) != (f is not None and f2 is not None):
             raise ValueError("pass f and f2 exactly when the buffer was made with full_shape")
+        if ("a_cf" in self.arrays) != (a_cf is not None and r_cf is not None):
+            raise ValueError("pass a_cf and r_cf exactly when the buffer was made with counterfactuals")
+        if a_cf is not None:
+            self.arrays["a_cf"][j], self.arrays["r_cf"][j] = a_cf, r_cf
         for tag, (oo, ss, cc, ff) in (("", (o, s, c, f)), ("2", (o2, s2, c2, f2))):
             shared, opos, spos = self._split(np.asarray(oo, np.float32), np.asarray(ss, np.float32))
             self.arrays["shared" + tag][j], self.arrays["opos" + tag][j], self.arrays["spos" + tag][j] = shared, opos, spos
@@ -237,7 +260,8 @@ class ReplayBuffer:
     def sample(self, rng: np.random.Generator, n: int) -> dict[str, torch.Tensor]:
         idx = rng.integers(0, self.size, n)
         (o, s), (o2, s2) = self._rebuild(idx, ""), self._rebuild(idx, "2")
-        keys = ("a", "r", "d", "c", "c2") + (("f", "f2") if "f" in self.arrays else ())
+        keys = ("a", "r", "d", "c", "c2") + (("f", "f2") if "f" in self.arrays else ()) \
+            + (("a_cf", "r_cf") if "a_cf" in self.arrays else ())
         out = {"o": o, "s": s, "o2": o2, "s2": s2, **{k: self.arrays[k][idx] for k in keys}}
         out.update({k: out[k].astype(np.float32) for k in ("f", "f2") if k in out})
         return {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in out.items()}
@@ -367,6 +391,16 @@ class MADDPG:
                               for q in self.critics_t]).min(dim=0).values
             return batch["r"][:, None] + cfg.gamma * (1 - batch["d"])[:, None] * q2
 
+    def _counterfactual_loss(self, critic, batch: dict, y: torch.Tensor) -> torch.Tensor:
+        """mean_k (Q_j(s, a'_k) − (r'_k + y − r))² over the agents j: the K counterfactual joint actions a'_k
+        [B, K, M, A] share the executed transition's continuation y − r = γ (1 − done) min_j Q'_j(s', ã')."""
+        b, k = batch["a_cf"].shape[:2]
+        rep = lambda t: None if t is None else t.repeat_interleave(k, dim=0)  # noqa: E731
+        q = self._q_all(critic, rep(batch["s"]), batch["a_cf"].flatten(0, 1), rep(batch.get("c")),
+                        rep(batch.get("f"))).reshape(b, k, self.m)
+        target = batch["r_cf"][:, :, None] + (y - batch["r"][:, None])[:, None]
+        return F.mse_loss(q, target)
+
     def _step(self, opt, params, loss) -> float:
         """Backward, clip to max_grad_norm, step; -> the gradient norm before clipping."""
         opt.zero_grad(set_to_none=True)
@@ -384,10 +418,13 @@ class MADDPG:
         y = self.critic_target(batch)
         qs = [self._q_all(q, batch["s"], batch["a"], batch.get("c"), batch.get("f")) for q in self.critics]
         losses = [F.mse_loss(q, y) for q in qs]
-        critic_norm = self._step(self.opt_critic, self.critics.parameters(), sum(losses))
+        cf_losses = [self._counterfactual_loss(q, batch, y) for q in self.critics] if "a_cf" in batch else []
+        critic_norm = self._step(self.opt_critic, self.critics.parameters(), sum(losses) + sum(cf_losses))
         self.updates += 1
         out = {"losses/qf_loss": losses[0].item(), "losses/td_rms": float(np.sqrt(losses[0].item())),
                "losses/qf_values": qs[0].mean().item(), "losses/critic_grad_norm": critic_norm}
+        if cf_losses:
+            out["losses/counterfactual_loss"] = cf_losses[0].item()
         if not actor or self.updates % cfg.policy_delay:
             return out
         b = batch["s"].shape[0]
@@ -416,7 +453,7 @@ class MADDPG:
 
 # fields added to MADDPGConfig after policies were saved, at the value that reproduces the training before them
 ADDED_FIELDS = {"pretanh_free": 0.0,  # 0: the penalty on the whole square, as before the field
-                "critic": "mlp", "glimpse_radius": 6, "actor_glimpse": False}
+                "critic": "mlp", "glimpse_radius": 6, "actor_glimpse": False, "counterfactual_moves": 0}
 
 
 def saved_config(saved: dict) -> dict:
@@ -468,8 +505,17 @@ class Trainer:
         self.obs_shape, self.state_shape, self.n_agents = obs.shape[2:], state.shape[1:], obs.shape[1]
         self.agent = MADDPG(cfg, self.obs_shape, self.state_shape, self.n_agents, grid=tuple(env.shape),
                             max_move=getattr(env, "max_move", None))
+        if cfg.counterfactual_moves:
+            if not all(hasattr(env, k) for k in ("reconstruction_error", "maps", "max_move", "reward_offset")):
+                raise ValueError(f"counterfactual_moves={cfg.counterfactual_moves} needs an environment that "
+                                 f"reconstructs other placements (reconstruction_error, maps, max_move); "
+                                 f"{type(env).__name__} has not")
+            n_moves = (2 * env.max_move + 1) ** 2
+            if cfg.counterfactual_moves > n_moves:
+                raise ParamError(f"parameter 'MADDPGConfig.counterfactual_moves' = {cfg.counterfactual_moves} is not "
+                                 f"allowed: at max_move {env.max_move} a UAV has {n_moves} moves")
         self.buffer = ReplayBuffer(cfg.buffer_size, self.obs_shape, self.state_shape, self.n_agents, 2,
-                                   self.agent.full_shape)
+                                   self.agent.full_shape, cfg.counterfactual_moves)
         self.log: list[dict] = []
         self.iteration, self.episodes_done, self.train_s = 0, 0, 0.0
         self.iterations = -(-cfg.episodes // cfg.n_envs)
@@ -505,13 +551,14 @@ class Trainer:
                 a = self.rng.uniform(-1.0, 1.0, a0.shape)
             else:
                 a = np.clip(a0 + self.rng.normal(0.0, sigma, a0.shape), -1.0, 1.0) if sigma > 0 else a0
+            before = env.positions.copy()
             obs2, r, done = env.step(a)
             obs2, (state2, full2) = pool(obs2, cfg.pool), self._states()
             coords2 = coords_of(env) if cfg.position_inputs else None
-            learn_r = cfg.reward_scale * (static[:, env.t] - env.errors[:, env.t] if static is not None else r)
-            if self.reward_std is not None:
-                learn_r = learn_r / self.reward_std
-            self.buffer.add(obs, state, a, learn_r, obs2, state2, np.full(len(r), done), coords, coords2, full, full2)
+            learn_r = self._learning_reward(static, env.errors[:, env.t], r)
+            a_cf, r_cf = self._counterfactuals(before, a, static) if cfg.counterfactual_moves else (None, None)
+            self.buffer.add(obs, state, a, learn_r, obs2, state2, np.full(len(r), done), coords, coords2, full, full2,
+                            a_cf, r_cf)
             if cfg.reward_normalise and self.reward_std is None and self.buffer.size >= cfg.learning_starts:
                 self._normalise_rewards()
             noiseless.append(a0), pretanh.append(pre), executed.append(a), rewards.append(learn_r)
@@ -546,11 +593,38 @@ class Trainer:
         raw = self.env.state()
         return pool(raw, self.cfg.pool), (glimpse_channels(raw) if self.agent.full_shape is not None else None)
 
+    def _learning_reward(self, static: np.ndarray | None, errors: np.ndarray, env_reward: np.ndarray) -> np.ndarray:
+        """What the agents learn from in the current slot: reward_scale × (E_t^Static − E_t) (static [n, n_T], errors
+        E_t [n, ...] dB²) or × the environment's reward, divided by the warm-up's std once it is fixed."""
+        t = self.env.t
+        r = self.cfg.reward_scale * (static[:, t].reshape(-1, *[1] * (errors.ndim - 1)) - errors
+                                     if static is not None else env_reward)
+        return r if self.reward_std is None else r / self.reward_std
+
+    def _counterfactuals(self, before: np.ndarray, a: np.ndarray, static) -> tuple[np.ndarray, np.ndarray]:
+        """The step just taken, with one UAV per episode (drawn) flying K other moves instead (counterfactual_moves):
+        (joint actions a' [n, K, M, A], their learning rewards [n, K]) in the slot just sensed. before: the positions
+        [n, M, 2] before the step; a: the executed actions [n, M, A]."""
+        env, k = self.env, self.cfg.counterfactual_moves
+        n, m = a.shape[:2]
+        moves = local_moves(env.max_move)
+        uav = self.rng.integers(0, m, n)
+        pick = np.stack([self.rng.choice(len(moves), k, replace=False) for _ in range(n)])  # [n, K]
+        a_cf = np.repeat(np.asarray(a, np.float64)[:, None], k, axis=1)
+        a_cf[np.arange(n)[:, None], np.arange(k)[None], uav[:, None]] = moves[pick] / env.max_move
+        pos = apply_moves(np.repeat(before, k, axis=0), a_cf.reshape(n * k, m, -1), env.max_move, tuple(env.shape))
+        err = env.reconstruction_error(pos, np.asarray(env.maps[np.repeat(env.episodes, k), env.t]))[0].reshape(n, k)
+        r_cf = self._learning_reward(static, err, env.reward_offset - err)
+        return a_cf.astype(np.float32), r_cf.astype(np.float32)
+
     def _normalise_rewards(self) -> None:
-        """Fix the reward std from the warm-up's transitions and rescale those already stored."""
+        """Fix the reward std from the warm-up's transitions and rescale those already stored (and their
+        counterfactual rewards)."""
         stored = self.buffer.arrays["r"][: self.buffer.size]
         self.reward_std = float(stored.std()) if stored.std() > 0 else 1.0
         stored /= self.reward_std
+        if "r_cf" in self.buffer.arrays:
+            self.buffer.arrays["r_cf"][: self.buffer.size] /= self.reward_std
 
     def _q_executed(self, transitions) -> np.ndarray:
         """Q_1(s_t, a_t) (mean over the agents) of this iteration's executed transitions, [S, n]."""
