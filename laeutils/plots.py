@@ -161,6 +161,13 @@ def slots_comparison(truth, recons: dict, mask, area_m: float, title: str = "", 
     return fig
 
 
+def shown_slots(n_slots: int, k: int = 4) -> list[int]:
+    """Up to k slots (0-based) spread evenly from the first to the last: [0, 3, 6, 9] of 10 slots, every slot of 3."""
+    if n_slots < 1 or k < 1:
+        raise ValueError(f"n_slots={n_slots!r} and k={k!r} must be integers >= 1")
+    return sorted({int(round(x)) for x in np.linspace(0, n_slots - 1, min(k, n_slots))})
+
+
 def trajectory_panel(truth, recons, trajectory, errors, static_cells, area_m: float, cell_m: float, shown,
                      planner: str = "", reconstructor: str = ""):
     """Truth (top) and reconstruction (bottom) of the slots in `shown` (0-based; labelled 1-based), with each

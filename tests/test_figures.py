@@ -3,6 +3,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import numpy as np  # noqa: E402
+import pytest  # noqa: E402
 
 from laeutils import plots  # noqa: E402
 
@@ -36,3 +37,13 @@ def test_fig_ablation_keeps_its_legend_off_the_data():
     box = legend.get_window_extent()
     assert all(box.y1 <= ax.get_window_extent().y0 for ax in fig.axes[:2])  # wholly below the panels
     assert "MADP in the paper" in [t.get_text() for t in legend.get_texts()]
+
+
+def test_the_trajectory_panel_shows_slots_spread_from_the_first_to_the_last():
+    from laeutils.plots import shown_slots
+
+    assert shown_slots(10) == [0, 3, 6, 9], "as notebook 06 showed them at n_T = 10"
+    assert shown_slots(3) == [0, 1, 2] and shown_slots(1) == [0], "never a slot past the episode"
+    assert shown_slots(5) == [0, 1, 3, 4]  # linspace(0, 4, 4) = 0, 1.33, 2.67, 4
+    with pytest.raises(ValueError, match="n_slots=0"):
+        shown_slots(0)
