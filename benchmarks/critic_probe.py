@@ -33,7 +33,7 @@ from laeutils.planning.planners import Planner, evaluate_planner
 from laeutils.planning.probe import candidate_errors, critic_values, move_agreement
 from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import load_policy, run_params
-from laeutils.planning.yardsticks import local_moves
+from laeutils.planning.sensors import local_moves
 from laeutils.reporting.text import md_table, num
 
 

@@ -42,7 +42,7 @@ from laeutils.planning.planners import Planner, RandomMoves, evaluate_planner
 from laeutils.planning.probe import candidate_errors, move_agreement
 from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import config_for, run_params
-from laeutils.planning.yardsticks import local_moves
+from laeutils.planning.sensors import local_moves
 from laeutils.reporting.text import md_table, num
 from laeutils.world import dataset as D
 

@@ -11,7 +11,7 @@ from laeutils.planning.probe import (
     move_agreement,
     state_dependence,
 )
-from laeutils.planning.yardsticks import local_moves
+from laeutils.planning.sensors import local_moves
 from tests.test_env import make_env, scenarios
 
 

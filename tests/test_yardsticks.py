@@ -3,7 +3,8 @@ import numpy as np
 import pytest
 
 from laeutils.planning.planners import StaticOnly, evaluate_planner
-from laeutils.planning.yardsticks import OneStepOracle, local_moves, placement_floor, room_share
+from laeutils.planning.sensors import local_moves
+from laeutils.planning.yardsticks import OneStepOracle, placement_floor, room_share
 from laeutils.reporting.text import room_text
 from tests.test_env import make_env, scenarios
 

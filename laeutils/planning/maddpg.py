@@ -41,8 +41,7 @@ from laeutils.planning.diagnostics import discounted_returns, rollout_stats, val
 from laeutils.planning.glimpse import GlimpseCritic, GlimpseFeatures, glimpse, glimpse_channels
 from laeutils.planning.networks import ACTOR_HEADS, ENCODERS, Actor, Critic, pool
 from laeutils.planning.planners import Planner
-from laeutils.planning.sensors import apply_moves
-from laeutils.planning.yardsticks import local_moves
+from laeutils.planning.sensors import apply_moves, local_moves
 from laeutils.progress import bar
 from laeutils.reconstruction.training import DIGEST_KEY, CheckpointError, save_checkpoint, state_digest
 

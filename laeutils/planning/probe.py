@@ -13,7 +13,7 @@ K noise draws; A = 2 axes; actions in [−1, 1], moves rint(a · max_move) cells
 Does the critic rank one UAV's moves as the ground truth does? Scored on the states a policy meets:
 
     candidate_errors(env, moves, i, cand)    E_{t+1} [n, C] (dB²) of each candidate move of UAV i, the others fixed
-                                             (cand: e.g. yardsticks.local_moves(max_move), every move)
+                                             (cand: e.g. sensors.local_moves(max_move), every move)
     critic_values(agent, s, a, c, i, cand)   Q_i(s, a with a_i = candidate) [n, C] from the critic the actor follows
                                              (f: the glimpse critic's full-resolution channels)
     move_agreement(q, err, chosen)           rank correlation, top-1 agreement and regrets (dB²) of the critic's

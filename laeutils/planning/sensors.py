@@ -67,3 +67,10 @@ def random_planning_masks(rng: np.random.Generator, n: int, shape: tuple[int, in
         pos = np.column_stack([rng.integers(0, shape[0], m), rng.integers(0, shape[1], m)])
         out[b] |= footprint_mask(pos[None], shape, uav_footprint)[0]
     return out
+
+
+def local_moves(radius: int) -> np.ndarray:
+    """[C, 2] moves within ±radius cells per axis, staying first, then by |d_row| + |d_col|."""
+    axis = np.arange(-radius, radius + 1)
+    moves = np.array([(dr, dc) for dr in axis for dc in axis])
+    return moves[np.argsort(np.abs(moves).sum(axis=1), kind="stable")]

@@ -27,6 +27,7 @@ import numpy as np
 
 from laeutils.planning.env import CartographyVecEnv
 from laeutils.planning.planners import Planner
+from laeutils.planning.sensors import local_moves
 from laeutils.progress import bar
 
 
@@ -120,13 +121,6 @@ def search_open_loop(env: CartographyVecEnv, episodes, progress: bool = True) ->
             new[i] = cand[int(err.reshape(len(cand), n).mean(axis=1).argmin())]
         out[t - 1], pos = new - pos, new
     return out
-
-
-def local_moves(radius: int) -> np.ndarray:
-    """[C, 2] moves within ±radius cells per axis, staying first, then by |d_row| + |d_col|."""
-    axis = np.arange(-radius, radius + 1)
-    moves = np.array([(dr, dc) for dr in axis for dc in axis])
-    return moves[np.argsort(np.abs(moves).sum(axis=1), kind="stable")]
 
 
 def refine(env: CartographyVecEnv, chosen: np.ndarray, truth: np.ndarray, radius: int, sweeps: int) -> np.ndarray:
