@@ -283,6 +283,15 @@ smoke:                         # precision and device as the cpu profile, so the
     max_moves: [2, 4]
     uav_footprints: [3]
     test_episodes: 1
+  planner_runs:                # 8 of the 16 runs (null drops a run): each planner, two MADP seeds, both sweeps
+    madp-stage1-s2: null       # (the tests' seed experiments use madp-u1-s0 and madp-sp4-s0)
+    cnn_attention-stage1-s1: null
+    cnn_attention-stage1-s2: null
+    cnn-stage1-s1: null
+    cnn-stage1-s2: null
+    madp-sp8-s0: null
+    madp-u2-s0: null
+    madp-u3-s0: null
   planner_training:
     episodes: 8
     n_envs: 4

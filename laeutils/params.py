@@ -484,10 +484,16 @@ def _check_runs_distinct(p: dict) -> None:
 
 def deep_merge(base: dict, override: dict, where: str = "") -> dict:
     """Return `base` updated recursively by `override`; an override key absent from base is an error, except
-    under planner_runs (a profile may add runs, or an optional key such as `episodes` to one; RUN_SPEC checks them)."""
+    under planner_runs (a profile may add runs, or an optional key such as `episodes` to one; RUN_SPEC checks them),
+    where `run: null` drops a run of the base profile (the smoke profile trains fewer)."""
     out = copy.deepcopy(base)
     for k, v in override.items():
         key = f"{where}{k}"
+        if where == "planner_runs." and v is None:
+            if k not in out:
+                _fail(key, v, f"a run of the base profile to drop (null drops a run): one of {list(out)}")
+            del out[k]
+            continue
         if k not in out and not where.startswith("planner_runs."):
             _fail(key, v, "a key that exists in the paper base profile")
         if isinstance(v, dict) and isinstance(out.get(k), dict):

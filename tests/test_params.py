@@ -148,6 +148,16 @@ def test_profile_override_of_unknown_key(tmp_path):
         P.resolve_profile("smoke", path)
 
 
+def test_a_profile_drops_a_planner_run_with_null_and_only_a_run_that_exists():
+    base = {"planner_runs": {"a-s0": {"seed": 0}, "b-s0": {"seed": 0}}, "dataset": {"seed": 1}}
+    assert P.deep_merge(base, {"planner_runs": {"a-s0": None}}) == {"planner_runs": {"b-s0": {"seed": 0}},
+                                                                    "dataset": {"seed": 1}}
+    with pytest.raises(P.ParamError, match=r"planner_runs.c-s0.*a run of the base profile to drop.*\['a-s0', 'b-s0'\]"):
+        P.deep_merge(base, {"planner_runs": {"c-s0": None}})
+    smoke, cpu = (P.resolve_profile(p)["planner_runs"] for p in ("smoke", "cpu"))
+    assert set(smoke) < set(cpu) and {"madp-u1-s0", "madp-sp4-s0"} <= set(smoke), "the seed experiments' runs stay"
+
+
 def test_every_key_is_documented():
     doc = (P.project_root() / "docs" / "parameters.md").read_text()
     for section, keys in P.SCHEMA.items():
