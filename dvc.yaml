@@ -296,11 +296,13 @@ stages:
       - data/recmae
       - data/planning_rec
       - laeutils/__init__.py
+      - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/planning/__init__.py
+      - laeutils/planning/cache.py
       - laeutils/planning/env.py
       - laeutils/planning/evaluation.py
       - laeutils/planning/planners.py
@@ -337,6 +339,8 @@ stages:
       - planning
       - evaluation.batch_size
     outs:
+      - data/planning:   # cached results by what they depend on: a rerun after a figure edit takes seconds
+          persist: true
       - results/notebooks/06_planning.ipynb: {cache: false}
       - results/timings/06_planning.json: {cache: false}
       - results/tables/06_planning_heuristics.csv: {cache: false}
@@ -444,11 +448,13 @@ stages:
       - results/metrics/planning_heuristics.json
       - docs/paper_reported.yaml
       - laeutils/__init__.py
+      - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/planning/__init__.py
+      - laeutils/planning/cache.py
       - laeutils/planning/diagnostics.py
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
@@ -523,6 +529,7 @@ stages:
       - laeutils/paths.py
       - laeutils/planning/__init__.py
       - laeutils/planning/ablations.py
+      - laeutils/planning/cache.py
       - laeutils/planning/diagnostics.py
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
@@ -598,6 +605,7 @@ stages:
       - laeutils/paths.py
       - laeutils/planning/__init__.py
       - laeutils/planning/ablations.py
+      - laeutils/planning/cache.py
       - laeutils/planning/diagnostics.py
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py

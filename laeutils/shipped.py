@@ -16,7 +16,10 @@ would write, so the stage resumes at its last epoch and goes straight to evaluat
 
     counterpart(path)         checkpoints/<sub> for a path <data>/<sub> below a folder named `data`, or None
     adopt(path, mismatch)     copy the shipped counterpart to `path` when it matches (-> True), else False
-    freeze(data, root)        copy data/'s finished checkpoints into checkpoints/ and write the manifest
+    freeze(data, root)        copy data/'s finished checkpoints (and the planning stages' cached results, which
+                              laeutils.planning.cache reads where their spec matches) into checkpoints/ and write
+                              the manifest
+    verified(src)             a shipped file's sha256 is the manifest's
     same(a, b)                settings equal: floats within REL_TOL, containers item by item, the rest exactly
 
 `LAE_SHIPPED=0` turns adoption off (`make repro-scratch` retrains everything).
@@ -40,7 +43,9 @@ FOLDER = "checkpoints"
 MANIFEST = "MANIFEST.json"
 SWITCH = "LAE_SHIPPED"  # "0": never adopt
 PATTERNS = ("recmae/checkpoint.pt", "ae/checkpoint.pt", "recmae_tps/checkpoint.pt", "planning_rec/checkpoint.pt",
-            "planners/*/policy.pt", "training_seeds/*.pt")  # the last: notebook 12's extra training seeds
+            "planners/*/policy.pt", "training_seeds/*.pt",  # notebook 12's extra training seeds
+            "planning/*.json", "planning_settings/*.json", "ablations/*.json")  # notebooks 06, 09, 10's cached results
+# (laeutils.planning.cache: read where their spec matches, not adopted into data/ by a training)
 # Relative tolerance for float settings. The normaliser of the dataset generated here (AVX2) differs from the
 # committed one's (AVX-512) by 1.2e-7 (mean, dBm) and 2.8e-7 (std, dB) relative; a normalised input moves by
 # under 1e-4 of a std within 1e-5, far below what training resolves.
@@ -85,10 +90,7 @@ def adopt(path: Path, mismatch: Callable[[dict], str | None], root: Path | None 
     src = counterpart(path, root)
     if src is None or not src.is_file():
         return False
-    root = _root_of(src)
-    key = src.relative_to(root / FOLDER).as_posix()
-    expected = _manifest(root).get(key, {}).get("sha256")
-    if expected is None or sha256_file(src) != expected:
+    if not verified(src):
         print(f"shipped {rel(src)} is not the committed file (sha256 differs from {FOLDER}/{MANIFEST}): not used")
         return False
     why = mismatch(torch.load(src, map_location="cpu", weights_only=True))
@@ -101,6 +103,13 @@ def adopt(path: Path, mismatch: Callable[[dict], str | None], root: Path | None 
     return True
 
 
+def verified(src: Path) -> bool:
+    """A shipped file is the committed one: its sha256 is the one checkpoints/MANIFEST.json records."""
+    root = _root_of(Path(src))
+    expected = _manifest(root).get(Path(src).relative_to(root / FOLDER).as_posix(), {}).get("sha256")
+    return expected is not None and sha256_file(src) == expected
+
+
 def _root_of(src: Path) -> Path:
     for d in src.parents:
         if d.name == FOLDER:
@@ -109,7 +118,10 @@ def _root_of(src: Path) -> Path:
 
 
 def finished(state: dict) -> bool:
-    """A reconstructor's checkpoint at its last epoch, or a planner policy whose training finished."""
+    """A reconstructor's checkpoint at its last epoch, or a planner policy whose training finished (a cached
+    result, written once computed, always is)."""
+    if "spec" in state and "result" in state:
+        return True
     if state.get("kind") == "maddpg-policy":
         return bool(state.get("finished"))
     return state.get("epoch") == state.get("config", {}).get("epochs")
@@ -152,7 +164,8 @@ def freeze(data: Path, root: Path | None = None) -> dict:
             old.unlink()
         for src in sorted(Path(data).glob(pattern)):
             sub = src.relative_to(data).as_posix()
-            if not finished(torch.load(src, map_location="cpu", weights_only=True)):
+            state = load_json(src) if src.suffix == ".json" else torch.load(src, map_location="cpu", weights_only=True)
+            if not finished(state):
                 print(f"{rel(src)} is not finished: not shipped")
                 continue
             dst = root / FOLDER / sub

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from laeutils.planning import ablations
+from laeutils.planning.cache import Cache
 from laeutils.planning.yardsticks import OneStepOracle
 from laeutils.reporting.planning import ablation_claims, settings_claims
 
@@ -57,28 +58,11 @@ def test_the_oracle_tries_every_move_or_an_even_lattice_of_them():
         OneStepOracle(1)
 
 
-def test_the_cache_reuses_a_result_only_for_the_same_spec(tmp_path):
-    other = ablations.Cache(tmp_path / "other")
-    other.get({"what": "floor", "reward": "tps", "x": 9}, lambda: {"v": 9.0})
-    cache = ablations.Cache(tmp_path / "own", also=[tmp_path / "other"])
-    calls = []
-
-    def compute(v):
-        return lambda: calls.append(v) or {"v": v}
-
-    assert cache.get({"what": "random", "reward": "tps", "x": 1}, compute(1.0)) == {"v": 1.0}
-    assert cache.get({"what": "random", "reward": "tps", "x": 1}, compute(2.0)) == {"v": 1.0}  # reused
-    assert cache.get({"what": "random", "reward": "tps", "x": 2}, compute(3.0)) == {"v": 3.0}  # another spec
-    assert cache.get({"what": "floor", "reward": "tps", "x": 9}, compute(4.0)) == {"v": 9.0}  # read from `also`
-    assert calls == [1.0, 3.0] and (cache.hits, cache.misses) == (2, 2)
-    assert len(list((tmp_path / "own").glob("*.json"))) == 2 and len(list((tmp_path / "other").glob("*.json"))) == 1
-
-
 def test_evaluate_goes_through_the_cache_and_a_changed_parameter_recomputes(params, tmp_path):
     rng = np.random.default_rng(0)
     maps = (-80 + 5 * rng.standard_normal((1, 2, params["dataset"]["frames_per_slot"], 64, 64))).astype(np.float32)
     params["planning"].update(repeats=1, n_uavs=1)
-    cache = ablations.Cache(tmp_path)
+    cache = Cache(tmp_path)
     first = ablations.evaluate(params, maps, tmp_path, "tps", "static", cache, progress=False)
     again = ablations.evaluate(params, maps, tmp_path, "tps", "static", cache, progress=False)
     assert again == first and (cache.hits, cache.misses) == (1, 1)
@@ -155,57 +139,3 @@ def test_ablation_rows_put_the_papers_madp_beside_ours_in_the_stage1_rows_only()
     assert s1["value"] == "none" and s1["paper_madp_db2"] == 225.71 and s1["madp_db2"] == 205.0
     assert s1["madp_std"] == pytest.approx(7.0710678) and s1["seeds"] == 2
     assert next(r for r in rows if r["reward_reconstructor"] == "tuned")["paper_madp_db2"] is None
-
-
-def test_the_cache_keeps_compute_times_and_finish_counts_them_from_scratch(tmp_path, params, monkeypatch):
-    import json
-    import time
-
-    from laeutils import runtime
-
-    cache = ablations.Cache(tmp_path / "c")
-    cache.get({"what": "random", "reward": "tps", "x": 1}, lambda: time.sleep(0.2) or {"v": 1})
-    assert cache.computed_s >= 0.2 and cache.reused_s == 0
-    (stored,) = (tmp_path / "c").glob("*.json")
-    assert json.loads(stored.read_text())["compute_s"] >= 0.2
-    old = tmp_path / "c" / "greedy-tps-untimed.json"  # a file from before compute times were kept
-    spec = {"what": "greedy", "reward": "tps", "x": 2}
-    old.write_text(json.dumps({"spec": spec, "result": {"v": 2}}))
-    monkeypatch.setattr(ablations.Cache, "key", staticmethod(lambda s: "untimed" if s == spec else "k" * 20))
-    again = ablations.Cache(tmp_path / "c")
-    assert again.get(spec, lambda: pytest.fail("recomputed")) == {"v": 2}
-    assert (again.hits, again.reused_untimed, again.reused_s) == (1, 1, 0.0)
-    assert "written before times were kept" in again.report()
-    # a stage that reused 100 s of results: from scratch = wall + 100 s
-    reused = type("C", (), {"reused_s": 100.0, "reused_untimed": 0})()
-    out = runtime.Stage(params, tmp_path, tmp_path).finish("xx", cache=reused)
-    assert out["from_scratch_s"] == pytest.approx(out["wall_s"] + 100.0, abs=0.11)
-    assert out["cache_reused_s"] == 100.0 and out["cache_reused_untimed"] == 0
-
-
-def test_the_cache_key_follows_the_import_closure(tmp_path):
-    """Editing any file the cached results run (the closure of laeutils.planning.ablations) changes the
-    source digest; editing a file outside that closure does not (issue: a hand-kept list went stale)."""
-    import shutil
-
-    from laeutils import deps
-    from laeutils.paths import project_root
-
-    root = tmp_path / "copy"
-    shutil.copytree(project_root() / "laeutils", root / "laeutils", ignore=shutil.ignore_patterns("__pycache__"))
-    modules = ("laeutils.planning.ablations",)
-    inside = deps.closure([f"import {m}" for m in modules], root)
-    outside = sorted(str(p.relative_to(root)) for p in (root / "laeutils").rglob("*.py")
-                     if str(p.relative_to(root)) not in inside)
-    assert "laeutils/reconstruction/api.py" in inside and "laeutils/world/channel.py" in inside
-    assert outside, "every laeutils file is in the closure: the test needs one outside it"
-    before = deps.source_digest(modules, root)
-    for rel_path in inside:
-        f = root / rel_path
-        text = f.read_text()
-        f.write_text(text + "\n# edited\n")
-        assert deps.source_digest(modules, root) != before, f"editing {rel_path} left the cache key unchanged"
-        f.write_text(text)
-    for rel_path in outside:
-        (root / rel_path).write_text((root / rel_path).read_text() + "\n# edited\n")
-    assert deps.source_digest(modules, root) == before

@@ -181,3 +181,13 @@ def test_a_normaliser_from_another_cpu_is_the_same_setting_a_changed_one_is_not(
         assert "another configuration" not in out
     else:
         assert calls > 0 and "meta.normaliser:" in out and "training from scratch" in out
+
+
+def test_freeze_ships_the_planning_stages_cached_results_and_they_verify(project, monkeypatch):
+    from laeutils.planning.cache import Cache
+
+    assert {"planning/*.json", "planning_settings/*.json", "ablations/*.json"} <= set(shipped.PATTERNS)
+    Cache(project / "data" / "planning_settings").get({"what": "floor", "reward": "tps", "x": 1}, lambda: {"v": 3.0})
+    monkeypatch.setattr(shipped, "PATTERNS", ("planning_settings/*.json",))
+    (sub,) = shipped.freeze(project / "data", project)
+    assert sub.startswith("planning_settings/floor-tps-") and shipped.verified(project / shipped.FOLDER / sub)

@@ -8,29 +8,24 @@ it is (Random − planner) / room.
 
     settings(params)                the settings of `planning_settings`, one varied at a time around `planning`
     ablation_configs(params)        the spacing sweep and the UAV sweep, each configuration with its runs
-    Cache                           results reused while what they depend on is unchanged (so a rerun after a
-                                    figure edit, or an interrupted notebook, costs seconds, not the oracle's hour)
-    evaluate(...)                   one planner or yardstick, one reward, one environment: through the cache
+    evaluate(...)                   one planner or yardstick, one reward, one environment: through the cache of
+                                    laeutils.planning.cache (a rerun after a figure edit, an interrupted notebook or
+                                    a fresh clone with the shipped results costs seconds, not the oracle's hours)
     *_rows / *_metrics              table rows, results/metrics/*.json (laeutils.reporting.planning writes
                                     the claims and the Markdown)
 """
 from __future__ import annotations
 
-import functools
-import hashlib
-import json
-import time
 from pathlib import Path
 
 import numpy as np
 
-from laeutils import deps
-from laeutils.io import load_json, save_json, sha256_file
 from laeutils.params import run_episodes
-from laeutils.paths import input_dir, pipeline_copy, project_root
+from laeutils.paths import input_dir
+from laeutils.planning.cache import Cache, file_digest, spec_for
 from laeutils.planning.evaluation import floor_of, read_curve, with_planning
 from laeutils.planning.planners import GreedyInformative, RandomMoves, StaticOnly, evaluate_planner
-from laeutils.planning.rewards import CHECKPOINTS, make_env
+from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import load_policy
 from laeutils.planning.yardsticks import OneStepOracle, room_share_reported
 
@@ -80,87 +75,6 @@ def ablation_configs(params: dict) -> dict:
     return {"spacing": spacing, "uavs": uavs}
 
 
-# --- the cache ----------------------------------------------------------------------------------
-@functools.lru_cache(maxsize=64)
-def _file_digest(path: str, mtime_ns: int, size: int) -> str:
-    return sha256_file(path)
-
-
-def file_digest(path: Path) -> str:
-    st = Path(path).stat()
-    return _file_digest(str(path), st.st_mtime_ns, st.st_size)
-
-
-@functools.lru_cache(maxsize=4)
-def source_digest(root: Path | None = None) -> str:
-    """sha256 over the code a cached result depends on: the import closure of this module (`laeutils.deps`),
-    which holds every planner, yardstick, environment and reconstructor `evaluate` can run."""
-    return deps.source_digest((__name__,), root or project_root())
-
-
-def maps_digest(maps: np.ndarray) -> str:
-    return hashlib.sha256(np.ascontiguousarray(maps).tobytes()).hexdigest()
-
-
-class Cache:
-    """Results as JSON files named by the sha256 of what they depend on. `folder` is written; `also` folders
-    (another stage's cache) are only read. Each file keeps the seconds its result took to compute, so a stage
-    that reuses it can still say what it would take from scratch: `computed_s` (this run), `reused_s` (the
-    results reused) and `reused_untimed` (results reused from files written before times were kept)."""
-
-    def __init__(self, folder: Path, also=()):
-        self.folder, self.also = Path(folder), [Path(a) for a in also]
-        self.hits = self.misses = self.reused_untimed = 0
-        self.computed_s = self.reused_s = 0.0
-
-    @staticmethod
-    def key(spec: dict) -> str:
-        return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()
-
-    def get(self, spec: dict, compute) -> dict:
-        name = f"{spec['what']}-{spec['reward']}-{self.key(spec)[:20]}.json"
-        for folder in (self.folder, *self.also):
-            f = folder / name
-            if f.is_file():
-                stored = load_json(f)
-                if stored["spec"] == json.loads(json.dumps(spec, default=str)):
-                    self.hits += 1
-                    if "compute_s" in stored:
-                        self.reused_s += stored["compute_s"]
-                    else:
-                        self.reused_untimed += 1
-                    return stored["result"]
-        self.misses += 1
-        t0 = time.perf_counter()
-        result = compute()
-        seconds = time.perf_counter() - t0
-        self.computed_s += seconds
-        save_json(self.folder / name, {"spec": spec, "result": result, "compute_s": round(seconds, 2)})
-        return result
-
-    def report(self) -> str:
-        """One line: what was reused and computed, and the seconds each took."""
-        untimed = f" ({self.reused_untimed} of them written before times were kept)" if self.reused_untimed else ""
-        return (f"cache: {self.hits} reused{untimed}, {self.reused_s:.0f} s when computed; "
-                f"{self.misses} computed in {self.computed_s:.0f} s")
-
-
-def spec_for(params: dict, data: Path, maps: np.ndarray, kind: str, what: str, **extra) -> dict:
-    """Everything a result depends on: the planning section, the reward reconstructor's checkpoint (or the
-    classical reconstructor's parameters), the test maps, the evaluation settings and the source code."""
-    rec = {"file": file_digest(input_dir(Path(data), CHECKPOINTS[kind]) / "checkpoint.pt"),
-           "r_patch": params["planning"]["reward_r_patch"], "patch_draws": params["planning"]["reward_patch_draws"],
-           "batch_size": params["evaluation"]["batch_size"]} if kind in CHECKPOINTS \
-        else {"class": kind, "cell_m": params["grid"]["cell_m"]}
-    planning = {k: v for k, v in params["planning"].items() if k != "reward_reconstructor"}
-    if what == "floor":  # footprints placed anywhere from the start cells: the move limit and the repeats play no part
-        planning = {k: planning[k] for k in ("n_uavs", "static_spacing", "uav_footprint", "static_footprint",
-                                             "init_positions", "floor_candidate_step", "floor_refine_radius",
-                                             "floor_refine_sweeps")}
-    return {"what": what, "reward": kind, "planning": planning, "reconstructor": rec,
-            "maps": maps_digest(maps), "source": source_digest(), **extra}
-
-
 def _summary(res: dict) -> dict:
     return {"cumulative_mse_db2": res["cumulative_mse_mean"], "std": res["cumulative_mse_std"],
             "per_slot_mse_db2": np.asarray(res["per_slot_mse"]).mean(
@@ -181,7 +95,7 @@ def evaluate(params: dict, maps: np.ndarray, data: Path, kind: str, what: str, c
         extra = {}
     if what == "policy":
         extra["policy"] = file_digest(policy)
-    spec = spec_for(params, data, maps, kind, what, **extra)
+    spec = spec_for(params, data, maps, kind, what, __name__, **extra)
 
     def compute():
         env = make_env(with_planning(params, reward_reconstructor=kind), maps, kind, data)
@@ -304,13 +218,3 @@ def ablation_metrics(rows: list[dict], params: dict) -> dict:
 def curves_of(planners_dir: Path, configs: list) -> dict:
     """{configuration label: [learning curve rows per seed]} from results/planners/<run>/curve.csv."""
     return {label: [read_curve(Path(planners_dir) / run / "curve.csv") for run in runs] for label, runs in configs}
-
-
-def cache_for(data: Path, name: str, also=()) -> Cache:
-    """The cache of a stage: `data/name` (written), read also from the pipeline's `data/name` (a run by hand)
-    and from the other stages' caches named in `also` (read only)."""
-    read = []
-    for n in (name, *also):
-        own, pipe = pipeline_copy(Path(data), n)
-        read += ([own] if n != name else []) + ([pipe] if pipe is not None else [])
-    return Cache(Path(data) / name, also=read)

@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import copy
 import csv
+import functools
 from pathlib import Path
 
 import numpy as np
 
 from laeutils.params import run_episodes
+from laeutils.planning.cache import maps_fingerprint, spec_for
 from laeutils.planning.planners import GreedyInformative, Lawnmower, RandomMoves, StaticOnly, evaluate_planner
 from laeutils.planning.rewards import make_env
 from laeutils.planning.yardsticks import OneStepOracle, OpenLoop, placement_floor, room_share, search_open_loop
@@ -46,36 +48,68 @@ def heuristics() -> list:
     return [RandomMoves(), Lawnmower(), GreedyInformative(), StaticOnly()]
 
 
+KEPT = ("per_slot_mse", "cumulative_mse", "cumulative_mse_mean", "cumulative_mse_std")  # of evaluate_planner's dict
+
+
+def cached(cache, params: dict, data, maps: np.ndarray, kind: str, what: str, compute, **extra) -> dict:
+    """compute() -> a dict of arrays and numbers, through `cache` (laeutils.planning.cache.Cache; None: computed)
+    under the spec of (params, the reward `kind`, `maps`, `what`, extra); arrays come back as arrays."""
+    if cache is None:
+        return compute()
+    spec = spec_for(params, data, maps, kind, what, __name__, result="per_episode", **extra)
+    out = cache.get(spec, lambda: {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in compute().items()})
+    return {k: np.asarray(v) if isinstance(v, list) else v for k, v in out.items()}
+
+
 def evaluate_heuristics(params: dict, maps: np.ndarray, data, formations: dict, kinds, oracle_kinds,
-                        progress: bool = True, train_maps: np.ndarray | None = None) -> dict:
-    """{(formation, reward, slug): evaluate_planner dict} for the heuristics under every reward in `kinds`
-    and the one-step oracle under `oracle_kinds`, from each named start. Only Random draws random numbers:
-    the others (lawnmower, greedy, static, oracle) are deterministic and run once (std 0).
+                        progress: bool = True, train_maps: np.ndarray | None = None, cache=None) -> dict:
+    """{(formation, reward, slug): evaluate_planner dict (its KEPT keys) and "name"} for the heuristics under every
+    reward in `kinds` and the one-step oracle under `oracle_kinds`, from each named start. Only Random draws random
+    numbers: the others (lawnmower, greedy, static, oracle) are deterministic and run once (std 0).
     train_maps: also the open-loop yardstick under `oracle_kinds` from the first start (its moves searched on the
-    first planning.open_loop_episodes training episodes; 0 = none)."""
+    first planning.open_loop_episodes training episodes; 0 = none). cache: each result through it (`cached`)."""
     pl, out = params["planning"], {}
     episodes = np.arange(len(maps))
     for f, (setting, spec) in enumerate(formations.items()):
         for kind in kinds:
             p = with_planning(params, init_positions=spec, reward_reconstructor=kind)
-            env = make_env(p, maps, kind, data)
+            env = functools.cache(lambda p=p, kind=kind: make_env(p, maps, kind, data))  # only where computed
             planners = heuristics() + ([OneStepOracle()] if kind in oracle_kinds else [])
-            if train_maps is not None and f == 0 and kind in oracle_kinds and pl["open_loop_episodes"] > 0:
-                search = np.arange(min(pl["open_loop_episodes"], len(train_maps)))
-                planners.append(OpenLoop(search_open_loop(make_env(p, train_maps, kind, data), search, progress)))
             for planner in planners:
                 repeats = pl["repeats"] if isinstance(planner, RandomMoves) else 1
-                out[(setting, kind, planner.slug)] = evaluate_planner(planner, env, episodes, repeats, pl["seed"], progress)
-                out[(setting, kind, planner.slug)]["name"] = planner.name
+
+                def compute(planner=planner, repeats=repeats, env=env):
+                    res = evaluate_planner(planner, env(), episodes, repeats, pl["seed"], progress)
+                    return {k: res[k] for k in KEPT}
+
+                out[(setting, kind, planner.slug)] = {**cached(cache, p, data, maps, kind, planner.slug, compute,
+                                                               repeats=repeats, seed=pl["seed"]), "name": planner.name}
+            if train_maps is not None and f == 0 and kind in oracle_kinds and pl["open_loop_episodes"] > 0:
+                search = np.arange(min(pl["open_loop_episodes"], len(train_maps)))
+
+                def compute(p=p, kind=kind, env=env, search=search):
+                    moves = search_open_loop(make_env(p, train_maps, kind, data), search, progress)
+                    res = evaluate_planner(OpenLoop(moves), env(), episodes, 1, pl["seed"], progress)
+                    return {**{k: res[k] for k in KEPT}, "moves": moves}
+
+                res = cached(cache, p, data, maps, kind, OpenLoop.slug, compute, seed=pl["seed"],
+                             search_maps=maps_fingerprint(train_maps[search]))
+                out[(setting, kind, OpenLoop.slug)] = {**res, "name": OpenLoop.name}
     return out
 
 
-def placement_floors(params: dict, maps: np.ndarray, data, kinds, progress: bool = True) -> dict:
-    """{reward: placement_floor dict} on the test episodes (footprints anywhere: independent of the start)."""
+def placement_floors(params: dict, maps: np.ndarray, data, kinds, progress: bool = True, cache=None) -> dict:
+    """{reward: placement_floor dict (without the placements)} on the test episodes (footprints anywhere:
+    independent of the start). cache: each result through it (`cached`)."""
     out = {}
     for kind in kinds:
-        env = make_env(with_planning(params, reward_reconstructor=kind), maps, kind, data)
-        out[kind] = floor_of(params, env, np.arange(len(maps)), progress)
+        p = with_planning(params, reward_reconstructor=kind)
+
+        def compute(p=p, kind=kind):
+            fl = floor_of(params, make_env(p, maps, kind, data), np.arange(len(maps)), progress)
+            return {k: v for k, v in fl.items() if k != "placements"}
+
+        out[kind] = cached(cache, p, data, maps, kind, "floor", compute)
     return out
 
 
