@@ -59,13 +59,14 @@ def closure(sources: list[str], root: str | Path) -> list[str]:
     return sorted(str(_module_file(root, m).relative_to(root)) for m in seen)
 
 
-def source_digest(modules: tuple[str, ...], root: str | Path) -> str:
+def source_digest(modules: tuple[str, ...], root: str | Path, leave_out: tuple[str, ...] = ()) -> str:
     """sha256 over the import closure of `modules` (dotted laeutils names): each file's path relative to
     `root` and its bytes, in sorted order. A result cached under this digest is recomputed after an edit to
-    any file the modules run, directly or transitively, and only then (the closure `dvc.yaml` is checked against)."""
+    any file the modules run, directly or transitively, and only then (the closure `dvc.yaml` is checked against);
+    `leave_out`: files of the closure (paths relative to `root`) whose edits keep it."""
     root = Path(root)
     h = hashlib.sha256()
-    for rel_path in closure([f"import {m}" for m in modules], root):
+    for rel_path in (p for p in closure([f"import {m}" for m in modules], root) if p not in leave_out):
         h.update(rel_path.encode() + b"\0" + (root / rel_path).read_bytes() + b"\0")
     return h.hexdigest()
 

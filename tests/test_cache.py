@@ -173,6 +173,12 @@ def test_a_yardsticks_code_digest_ignores_the_trainer_and_a_policys_does_not(tmp
 
     trainer = edited("laeutils/planning/maddpg.py")
     assert trainer["oracle"] == before["oracle"] and trainer["policy"] != before["policy"]
+    from laeutils import deps
+
+    inside = deps.closure([f"import {m}" for m in C.YARDSTICK_CODE], root)
+    assert set(C.NOT_COMPUTING) <= set(inside), "a name in NOT_COMPUTING is no file of the closure (stale list)"
+    for rel_path in C.NOT_COMPUTING:  # a new parameter's rule, a progress bar: no result changes
+        assert edited(rel_path) == before, f"editing {rel_path} changed a key"
     for rel_path in ("laeutils/planning/env.py", "laeutils/planning/yardsticks.py", "laeutils/planning/ablations.py",
                      "laeutils/reconstruction/recmae.py"):
         assert edited(rel_path)["oracle"] != before["oracle"], f"editing {rel_path} left a yardstick's key unchanged"

@@ -12,8 +12,9 @@ within shipped.REL_TOL, not by a digest of their bytes: the dataset generated on
 float32 digits (numpy's AVX-512 and AVX2 kernels), and a digest refused every result computed elsewhere. The code
 enters as the sha256 of the import closure it runs (`laeutils.deps`): a heuristic's or yardstick's result that of
 `laeutils.planning.evaluation` (planners, yardsticks, environment, reward reconstructors) and of the stage module
-that computes it; a saved policy's also the learned planners' (runs, maddpg, networks). An edit to the trainer
-leaves the yardsticks cached.
+that computes it; a saved policy's also the learned planners' (runs, maddpg, networks); files that compute no
+result (NOT_COMPUTING: parameter rules, progress bars, writing) are left out. An edit to the trainer or a new
+parameter leaves the yardsticks cached.
 
 Shipped results (`checkpoints/<name>/*.json`, `python -m laeutils.shipped freeze`) are read only where their
 sha256 is the manifest's; a result read from there is also written to `folder`, so a freeze of data/ keeps it.
@@ -36,6 +37,10 @@ from laeutils.planning.rewards import CHECKPOINTS
 
 YARDSTICK_CODE = ("laeutils.planning.evaluation",)  # what a heuristic's or a yardstick's result runs
 POLICY_CODE = ("laeutils.planning.runs",)           # what a saved policy's evaluation runs beside it
+# files of those closures that validate, name, log or store but compute no result: an edit to them (a new
+# parameter's rule, a progress bar) keeps the cached results; the values they check enter the spec itself
+NOT_COMPUTING = ("laeutils/params.py", "laeutils/deps.py", "laeutils/progress.py", "laeutils/shipped.py",
+                 "laeutils/io.py", "laeutils/paths.py", "laeutils/planning/cache.py", "laeutils/reporting/text.py")
 
 
 @functools.lru_cache(maxsize=64)
@@ -54,7 +59,7 @@ def source_digest(what: str, stage_module: str, root: Path | None = None) -> str
     policy ("policy"), plus the file of `stage_module` (the dotted module whose function computes it)."""
     root = Path(root or project_root())
     modules = YARDSTICK_CODE + (POLICY_CODE if what == "policy" else ())
-    h = hashlib.sha256(deps.source_digest(modules, root).encode())
+    h = hashlib.sha256(deps.source_digest(modules, root, NOT_COMPUTING).encode())
     h.update((root / Path(*stage_module.split("."))).with_suffix(".py").read_bytes())
     return h.hexdigest()
 
