@@ -8,6 +8,8 @@ global state and the joint action. Per update, with TD3's stabilisers where enab
     ã'  = clip(π'(o') + clip(N(0, σ_tgt²), ±c), ±1)                  target policy smoothing (target_noise)
     y   = r + γ (1 − done) min_j Q'_j(s', ã'_1, …, ã'_M)              twin critics (no bootstrap past the n_T-th slot)
     L_Q = Σ_j (Q_j(s, a) − y)²                                        Eq. (critic_loss), per critic
+          (+ Σ_j mean_k (Q_j(s, a'_k) − (r'_k + y − r))² with counterfactual_moves K: one UAV's K other moves in
+          the same slot, their rewards r'_k measured, the continuation y − r shared; ours)
     every `policy_delay` updates, once `actor_starts` transitions are stored:
     L_π = −Q_1(s, a_1, …, π(o_i), …, a_M) + λ·mean(relu(|u| − u_0)²)  Eq. (actor_loss) + a penalty on the excess
           of the pre-tanh actions u over u_0 (pretanh_free)
