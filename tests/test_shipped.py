@@ -142,7 +142,8 @@ def test_the_committed_manifest_lists_exactly_the_shipped_files_with_their_sha25
     if not (root / shipped.MANIFEST).is_file():
         pytest.skip("no checkpoints shipped in this checkout")
     files = load_json(root / shipped.MANIFEST)["files"]
-    on_disk = {p.relative_to(root).as_posix() for p in root.rglob("*.pt")}
+    on_disk = {p.relative_to(root).as_posix() for p in root.rglob("*") if p.suffix in (".pt", ".json")
+               and p.name != shipped.MANIFEST}
     assert set(files) == on_disk
     for sub, f in files.items():
         assert sha256_file(root / sub) == f["sha256"] and (root / sub).stat().st_size == f["bytes"], sub
