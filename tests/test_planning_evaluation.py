@@ -86,3 +86,33 @@ def test_runs_of_picks_one_configuration_with_its_resolved_episodes():
     assert evaluation.runs_of(params, "madp", "stage1", 4, 16, 2000) == ["a", "c"]
     assert evaluation.runs_of(params, "madp", "stage1", 4, 16, 1000) == ["b"]
     assert evaluation.runs_of(params, "madp", "stage1", 4, None, 2000) == []
+
+
+def test_notebook_06s_results_come_back_from_the_cache_as_computed(params, tmp_path):
+    """Each heuristic, the oracle, the open loop and the floor through the cache: the second call computes nothing
+    and returns the same arrays (the JSON round trip keeps shapes and values)."""
+    import numpy as np
+
+    from laeutils.planning.cache import Cache
+
+    rng = np.random.default_rng(0)
+    maps = (-80 + 5 * rng.standard_normal((2, 3, params["dataset"]["frames_per_slot"], 64, 64))).astype(np.float32)
+    params["planning"].update(repeats=2, n_uavs=1, open_loop_episodes=1, floor_candidate_step=32, floor_refine_sweeps=0)
+    args = (params, maps, tmp_path, {"quadrants": "quadrants"}, ["tps"])
+    kw = dict(oracle_kinds=["tps"], progress=False, train_maps=maps)
+    cache = Cache(tmp_path / "c")
+    first = evaluation.evaluate_heuristics(*args, **kw, cache=cache)
+    floors = evaluation.placement_floors(params, maps, tmp_path, ["tps"], progress=False, cache=cache)
+    again = Cache(tmp_path / "c")
+    second = evaluation.evaluate_heuristics(*args, **kw, cache=again)
+    floors2 = evaluation.placement_floors(params, maps, tmp_path, ["tps"], progress=False, cache=again)
+    assert (again.hits, again.misses) == (cache.misses, 0) and cache.misses == 7  # 4 heuristics, oracle, open loop, floor
+    uncached = evaluation.evaluate_heuristics(*args, **kw)
+    for key, res in first.items():
+        assert res["per_slot_mse"].shape == uncached[key]["per_slot_mse"].shape == (2 if key[2] == "random" else 1, 2, 3)
+        np.testing.assert_array_equal(second[key]["per_slot_mse"], res["per_slot_mse"])
+        np.testing.assert_array_equal(uncached[key]["per_slot_mse"], res["per_slot_mse"])
+        assert second[key]["cumulative_mse_mean"] == res["cumulative_mse_mean"] and second[key]["name"] == res["name"]
+    assert second[("quadrants", "tps", "open_loop")]["moves"].shape == (2, 1, 2)
+    np.testing.assert_array_equal(floors2["tps"]["per_slot_mse"], floors["tps"]["per_slot_mse"])
+    assert evaluation.heuristic_rows(second, floors2) == evaluation.heuristic_rows(first, floors)
