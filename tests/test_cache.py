@@ -55,8 +55,9 @@ def test_the_cache_keeps_compute_times_and_finish_counts_them_from_scratch(tmp_p
 
 
 def test_the_cache_key_follows_the_import_closure(tmp_path):
-    """Editing any file the cached results run (the closure of laeutils.planning.ablations) changes the
-    source digest; editing a file outside that closure does not (issue: a hand-kept list went stale)."""
+    """deps.source_digest, which the cache's code keys build on: editing any file of a module's import closure
+    (here laeutils.planning.ablations') changes it; editing a file outside that closure does not (issue: a
+    hand-kept list went stale)."""
     import shutil
 
     from laeutils import deps

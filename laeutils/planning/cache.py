@@ -155,13 +155,12 @@ class Cache:
 def cache_for(data: Path, name: str, also=()) -> Cache:
     """The cache of a stage: `data/name` (written), read also from the pipeline's `data/name` (a run by hand), from
     the other stages' caches named in `also`, and from the shipped results of all of them (unless LAE_SHIPPED=0)."""
-    read, ship = [], []
+    read = []
     for n in (name, *also):
         own, pipe = pipeline_copy(Path(data), n)
         read += ([own] if n != name else []) + ([pipe] if pipe is not None else [])
-        if shipped.enabled():
-            try:
-                ship.append(project_root() / shipped.FOLDER / n)
-            except FileNotFoundError:
-                pass
+    try:
+        ship = [project_root() / shipped.FOLDER / n for n in (name, *also)] if shipped.enabled() else []
+    except FileNotFoundError:  # outside a project checkout: nothing shipped to read
+        ship = []
     return Cache(Path(data) / name, also=read, shipped_folders=ship)
