@@ -174,6 +174,7 @@ ablations:
   spacing_sweep_uavs: 4
   uav_sweep_spacing: 16
   test_episodes: 10
+  rewards: [stage1]
 planning_settings:
   formations: [centre, quadrants, corners]
   max_moves: [2, 4, 8]

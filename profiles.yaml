@@ -181,6 +181,7 @@ paper:
     spacing_sweep_uavs: 4      # the paper: spacing 4, 8, 16, none with 4 UAVs
     uav_sweep_spacing: 16      # the paper: 1, 2, 3, 4 UAVs with spacing 16
     test_episodes: null        # yardsticks and planners on the first N test episodes (null: all)
+    rewards: [stage1, tuned]   # evaluated under these reward reconstructors (the paper's: stage1)
   planning_settings:           # where planning matters (notebook 09, no training; ours, not in the paper):
     formations: [centre, quadrants, corners]   # one setting varied at a time around the `planning` section
     max_moves: [2, 4, 8]       # cells per axis per slot
@@ -247,6 +248,7 @@ cpu:
   ablations:
     episodes: 1000
     test_episodes: 10          # the oracle costs ~80 s per reward and 4 UAVs on 10 episodes (2 cores)
+    rewards: [stage1]          # the paper's protocol only: tuned doubles the yardsticks' ~86 min (issue 25)
   planning_settings:
     test_episodes: 10
 
@@ -277,7 +279,8 @@ smoke:                         # precision and device as the cpu profile, so the
     floor_refine_sweeps: 1
     open_loop_episodes: 2
   ablations:
-    test_episodes: 1           # the yardsticks of 7 configurations and 2 rewards: the largest smoke cost
+    test_episodes: 1           # the yardsticks of 7 configurations: the largest smoke cost
+    rewards: [stage1]          # as the cpu profile
   planning_settings:           # 3 settings (main, centre, max_move 4) of the 6: the grid code runs, at half the cost
     formations: [quadrants, centre]
     max_moves: [2, 4]
