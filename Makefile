@@ -46,8 +46,8 @@ repro-scratch: env  ## the same, retraining everything: data/ moved to data.prev
 	if [ -d data ]; then mv data data.previous; fi
 	LAE_SHIPPED=0 $(MAKE) repro
 
-studies: env  ## the two studies beyond the paper (notebooks 11, 12, about 1 h each from scratch; `make repro` skips them)
-	$(BIN)/dvc repro recmae_scaling training_seeds
+studies: env  ## the studies beyond the paper (notebooks 09, 11, 12; hours from scratch, minutes with the shipped results; `make repro` skips them)
+	$(BIN)/dvc repro planning_settings recmae_scaling training_seeds
 	$(BIN)/dvc repro --force --single-item summary
 
 test: env  ## lint (ruff: line length, import order, pyflakes), then the test suite (every notebook under papermill, smoke profile)

@@ -513,7 +513,7 @@ stages:
       - results/comparison/planning.md: {cache: false}
       - results/metrics/planning.json: {cache: false}
 
-  planning_settings:   # where planning matters: Random, Greedy, the oracle and the floor per start, move limit, footprint
+  planning_settings:   # beyond the paper (a study, `make studies`): where planning matters: Random, Greedy, the oracle and the floor per start, move limit, footprint
     cmd: ${nb} notebooks/09_planning_settings.ipynb results/notebooks/09_planning_settings.ipynb
     deps:
       - notebooks/09_planning_settings.ipynb
@@ -579,13 +579,13 @@ stages:
       - data/planning_settings:   # cached results by what they depend on: a rerun after a figure edit takes seconds
           persist: true
       - results/notebooks/09_planning_settings.ipynb: {cache: false}
-      - results/timings/09_planning_settings.json: {cache: false}
+      - results/studies/timings/09_planning_settings.json: {cache: false}
       - results/tables/09_planning_settings.csv: {cache: false}
       - results/tables/09_planning_settings.md: {cache: false}
       - results/figures/09_planning_settings.png: {cache: false}
       - results/figures/09_planning_settings.pdf: {cache: false}
-      - results/comparison/planning_settings.md: {cache: false}
-      - results/metrics/planning_settings.json: {cache: false}
+      - results/studies/comparison/planning_settings.md: {cache: false}
+      - results/studies/metrics/planning_settings.json: {cache: false}
 
   ablations:   # MADP vs static spacing and UAV count beside the yardsticks: Figs. ex2_2, ex2_3 (reads 09's cache if there)
     cmd: ${nb} notebooks/10_ablations.ipynb results/notebooks/10_ablations.ipynb

@@ -14,7 +14,7 @@ import subprocess
 import sys
 from collections import Counter
 
-STUDIES = ("recmae_scaling", "training_seeds")
+STUDIES = ("planning_settings", "recmae_scaling", "training_seeds")  # `make studies`, beyond the paper
 
 
 def classify(status: dict) -> dict[str, list[str]]:

@@ -126,7 +126,7 @@ def render(rows: list[dict], width: int = 100) -> str:
 
 
 PLANNERS = "planners"  # results/planners/<run>/metrics.json, named "planners/<run>/metrics.json"
-STUDIES = "studies"  # results/studies/metrics: the two studies (make studies)
+STUDIES = "studies"  # results/studies/metrics: the studies (make studies: notebooks 09, 11, 12)
 
 
 def load_dir(folder: Path) -> dict[str, dict]:

@@ -37,7 +37,7 @@ EXPECTED = {  # files each notebook must write under results/
     "08_planning_comparison": ["tables/08_planning_comparison.md", "figures/fig_ex2_1_planning.png",
                                "figures/fig_ex2_trajectories.png", "comparison/planning.md", "metrics/planning.json"],
     "09_planning_settings": ["tables/09_planning_settings.md", "figures/09_planning_settings.png",
-                             "comparison/planning_settings.md", "metrics/planning_settings.json"],
+                             "studies/comparison/planning_settings.md", "studies/metrics/planning_settings.json"],
     "10_ablations": ["tables/10_ablations.md", "figures/fig_ex2_2_spacing.png", "figures/fig_ex2_3_uav_count.png",
                      "comparison/ablations.md", "metrics/ablations.json"],
     "11_recmae_scaling": ["tables/11_recmae_scaling.csv", "tables/11_recmae_scaling_fit.md", "figures/11_recmae_scaling.png",

@@ -9,6 +9,7 @@ import yaml
 
 from laeutils.deps import closure, notebook_sources
 from laeutils.paths import project_root
+from laeutils.status import STUDIES  # the stages `make studies` runs
 
 ROOT = project_root(Path(__file__).parent)
 DVC = yaml.safe_load((ROOT / "dvc.yaml").read_text())
@@ -108,7 +109,6 @@ def test_every_stage_records_its_wall_time():
             assert f"{folder}/{stem}.json" in outs, name
 
 
-STUDIES = ("recmae_scaling", "training_seeds")
 
 
 def _paths(entries) -> list[str]:

@@ -108,7 +108,7 @@ def settings_claims(rows: list[dict], reported: dict) -> list[str]:
 
 
 def render_settings(params: dict, rows: list[dict], claims: list[str]) -> str:
-    """results/comparison/planning_settings.md: the room per setting and whether any regime allows the paper's numbers."""
+    """results/studies/comparison/planning_settings.md: the room per setting and whether any regime allows the paper's numbers."""
     pl, ps = params["planning"], params["planning_settings"]
     n = ps["test_episodes"] or params["dataset"]["test_episodes"]
     table = md_table(rows, {"varied": lambda r: r["varied"], "value": lambda r: f"{r['value']}{' (main)' if r['main'] else ''}",

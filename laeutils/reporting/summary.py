@@ -34,14 +34,14 @@ PLANNERS = (("madp", "MADP"), ("cnn_attention", "MADDPG-CNN-Attention"), ("cnn",
 STAGES = (("01_channel_model", "channel_model"), ("02_dataset", "dataset"), ("03_recmae_training", "recmae"),
           ("04_baselines", "baselines"), ("05_planning_reconstructor", "planning_reconstructor"), ("06_planning", "planning"),
           ("07_planner_*", "train_planner (all runs)"), ("08_planning_comparison", "planning_comparison"),
-          ("09_planning_settings", "planning_settings"), ("10_ablations", "ablations"),
+          ("09_planning_settings", "planning_settings (study)"), ("10_ablations", "ablations"),
           ("11_recmae_scaling", "recmae_scaling (study)"), ("12_training_seeds", "training_seeds (study)"))
 # results/comparison/<part>.md, joined into results/paper_comparison.md in this order
 PARTS = ("reconstruction", "training_seeds", "recmae_scaling", "planning", "planning_settings", "ablations")
 
 
-STUDIES = "studies"  # results/studies/{metrics,timings,comparison}: notebooks 11, 12 (`make studies`)
-STUDY_STAGES = ("11_", "12_")  # their timing files' prefixes
+STUDIES = "studies"  # results/studies/{metrics,timings,comparison}: notebooks 09, 11, 12 (`make studies`)
+STUDY_STAGES = ("09_", "11_", "12_")  # their timing files' prefixes
 
 
 def _jsons(results: Path, sub: str) -> dict:
@@ -181,7 +181,7 @@ def headline(results: str | Path, params: dict | None = None) -> str:
         lines.append(f"| main pipeline (`make repro`) | {minutes(sum(t['wall_s'] for t in main))} | "
                      f"{minutes(sum(t.get('from_scratch_s', t['wall_s']) for t in main))} |")
         if studies:
-            lines.append(f"| the two studies (`make studies`) | {minutes(sum(t['wall_s'] for t in studies))} | "
+            lines.append(f"| the studies (`make studies`) | {minutes(sum(t['wall_s'] for t in studies))} | "
                          f"{minutes(sum(t.get('from_scratch_s', t['wall_s']) for t in studies))} |")
         untimed = {name: t["cache_reused_untimed"] for name, t in times.items() if t.get("cache_reused_untimed")}
         if untimed:
