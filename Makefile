@@ -37,9 +37,7 @@ $(STAMP): environment.lock pyproject.toml
 env: $(STAMP)  ## build .venv from environment.lock (once; again when the lock changes)
 
 repro: env  ## the whole pipeline with the profile in params.yaml (cpu by default), reusing the shipped checkpoints
-	$(BIN)/dvc repro planning_reconstructor
-	$(BIN)/python -m laeutils.planning.pool --jobs $(JOBS)
-	$(BIN)/dvc repro summary
+	$(BIN)/python -m laeutils.pool repro --jobs $(JOBS)
 
 repro-scratch: env  ## the same, retraining everything: data/ moved to data.previous/, the shipped checkpoints unused
 	rm -rf data.previous

@@ -306,6 +306,7 @@ stages:
       - laeutils/planning/env.py
       - laeutils/planning/evaluation.py
       - laeutils/planning/planners.py
+      - laeutils/planning/protocol.py
       - laeutils/planning/rewards.py
       - laeutils/planning/sensors.py
       - laeutils/planning/yardsticks.py
@@ -368,14 +369,17 @@ stages:
         - data/recmae
         - data/planning_rec
         - laeutils/__init__.py
+        - laeutils/deps.py
         - laeutils/device.py
         - laeutils/io.py
         - laeutils/params.py
         - laeutils/paths.py
         - laeutils/planning/__init__.py
+        - laeutils/planning/cache.py
         - laeutils/planning/diagnostics.py
         - laeutils/planning/diffusion.py
         - laeutils/planning/env.py
+        - laeutils/planning/evaluation.py
         - laeutils/planning/glimpse.py
         - laeutils/planning/maddpg.py
         - laeutils/planning/networks.py
@@ -383,6 +387,7 @@ stages:
         - laeutils/planning/rewards.py
         - laeutils/planning/runs.py
         - laeutils/planning/sensors.py
+        - laeutils/planning/yardsticks.py
         - laeutils/plots.py
         - laeutils/progress.py
         - laeutils/reconstruction/__init__.py

@@ -120,7 +120,7 @@ def finish(stage: Stage, name: str, training_s: float = 0.0, training_this_run_s
     studies: folder="studies/timings").
 
     training_threads: the threads the training ran with where it ran apart (a planner run trained by the pool,
-    `laeutils.planning.pool`); `threads` is the notebook's own.
+    `laeutils.pool`); `threads` is the notebook's own.
     training_s: the model's whole training time (the checkpoint's history); training_this_run_s: the part
     spent in this run (less when training resumed from a checkpoint). cache: a result cache with `reused_s`
     (seconds its reused results took when computed) and `reused_untimed` (reused results of unknown cost).

@@ -44,7 +44,8 @@ MANIFEST = "MANIFEST.json"
 SWITCH = "LAE_SHIPPED"  # "0": never adopt
 PATTERNS = ("recmae/checkpoint.pt", "ae/checkpoint.pt", "recmae_tps/checkpoint.pt", "planning_rec/checkpoint.pt",
             "planners/*/policy.pt", "training_seeds/*.pt",  # notebook 12's extra training seeds
-            "planning/*.json", "planning_settings/*.json", "ablations/*.json")  # notebooks 06, 09, 10's cached results
+            "planning/*.json", "planning_settings/*.json", "ablations/*.json",  # notebooks 06, 09, 10's cached results
+            "planners/*/evaluation/*.json")  # each planner run's test evaluation (notebook 07)
 # (laeutils.planning.cache: read where their spec matches, not adopted into data/ by a training)
 # Relative tolerance for float settings. The normaliser of the dataset generated here (AVX2) differs from the
 # committed one's (AVX-512) by 1.2e-7 (mean, dBm) and 2.8e-7 (std, dB) relative; a normalised input moves by

@@ -106,7 +106,8 @@ class DvcSmoke:
             sh("git init -q && git config user.name test && git config user.email test@example.invalid && "
                f"{sys.executable} -m laeutils.params use smoke --out params.yaml && git add -A && git commit -qm copy",
                self.repo)
-            sh("dvc repro --quiet", self.repo, timeout=2400)
+            # as `make repro` runs it (one worker: the suite has the other core), then the studies
+            sh(f"{sys.executable} -m laeutils.pool repro --jobs 1 && dvc repro --quiet", self.repo, timeout=2400)
             sh("git add -A && git commit -qm 'smoke pipeline'", self.repo)
             shutil.copytree(self.repo / "results", self.results)
         except BaseException as e:  # noqa: BLE001 (handed to the test that waits for the build)

@@ -12,6 +12,7 @@ import papermill as pm
 import pytest
 
 from laeutils import params as P
+from laeutils.reporting.summary import STUDY_STAGES
 from tests.smoke import NOTEBOOKS, run_notebook
 
 EXPECTED = {  # files each notebook must write under results/
@@ -75,7 +76,7 @@ def test_notebook_runs_with_smoke_profile(nb, smoke):
     missing = [f for f in EXPECTED[nb.stem] if not (smoke.results / f).is_file()]
     assert not missing, f"{nb.name} did not write {missing}"
     for stem in TIMINGS.get(nb.stem, [nb.stem]):
-        timings = smoke.results / ("studies/timings" if stem[:2] in ("11", "12") else "timings")
+        timings = smoke.results / ("studies/timings" if stem.startswith(STUDY_STAGES) else "timings")
         timing = json.loads((timings / f"{stem}.json").read_text())
         assert timing["profile"] == "smoke" and timing["wall_s"] > 0
     for f in EXPECTED[nb.stem]:

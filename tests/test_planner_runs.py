@@ -2,11 +2,13 @@
 (laeutils.planning.runs.train_run); uses the smoke pipeline's outputs (fixture `smoke`)."""
 import shutil
 
+import numpy as np
 import pytest
 import torch
 
 from laeutils.planning import runs as R
 from laeutils.reconstruction.training import load_checkpoint, save_checkpoint
+from laeutils.world import dataset as D
 
 RUN = "madp-stage1-s0"
 
@@ -35,9 +37,10 @@ def test_a_policy_is_retrained_once_its_reward_checkpoint_changes(smoke, smoke_p
 
 def test_the_pool_trains_the_policies_the_stage_would_and_the_stage_reuses_them(smoke, smoke_params, tmp_path):
     """Two runs in two 1-thread worker processes give bit for bit the policies of a 1-thread in-process training;
-    train_run (what notebook 07 calls) then reuses them."""
-    from laeutils import runtime
-    from laeutils.planning import pool
+    train_run (what notebook 07 calls) then reuses them, and the evaluation the pool cached is the one notebook 07
+    computes."""
+    from laeutils import pool, runtime
+    from laeutils.planning import jobs
 
     smoke.run_through("07_planner_training")
     names = [RUN, "cnn-stage1-s0"]
@@ -45,8 +48,10 @@ def test_the_pool_trains_the_policies_the_stage_would_and_the_stage_reuses_them(
     for data in (pooled, alone):
         for name in ("dataset", "recmae", "planning_rec"):
             shutil.copytree(src / name, data / name)
-    rows = pool.train_all(smoke_params, names, pooled, tmp_path / "results", jobs=2, threads=1)
-    assert sorted(r["run"] for r in rows) == sorted(names) and not any(r["reused"] for r in rows)
+    rows = pool.run_all(smoke_params, jobs.planner_jobs(smoke_params, names), pooled, tmp_path / "results", jobs=2,
+                        threads=1)
+    assert sorted(r["job"][1] for r in rows) == sorted(names) and not any(r["reused"] for r in rows)
+    assert all(r["computed"] == 2 for r in rows)  # its test evaluation under stage1 and tuned
     assert all(r["threads"] == 1 for r in rows)
     assert (tmp_path / "results" / "planners" / RUN / "diagnostics.csv").is_file()
     runtime.configure(1)
@@ -56,7 +61,14 @@ def test_the_pool_trains_the_policies_the_stage_would_and_the_stage_reuses_them(
         assert a["actor"].keys() == b["actor"].keys()
         assert all(torch.equal(a["actor"][k], b["actor"][k]) for k in a["actor"]), name
         assert R.train_run(smoke_params, name, pooled, progress=False)["reused"]
+        maps = np.asarray(D.load_split(alone / "dataset", "test", smoke_params).maps)
+        cache = R.evaluation_cache(pooled, name)
+        got = R.evaluate_saved(smoke_params, name, maps, pooled, cache=cache, progress=False)
+        assert cache.misses == 0 and cache.hits == 2
+        want = R.evaluate_saved(smoke_params, name, maps, alone, cache=R.evaluation_cache(alone, name), progress=False)
+        for kind in ("stage1", "tuned"):
+            assert np.array_equal(got[kind]["per_slot_mse"], want[kind]["per_slot_mse"]), (name, kind)
     with pytest.raises(ValueError, match="not entries of planner_runs"):
-        pool.train_all(smoke_params, ["nope"], pooled, tmp_path / "results")
+        jobs.planner_jobs(smoke_params, ["nope"])
     with pytest.raises(ValueError, match="jobs=0 is not allowed"):
-        pool.train_all(smoke_params, names, pooled, tmp_path / "results", jobs=0)
+        pool.run_all(smoke_params, jobs.planner_jobs(smoke_params, names), pooled, tmp_path / "results", jobs=0)

@@ -8,7 +8,8 @@
     save_policy / load_policy     the trained actor and critic with their settings (sha256-checked)
     policy_mismatch(state, ...)   why a saved policy is not the active run's finished training (None: it is)
     train_run(params, name, data) train one run (resuming an interrupted one), save its policy
-    evaluate_run(...)             its cumulative MSE on the test episodes under each reward reconstructor
+    evaluate_saved(...)           a saved policy's cumulative MSE on the test episodes under each reward
+                                  reconstructor, through its cache (the pool computes it beside the training)
     curve_rows(log)               the training log as table rows (results/planners/<run>/curve.csv)
     collect(runs_dir, names)      every run's metrics.json, in `planner_runs` order
 """
@@ -25,7 +26,9 @@ from laeutils import shipped
 from laeutils.io import load_json, sha256_file
 from laeutils.params import run_episodes
 from laeutils.paths import input_dir, rel, seed_from_pipeline
+from laeutils.planning.cache import cache_for, file_digest
 from laeutils.planning.diagnostics import curve_rows  # noqa: F401 (notebook 07)
+from laeutils.planning.evaluation import KEPT, cached
 from laeutils.planning.maddpg import MADDPG, LearnedPlanner, MADDPGConfig, Trainer, load_verified, saved_config
 from laeutils.planning.planners import evaluate_planner
 from laeutils.planning.rewards import CHECKPOINTS, make_env
@@ -144,16 +147,31 @@ def train_run(params: dict, name: str, data: Path, progress: bool = True, live_l
             "threads": torch.get_num_threads()}
 
 
-def evaluate_run(params: dict, run: dict, planner, maps: np.ndarray, data: Path, rewards=("stage1", "tuned"),
-                 progress: bool = True) -> dict:
-    """{reward: evaluate_planner(...)} of `planner` on the test `maps` with the run's spacing and UAVs,
-    `planning.repeats` repeats, under each reward reconstructor."""
+def evaluation_cache(data: Path, name: str):
+    """The cache of run `name`'s test evaluation: data/planners/<name>/evaluation/ (shipped beside its policy)."""
+    return cache_for(Path(data), f"planners/{name}/evaluation")
+
+
+def evaluate_saved(params: dict, name: str, maps: np.ndarray, data: Path, cache=None, rewards=("stage1", "tuned"),
+                   progress: bool = True) -> dict:
+    """Run `name`'s saved policy (data/planners/<name>/policy.pt) on the test `maps` with the run's spacing and UAVs,
+    `planning.repeats` repeats, under each reward reconstructor: {reward: {per_slot_mse
+    [episodes, repeats, n_T] dB², cumulative_mse [episodes, repeats], cumulative_mse_mean, cumulative_mse_std}},
+    each reward's result through `cache` (default evaluation_cache) under the policy's sha256, the maps and the code."""
+    run = params["planner_runs"][name]
+    policy = input_dir(Path(data), f"planners/{name}") / "policy.pt"
+    cache = evaluation_cache(data, name) if cache is None else cache
     out = {}
     for kind in rewards:
         rp = run_params(params, {**run, "reward": kind})
-        env = make_env(rp, maps, kind, data)
-        out[kind] = evaluate_planner(planner, env, np.arange(len(maps)), rp["planning"]["repeats"],
-                                     rp["planning"]["seed"], progress=progress)
+
+        def compute(rp=rp, kind=kind):
+            res = evaluate_planner(load_policy(policy), make_env(rp, maps, kind, data), np.arange(len(maps)),
+                                   rp["planning"]["repeats"], rp["planning"]["seed"], progress=progress)
+            return {k: res[k] for k in KEPT}
+
+        out[kind] = cached(cache, rp, data, maps, kind, "policy", compute, repeats=rp["planning"]["repeats"],
+                           seed=rp["planning"]["seed"], policy=file_digest(policy))
     return out
 
 

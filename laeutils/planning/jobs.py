@@ -1,0 +1,150 @@
+"""The pipeline's long computations as independent jobs, so that `laeutils.pool` runs them two at a time
+(DVC runs its stages one after another, and one of these gains little from a second thread).
+
+Each job writes where its stage looks first: a trained checkpoint or policy into data/<folder>/, a yardstick's
+or an evaluation's result into its cache (laeutils.planning.cache). The stage then adopts or reads it in
+seconds, and computes itself whatever no job did, so a job list that misses something costs time, never a
+wrong number.
+
+    reconstructor_jobs / planner_jobs / planning_jobs / ablation_jobs(params)   the jobs of each stage
+    run(params, job, data, results)       compute one job (in a worker process: threads already set)
+
+A job is a tuple: ("reconstructor", section), ("planner", run), ("planning", start, reward),
+("floor", reward), ("ablation", static spacing, UAVs, reward, slug); `cost` is its rough length (min on one
+core of the cpu profile, from results/timings/ and the caches' compute times), only to start the longest first.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from laeutils.params import run_episodes
+from laeutils.paths import input_dir
+from laeutils.planning.protocol import PLANNING_REWARDS, YARDSTICK_REWARDS, planning_starts
+
+RECONSTRUCTORS = ("recmae", "ae", "recmae_tps")  # notebooks 03 and 04's trainings (their params sections)
+KINDS = ("reconstructor", "planner", "planning", "floor", "ablation")
+
+
+def reconstructor_jobs(params: dict) -> list[tuple]:
+    return [("reconstructor", s) for s in RECONSTRUCTORS]
+
+
+def planner_jobs(params: dict, names=None) -> list[tuple]:
+    names = list(params["planner_runs"]) if names is None else list(names)
+    unknown = [n for n in names if n not in params["planner_runs"]]
+    if unknown:
+        raise ValueError(f"runs {unknown} are not entries of planner_runs: {list(params['planner_runs'])}")
+    return [("planner", n) for n in names]
+
+
+def planning_jobs(params: dict) -> list[tuple]:
+    """Notebook 06's results: the heuristics (and under YARDSTICK_REWARDS the oracle, from the first start also
+    the open loop) per (start, reward), and the placement floor per yardstick reward."""
+    return ([("planning", s, k) for s in planning_starts(params) for k in PLANNING_REWARDS]
+            + [("floor", k) for k in YARDSTICK_REWARDS])
+
+
+def ablation_jobs(params: dict) -> list[tuple]:
+    """Notebook 10's yardsticks and heuristics, per configuration of either sweep and reward of ablations.rewards
+    (its policies are evaluated by the notebook: seconds each, and only once they are trained)."""
+    from laeutils.planning.ablations import SLUGS, ablation_configs
+
+    configs = {(s, m) for found in ablation_configs(params).values() for s, m, _ in found}
+    return [("ablation", s, m, k, slug) for s, m in sorted(configs, key=lambda c: (c[0] is None, c[0] or 0, c[1]))
+            for k in params["ablations"]["rewards"] for slug in SLUGS]
+
+
+def cost(params: dict, job: tuple) -> float:
+    """Rough minutes on one core of the cpu profile (only the order matters: the longest first)."""
+    n_test = params["dataset"]["test_episodes"]
+    n_ab = params["ablations"]["test_episodes"] or n_test
+    kind = job[0]
+    if kind == "reconstructor":
+        return {"recmae": 50.0, "ae": 15.0, "recmae_tps": 25.0}[job[1]] * params[job[1]]["epochs"] / 120
+    if kind == "planner":
+        run = params["planner_runs"][job[1]]
+        return 12.0 * run_episodes(params, run) / 2000 * (0.5 + run["n_uavs"] / 8) + 1.5
+    if kind == "floor":
+        return 0.55 * n_test
+    if kind == "planning":
+        return (0.35 * n_test if job[2] in YARDSTICK_REWARDS else 0.02 * n_test) * params["planning"]["n_uavs"] / 4
+    if kind == "ablation":
+        slug, m = job[4], job[2]
+        return {"floor": 0.55, "oracle": 0.28}.get(slug, 0.02) * n_ab * m / 4
+    raise ValueError(f"job={job!r}: expected a job of {__name__} ({', '.join(KINDS)})")
+
+
+def seed_of(params: dict, job: tuple) -> int:
+    """The global seed the job's notebook sets before it (its stage's `seed_section`)."""
+    if job[0] == "planner":
+        return params["planner_runs"][job[1]]["seed"]
+    return params[job[1]]["seed"] if job[0] == "reconstructor" else params["planning"]["seed"]
+
+
+def _test_maps(params: dict, data: Path, n: int | None = None) -> np.ndarray:
+    from laeutils.world import dataset as D
+
+    maps = np.asarray(D.load_split(input_dir(data, "dataset"), "test", params).maps)
+    return maps if n is None else maps[:n]
+
+
+def _tally(cache) -> dict:
+    return {"computed": cache.misses, "computed_s": cache.computed_s, "reused": cache.misses == 0}
+
+
+def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = False) -> dict:
+    """Compute one job; -> {"job", "reused": bool, ...}. Imports here: a worker process starts light."""
+    data, kind = Path(data), job[0]
+    if kind == "reconstructor":
+        from laeutils.device import device_for
+        from laeutils.reconstruction import seeds as S
+        from laeutils.reconstruction.training import load_checkpoint
+        from laeutils.world import dataset as D
+
+        section = job[1]
+        model = next(m for m, s in S.SECTIONS.items() if s == section)
+        train = D.load_split(input_dir(data, "dataset"), "train", params)
+        ckpt = data / section / "checkpoint.pt"
+        S.train(params, model, params[section]["seed"], np.asarray(train.slots), ckpt, progress=progress,
+                device=device_for(params))
+        return {"job": job, "epochs": len(load_checkpoint(ckpt)["history"])}  # (adopted or trained)
+    if kind == "planner":
+        from laeutils.planning import runs
+
+        name = job[1]
+        out = runs.train_run(params, name, data, progress=progress,
+                             live_log=Path(results) / "planners" / name / "diagnostics.csv")
+        cache = runs.evaluation_cache(data, name)
+        runs.evaluate_saved(params, name, _test_maps(params, data), data, cache=cache, progress=progress)
+        return {"job": job, **_tally(cache), "reused": out["reused"], "episodes": out["episodes"],
+                "threads": out["threads"]}
+    if kind in ("planning", "floor"):
+        from laeutils.planning import evaluation
+        from laeutils.planning.cache import cache_for
+        from laeutils.world import dataset as D
+
+        maps, cache = _test_maps(params, data), cache_for(data, "planning")
+        if kind == "floor":
+            evaluation.placement_floors(params, maps, data, [job[1]], progress=progress, cache=cache)
+        else:
+            starts, (start, reward) = planning_starts(params), job[1:]
+            first = next(iter(starts)) == start
+            train = np.asarray(D.load_split(input_dir(data, "dataset"), "train", params).maps) if first else None
+            evaluation.evaluate_heuristics(params, maps, data, {start: starts[start]}, [reward],
+                                           oracle_kinds=[k for k in YARDSTICK_REWARDS if k == reward],
+                                           progress=progress, train_maps=train, cache=cache)
+        return {"job": job, **_tally(cache)}
+    if kind == "ablation":
+        from laeutils.planning import ablations
+        from laeutils.planning.cache import cache_for
+        from laeutils.planning.evaluation import with_planning
+
+        _, spacing, n_uavs, reward, slug = job
+        cache = cache_for(data, "ablations", also=("planning_settings",))
+        maps = _test_maps(params, data, params["ablations"]["test_episodes"])
+        ablations.evaluate(with_planning(params, static_spacing=spacing, n_uavs=n_uavs), maps, data, reward, slug, cache,
+                           progress=progress)
+        return {"job": job, **_tally(cache)}
+    raise ValueError(f"job={job!r}: expected a job of {__name__} ({', '.join(KINDS)})")

@@ -1,0 +1,118 @@
+"""Run the pipeline's long, independent computations two at a time, one thread each, before `dvc repro` collects
+them (`make repro`).
+
+DVC runs a pipeline's stages one after another, and one training or yardstick gains little from a second thread
+(its step is Python-bound: `results/benchmarks/planning_speed.json`). This pool runs the jobs of
+`laeutils.planning.jobs` in `jobs` worker processes of `threads` thread(s) each, the longest first, with the
+functions, data folder and settings the stages use. Each stage then adopts the checkpoint or reads the cached
+result in seconds. A job already done (or shipped, `laeutils.shipped`) costs seconds; an interrupted one resumes.
+
+    python -m laeutils.pool repro [--jobs 2]     `make repro`: REPRO's five steps, the two phases between DVC's
+    python -m laeutils.pool reconstructors [--jobs 2] [--threads 1]   RecMAE, the AE, RecMAE-TPS (after the dataset)
+    python -m laeutils.pool planning [--jobs 2] [--threads 1] [--runs NAME ...] [--no-yardsticks]
+        every planner run (trained, then evaluated on the test episodes) and the yardsticks of notebooks 06 and 10
+        (after planning_reconstructor)
+
+Each phase writes results/timings/pool/<phase>.json: every job's wall time, threads and what it computed, and
+the phase's wall time.
+"""
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import subprocess
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+from laeutils.io import save_json
+from laeutils.params import ParamError, load
+from laeutils.paths import project_root, rel
+from laeutils.planning import jobs as J
+
+PHASES = ("reconstructors", "planning")
+REPRO = (("dvc", "repro", "dataset"), "reconstructors", ("dvc", "repro", "planning_reconstructor"), "planning",
+         ("dvc", "repro", "summary"))  # `make repro`: DVC's stages, each pool phase before the stages that use it
+
+
+def _one(params: dict, job: tuple, data: str, results: str, threads: int) -> dict:
+    """One job in a worker process: threads and seed as its notebook sets them, then jobs.run."""
+    from laeutils import runtime  # after spawn: the thread count must be set before torch starts its pools
+
+    runtime.configure(threads, seed=J.seed_of(params, job))
+    t0 = time.perf_counter()
+    out = J.run(params, job, Path(data), Path(results))
+    return {**out, "job": list(job), "wall_s": time.perf_counter() - t0, "threads": out.get("threads", threads)}
+
+
+def run_all(params: dict, todo: list[tuple], data: Path, results: Path, jobs: int = 2, threads: int = 1) -> list[dict]:
+    """Run `todo` (jobs of laeutils.planning.jobs) in `jobs` processes, the longest (jobs.cost) first;
+    -> one summary per job, in finishing order. A failed job raises once the others have finished."""
+    for key, value in (("jobs", jobs), ("threads", threads)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise ParamError(f"{key}={value!r} is not allowed: expected an integer >= 1")
+    order = sorted(todo, key=lambda j: -J.cost(params, j))
+    done, failed = [], []
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
+        futures = {ex.submit(_one, params, j, str(data), str(results), threads): j for j in order}
+        for f in as_completed(futures):
+            try:
+                row = f.result()
+            except Exception as e:  # noqa: BLE001 (reported below, after the other jobs)
+                failed.append((futures[f], e))
+                print(f"[{len(done) + len(failed)}/{len(order)}] {futures[f]}: FAILED ({e})", flush=True)
+                continue
+            done.append(row)
+            what = "reused" if row.get("reused") else "computed"
+            print(f"[{len(done) + len(failed)}/{len(order)}] {tuple(row['job'])}: {what} "
+                  f"({row['wall_s'] / 60:.1f} min)", flush=True)
+    if failed:
+        raise RuntimeError(f"{len(failed)} of {len(order)} jobs failed, the first {failed[0][0]}: {failed[0][1]}") \
+            from failed[0][1]
+    return done
+
+
+def phase_jobs(params: dict, phase: str, runs=None, yardsticks: bool = True) -> list[tuple]:
+    """The jobs of `phase` (one of PHASES)."""
+    if phase == "reconstructors":
+        return J.reconstructor_jobs(params)
+    if phase == "planning":
+        return J.planner_jobs(params, runs) + (J.planning_jobs(params) + J.ablation_jobs(params) if yardsticks else [])
+    raise ParamError(f"phase={phase!r} is not allowed: expected one of {list(PHASES)}")
+
+
+def repro(jobs: int = 2, threads: int = 1) -> None:
+    """REPRO's steps in the project at the working directory, each pool phase as its own process."""
+    for step in REPRO:
+        cmd = list(step) if isinstance(step, tuple) else [sys.executable, "-m", __name__, step, "--jobs", str(jobs),
+                                                           "--threads", str(threads)]
+        print(f"== {' '.join(['python', *cmd[1:]] if isinstance(step, str) else cmd)}", flush=True)
+        subprocess.run(cmd, check=True)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(prog="python -m laeutils.pool", description=__doc__.split("\n\n")[0])
+    ap.add_argument("phase", choices=(*PHASES, "repro"))
+    ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2: the machine's cores)")
+    ap.add_argument("--threads", type=int, default=1, help="threads per worker (default 1)")
+    ap.add_argument("--runs", nargs="*", help="planning: entries of planner_runs (default: all)")
+    ap.add_argument("--no-yardsticks", action="store_true", help="planning: the planner runs only")
+    a = ap.parse_args(argv)
+    if a.phase == "repro":
+        return repro(a.jobs, a.threads)
+    root, params = project_root(), load()
+    todo = phase_jobs(params, a.phase, a.runs, not a.no_yardsticks)
+    t0 = time.perf_counter()
+    rows = run_all(params, todo, root / "data", root / "results", a.jobs, a.threads)
+    wall = time.perf_counter() - t0
+    out = root / "results" / "timings" / "pool" / f"{a.phase}.json"
+    save_json(out, {"phase": a.phase, "profile": params["profile"], "workers": a.jobs, "threads": a.threads,
+                    "wall_s": round(wall, 1), "jobs_s": round(sum(r["wall_s"] for r in rows), 1),
+                    "jobs": [{**r, "wall_s": round(r["wall_s"], 1)} for r in rows]})
+    print(f"{len(rows)} jobs in {wall / 60:.1f} min with {a.jobs} workers × {a.threads} thread(s) "
+          f"({sum(r['wall_s'] for r in rows) / 60:.1f} min of jobs); {rel(out)}; `dvc repro` now collects them")
+
+
+if __name__ == "__main__":
+    main()

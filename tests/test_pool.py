@@ -1,0 +1,90 @@
+"""The pool (`laeutils.pool`, jobs of `laeutils.planning.jobs`) computes what the stages would, so that they only
+read it: checked on the smoke pipeline's outputs (fixture `smoke`) and on the DVC smoke build (`smoke_dvc`),
+which runs `python -m laeutils.pool repro` as `make repro` does."""
+import json
+import re
+import shutil
+
+import numpy as np
+import pytest
+
+from laeutils import pool
+from laeutils.params import ParamError
+from laeutils.planning import ablations, evaluation, jobs, protocol
+from laeutils.planning.cache import cache_for
+from laeutils.planning.evaluation import with_planning
+from laeutils.world import dataset as D
+
+
+def test_the_jobs_leave_notebooks_06_and_10_nothing_to_compute(smoke, smoke_params, tmp_path):
+    """Notebook 06's calls and notebook 10's yardsticks, after the jobs ran in a worker, reuse every result."""
+    smoke.run_through("05_planning_reconstructor")
+    data = tmp_path / "data"
+    for name in ("dataset", "recmae", "planning_rec"):
+        shutil.copytree(smoke.workspace / "data" / name, data / name)
+    todo = jobs.planning_jobs(smoke_params) + jobs.ablation_jobs(smoke_params)
+    rows = pool.run_all(smoke_params, todo, data, tmp_path / "results", jobs=1)
+    assert sorted(map(tuple, (r["job"] for r in rows)), key=str) == sorted(todo, key=str)
+    assert all(r["computed"] >= 1 for r in rows)
+
+    test = D.load_split(data / "dataset", "test", smoke_params)
+    train = D.load_split(data / "dataset", "train", smoke_params)
+    cache = cache_for(data, "planning")
+    evaluation.evaluate_heuristics(smoke_params, np.asarray(test.maps), data, protocol.planning_starts(smoke_params),
+                                   list(protocol.PLANNING_REWARDS), oracle_kinds=list(protocol.YARDSTICK_REWARDS),
+                                   progress=False, train_maps=np.asarray(train.maps), cache=cache)
+    evaluation.placement_floors(smoke_params, np.asarray(test.maps), data, list(protocol.YARDSTICK_REWARDS),
+                                progress=False, cache=cache)
+    n_starts = len(protocol.planning_starts(smoke_params))
+    # 4 heuristics per start and reward, the oracle per start and yardstick reward, the open loop and the floor per
+    # yardstick reward
+    assert cache.misses == 0 and cache.hits == n_starts * (4 * 3 + 2) + 2 + 2
+
+    maps = ablations.test_subset(np.asarray(test.maps), smoke_params["ablations"]["test_episodes"])
+    cache = cache_for(data, "ablations", also=("planning_settings",))
+    configs = {(s, m) for found in ablations.ablation_configs(smoke_params).values() for s, m, _ in found}
+    for s, m in configs:
+        for kind in smoke_params["ablations"]["rewards"]:
+            for slug in ablations.SLUGS:
+                ablations.evaluate(with_planning(smoke_params, static_spacing=s, n_uavs=m), maps, data, kind, slug,
+                                   cache, progress=False)
+    assert cache.misses == 0 and cache.hits == len(configs) * len(smoke_params["ablations"]["rewards"]) * len(ablations.SLUGS)
+
+
+def test_a_failed_job_is_named_once_the_others_have_finished(smoke_params, tmp_path):
+    with pytest.raises(RuntimeError, match=r"1 of 1 jobs failed, the first \('reconstructor', 'ae'\)"):
+        pool.run_all(smoke_params, [("reconstructor", "ae")], tmp_path / "data", tmp_path / "results", jobs=1)  # no dataset
+    with pytest.raises(ValueError, match=r"job=\('nope', 1\): expected a job of laeutils.planning.jobs"):
+        pool.run_all(smoke_params, [("nope", 1)], tmp_path / "data", tmp_path / "results", jobs=1)
+    with pytest.raises(ParamError, match="phase='studies' is not allowed"):
+        pool.phase_jobs(smoke_params, "studies")
+    with pytest.raises(ParamError, match="threads=0 is not allowed"):
+        pool.run_all(smoke_params, [], tmp_path / "data", tmp_path / "results", threads=0)
+
+
+def test_the_longest_jobs_start_first(smoke_params):
+    from laeutils.params import resolve_profile
+
+    cpu = resolve_profile("cpu")
+    todo = pool.phase_jobs(cpu, "planning")
+    order = sorted(todo, key=lambda j: -jobs.cost(cpu, j))
+    assert order[0][0] in ("floor", "planner") and order[-1][0] == "ablation"
+    assert jobs.cost(cpu, ("planner", "madp-stage1-s0")) > jobs.cost(cpu, ("planner", "madp-u1-s0"))  # 2000 vs 1000
+    assert [j for j in pool.phase_jobs(cpu, "reconstructors")] == [("reconstructor", s) for s in jobs.RECONSTRUCTORS]
+
+
+def _printed(notebook) -> str:
+    cells = json.loads(notebook.read_text())["cells"]
+    return "".join(o.get("text", "") if isinstance(o.get("text"), str) else "".join(o.get("text", []))
+                   for c in cells for o in c.get("outputs", []))
+
+
+def test_make_repro_s_stages_read_what_the_pool_computed(smoke_dvc):
+    """In the DVC smoke build, notebooks 06 and 07 compute nothing themselves, and notebook 10 only its policies."""
+    nbs = smoke_dvc.results / "notebooks"
+    assert re.search(r"cache: \d+ reused.*; 0 computed in", _printed(nbs / "06_planning.ipynb"))
+    for nb in sorted((nbs / "07_planner_training").glob("*.ipynb")):
+        assert re.search(r"cache: 2 reused.*; 0 computed in", _printed(nb)), nb.name
+    timing = json.loads((smoke_dvc.results / "timings" / "pool" / "planning.json").read_text())
+    assert timing["workers"] == 1 and all(j["threads"] == 1 for j in timing["jobs"])
+    assert {j["job"][0] for j in timing["jobs"]} == {"planner", "planning", "floor", "ablation"}
