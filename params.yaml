@@ -102,7 +102,8 @@ planning:
   static_footprint: 1
   history: 4
   reward_offset: 30.0
-  reward_reconstructor: tuned
+  reward_reconstructor: stage1
+  rewards: [stage1]
   reward_r_patch: 0.0
   reward_patch_draws: 1
   repeats: 5
@@ -159,7 +160,6 @@ planner_runs:
   cnn-stage1-s0: {planner: cnn, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4}
   cnn-stage1-s1: {planner: cnn, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 4}
   cnn-stage1-s2: {planner: cnn, reward: stage1, seed: 2, static_spacing: 16, n_uavs: 4}
-  madp-tuned-s0: {planner: madp, reward: tuned, seed: 0, static_spacing: 16, n_uavs: 4}
   madp-sp4-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 4, n_uavs: 4, episodes: 1000}
   madp-sp8-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 8, n_uavs: 4, episodes: 1000}
   madp-nostatic-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: null, n_uavs: 4, episodes: 1000}
@@ -174,7 +174,6 @@ ablations:
   spacing_sweep_uavs: 4
   uav_sweep_spacing: 16
   test_episodes: 10
-  rewards: [stage1]
 planning_settings:
   formations: [centre, quadrants, corners]
   max_moves: [2, 4, 8]

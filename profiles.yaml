@@ -108,6 +108,8 @@ paper:
     history: 4                 # K past slots in the observations (not stated in the paper)
     reward_offset: 30.0        # reward = 30 - E_t
     reward_reconstructor: tuned  # the reward's reconstructor: stage1 (Table II RecMAE, the paper's), tuned, tps, kriging
+    rewards: [stage1, tuned]   # every planner and yardstick is evaluated under these (notebooks 06-08, 10; 06's
+                               # heuristics also under tps); tuned = the planning-tuned RecMAE (ours)
     reward_r_patch: 0.0        # the RecMAE rewards' inference patch mask: 0 = none, a deterministic reward (ours:
                                # results/benchmarks/reward_noise.json; Algorithm 1's 0.75 costs a planner more per choice)
     reward_patch_draws: 1      # shared patch-mask draws the RecMAE rewards average (when reward_r_patch > 0)
@@ -181,7 +183,6 @@ paper:
     spacing_sweep_uavs: 4      # the paper: spacing 4, 8, 16, none with 4 UAVs
     uav_sweep_spacing: 16      # the paper: 1, 2, 3, 4 UAVs with spacing 16
     test_episodes: null        # yardsticks and planners on the first N test episodes (null: all)
-    rewards: [stage1, tuned]   # evaluated under these reward reconstructors (the paper's: stage1)
   planning_settings:           # where planning matters (notebook 09, no training; ours, not in the paper):
     formations: [centre, quadrants, corners]   # one setting varied at a time around the `planning` section
     max_moves: [2, 4, 8]       # cells per axis per slot
@@ -234,6 +235,9 @@ cpu:
     checkpoint_every: 1
     precision: fp32            # as recmae
   planning:
+    reward_reconstructor: stage1  # notebook 06's example trajectory (tuned is not evaluated here)
+    rewards: [stage1]          # the paper's protocol only: the tuned reward doubled every yardstick and evaluation
+                               # (issue 25: ~55 min of 2 cores from scratch) for columns beyond the paper
     floor_candidate_step: 16   # 16 candidate cells per UAV: ~2 min per reward on 2 cores (step 8: ~8 min)
     floor_refine_sweeps: 1     # one coordinate-descent sweep (±2 cells): 100 more reconstructions per episode slot
     open_loop_episodes: 8      # 8 training episodes: (n_T − 1) · M · 25 · 8 = 7200 reconstructions per reward
@@ -245,10 +249,10 @@ cpu:
     madp-u2-s0: {episodes: 1000}
     madp-u3-s0: {episodes: 1000}
     madp-sp16-u4-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4, episodes: 1000}
+    madp-tuned-s0: null        # trained on the tuned reward: beyond the paper, and tuned is not evaluated here
   ablations:
     episodes: 1000
     test_episodes: 10          # the oracle costs ~80 s per reward and 4 UAVs on 10 episodes (2 cores)
-    rewards: [stage1]          # the paper's protocol only: tuned doubles the yardsticks' ~86 min (issue 25)
   planning_settings:
     test_episodes: 10
 
@@ -279,15 +283,15 @@ smoke:                         # precision and device as the cpu profile, so the
     floor_refine_sweeps: 1
     open_loop_episodes: 2
   ablations:
-    test_episodes: 1           # the yardsticks of 7 configurations: the largest smoke cost
-    rewards: [stage1]          # as the cpu profile
+    test_episodes: 1           # the yardsticks of 7 configurations and 2 rewards: the largest smoke cost
   planning_settings:           # 3 settings (main, centre, max_move 4) of the 6: the grid code runs, at half the cost
     formations: [quadrants, centre]
     max_moves: [2, 4]
     uav_footprints: [3]
     test_episodes: 1
-  planner_runs:                # 8 of the 16 runs (null drops a run): each planner, two MADP seeds, both sweeps
+  planner_runs:                # 7 of the 16 runs (null drops a run): each planner, two MADP seeds, both sweeps
     madp-stage1-s2: null       # (the tests' seed experiments use madp-u1-s0 and madp-sp4-s0)
+    madp-tuned-s0: null        # as the cpu profile (the tuned reward is still evaluated here)
     cnn_attention-stage1-s1: null
     cnn_attention-stage1-s2: null
     cnn-stage1-s1: null

@@ -171,6 +171,9 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "reward_offset": Spec("float", allowed="a number (reward = offset - MSE)"),
         "reward_reconstructor": Spec("str", lambda v: v in REWARD_RECONSTRUCTORS,
                                      f"one of {list(REWARD_RECONSTRUCTORS)} (stage1: the Table II RecMAE)"),
+        "rewards": Spec("list_str", lambda v: "stage1" in v and len(set(v)) == len(v) and all(
+            x in REWARD_RECONSTRUCTORS for x in v), f"a list without repeats of {list(REWARD_RECONSTRUCTORS)} holding "
+            "stage1 (the paper's): the reward reconstructors every planner and yardstick is evaluated under"),
         "reward_r_patch": Spec("float", _unit_open, "a ratio in [0, 1): the RecMAE rewards' inference patch mask "
                                "(0: none, deterministic)"),
         "reward_patch_draws": Spec("int", _pos, "an integer >= 1: shared inference patch-mask draws averaged by the "
@@ -236,9 +239,6 @@ SCHEMA: dict[str, dict[str, Spec]] = {
                                   "an integer >= 1 (cells: the static spacing the UAV-count sweep holds), or null"),
         "test_episodes": Spec("opt_int", lambda v: v is None or v >= 1,
                               "an integer >= 1 (the first N test episodes), or null for all"),
-        "rewards": Spec("list_str", lambda v: len(v) >= 1 and len(set(v)) == len(v) and all(
-            x in REWARD_RECONSTRUCTORS for x in v), f"a non-empty list without repeats of {list(REWARD_RECONSTRUCTORS)} "
-            "(the reward reconstructors each configuration is evaluated under; ablations.reward among them)"),
     },
     "planning_settings": {  # notebook 09: where planning matters (no training), one setting varied at a time
         "formations": Spec("list_str", lambda v: len(v) >= 1 and all(x in FORMATION_NAMES for x in v),
@@ -394,9 +394,9 @@ def _check_cross(p: dict) -> None:
         _check_formation("planning_settings.formations", f, pl["n_uavs"], h, w)
     ab = p["ablations"]
     _check_formation("ablations.spacing_sweep_uavs", pl["init_positions"], ab["spacing_sweep_uavs"], h, w)
-    if ab["reward"] not in ab["rewards"]:
-        _fail("ablations.rewards", ab["rewards"], f"a list that holds ablations.reward = {ab['reward']!r} "
-              "(the claims compare the runs under the reward they were trained on)")
+    if ab["reward"] not in pl["rewards"]:
+        _fail("planning.rewards", pl["rewards"], f"a list that holds ablations.reward = {ab['reward']!r} "
+              "(notebook 10's claims compare its runs under the reward they were trained on)")
     for key in ("test_episodes",):
         for sec in ("ablations", "planning_settings"):
             v = p[sec][key]

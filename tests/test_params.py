@@ -235,8 +235,8 @@ def test_settings_and_ablation_parameters_are_checked(smoke_params):
                                        ("planning_settings", "max_moves", [64], "at most 63"),
                                        ("ablations", "test_episodes", 999, "at most dataset.test_episodes"),
                                        ("ablations", "planner", "ppo", "one of"),
-                                       ("ablations", "rewards", ["stage1", "stage1"], "without repeats"),
-                                       ("ablations", "rewards", ["tuned"], "holds ablations.reward = 'stage1'")):
+                                       ("planning", "rewards", ["stage1", "stage1"], "without repeats"),
+                                       ("planning", "rewards", ["tuned"], "holding stage1")):
         p = copy.deepcopy(smoke_params)
         p[section][key] = value
         with pytest.raises(P.ParamError, match=words) as e:

@@ -30,25 +30,26 @@ def test_the_jobs_leave_notebooks_06_and_10_nothing_to_compute(smoke, smoke_para
     test = D.load_split(data / "dataset", "test", smoke_params)
     train = D.load_split(data / "dataset", "train", smoke_params)
     cache = cache_for(data, "planning")
+    kinds, yard = protocol.planning_rewards(smoke_params), protocol.yardstick_rewards(smoke_params)
+    assert kinds == ["stage1", "tuned", "tps"] and yard == ["stage1", "tuned"]
     evaluation.evaluate_heuristics(smoke_params, np.asarray(test.maps), data, protocol.planning_starts(smoke_params),
-                                   list(protocol.PLANNING_REWARDS), oracle_kinds=list(protocol.YARDSTICK_REWARDS),
-                                   progress=False, train_maps=np.asarray(train.maps), cache=cache)
-    evaluation.placement_floors(smoke_params, np.asarray(test.maps), data, list(protocol.YARDSTICK_REWARDS),
-                                progress=False, cache=cache)
+                                   kinds, oracle_kinds=yard, progress=False, train_maps=np.asarray(train.maps),
+                                   cache=cache)
+    evaluation.placement_floors(smoke_params, np.asarray(test.maps), data, yard, progress=False, cache=cache)
     n_starts = len(protocol.planning_starts(smoke_params))
-    # 4 heuristics per start and reward, the oracle per start and yardstick reward, the open loop and the floor per
-    # yardstick reward
-    assert cache.misses == 0 and cache.hits == n_starts * (4 * 3 + 2) + 2 + 2
+    # 4 heuristics per start and reward, the oracle per start and yardstick reward, the open loop (first start) and
+    # the floor per yardstick reward
+    assert cache.misses == 0 and cache.hits == n_starts * (4 * len(kinds) + len(yard)) + 2 * len(yard)
 
     maps = ablations.test_subset(np.asarray(test.maps), smoke_params["ablations"]["test_episodes"])
     cache = cache_for(data, "ablations", also=("planning_settings",))
     configs = {(s, m) for found in ablations.ablation_configs(smoke_params).values() for s, m, _ in found}
     for s, m in configs:
-        for kind in smoke_params["ablations"]["rewards"]:
+        for kind in yard:
             for slug in ablations.SLUGS:
                 ablations.evaluate(with_planning(smoke_params, static_spacing=s, n_uavs=m), maps, data, kind, slug,
                                    cache, progress=False)
-    assert cache.misses == 0 and cache.hits == len(configs) * len(smoke_params["ablations"]["rewards"]) * len(ablations.SLUGS)
+    assert cache.misses == 0 and cache.hits == len(configs) * len(yard) * len(ablations.SLUGS)
 
 
 def test_a_failed_job_is_named_once_the_others_have_finished(smoke_params, tmp_path):

@@ -80,7 +80,7 @@ def spec_for(params: dict, data: Path, maps: np.ndarray, kind: str, what: str, s
            "r_patch": params["planning"]["reward_r_patch"], "patch_draws": params["planning"]["reward_patch_draws"],
            "batch_size": params["evaluation"]["batch_size"]} if kind in CHECKPOINTS \
         else {"class": kind, "cell_m": params["grid"]["cell_m"]}
-    planning = {k: v for k, v in params["planning"].items() if k != "reward_reconstructor"}
+    planning = {k: v for k, v in params["planning"].items() if k not in ("reward_reconstructor", "rewards")}
     if what == "floor":  # footprints placed anywhere from the start cells: the move limit and the repeats play no part
         planning = {k: planning[k] for k in ("n_uavs", "static_spacing", "uav_footprint", "static_footprint",
                                              "init_positions", "floor_candidate_step", "floor_refine_radius",

@@ -21,7 +21,7 @@ import numpy as np
 
 from laeutils.params import run_episodes
 from laeutils.paths import input_dir
-from laeutils.planning.protocol import PLANNING_REWARDS, YARDSTICK_REWARDS, planning_starts
+from laeutils.planning.protocol import planning_rewards, planning_starts, yardstick_rewards
 
 RECONSTRUCTORS = ("recmae", "ae", "recmae_tps")  # notebooks 03 and 04's trainings (their params sections)
 KINDS = ("reconstructor", "planner", "planning", "floor", "ablation")
@@ -40,20 +40,20 @@ def planner_jobs(params: dict, names=None) -> list[tuple]:
 
 
 def planning_jobs(params: dict) -> list[tuple]:
-    """Notebook 06's results: the heuristics (and under YARDSTICK_REWARDS the oracle, from the first start also
+    """Notebook 06's results: the heuristics (and under the yardstick rewards the oracle, from the first start also
     the open loop) per (start, reward), and the placement floor per yardstick reward."""
-    return ([("planning", s, k) for s in planning_starts(params) for k in PLANNING_REWARDS]
-            + [("floor", k) for k in YARDSTICK_REWARDS])
+    return ([("planning", s, k) for s in planning_starts(params) for k in planning_rewards(params)]
+            + [("floor", k) for k in yardstick_rewards(params)])
 
 
 def ablation_jobs(params: dict) -> list[tuple]:
-    """Notebook 10's yardsticks and heuristics, per configuration of either sweep and reward of ablations.rewards
+    """Notebook 10's yardsticks and heuristics, per configuration of either sweep and reward of planning.rewards
     (its policies are evaluated by the notebook: seconds each, and only once they are trained)."""
     from laeutils.planning.ablations import SLUGS, ablation_configs
 
     configs = {(s, m) for found in ablation_configs(params).values() for s, m, _ in found}
     return [("ablation", s, m, k, slug) for s, m in sorted(configs, key=lambda c: (c[0] is None, c[0] or 0, c[1]))
-            for k in params["ablations"]["rewards"] for slug in SLUGS]
+            for k in yardstick_rewards(params) for slug in SLUGS]
 
 
 def cost(params: dict, job: tuple) -> float:
@@ -69,7 +69,7 @@ def cost(params: dict, job: tuple) -> float:
     if kind == "floor":
         return 0.55 * n_test
     if kind == "planning":
-        return (0.35 * n_test if job[2] in YARDSTICK_REWARDS else 0.02 * n_test) * params["planning"]["n_uavs"] / 4
+        return (0.35 * n_test if job[2] in yardstick_rewards(params) else 0.02 * n_test) * params["planning"]["n_uavs"] / 4
     if kind == "ablation":
         slug, m = job[4], job[2]
         return {"floor": 0.55, "oracle": 0.28}.get(slug, 0.02) * n_ab * m / 4
@@ -133,7 +133,7 @@ def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = Fa
             first = next(iter(starts)) == start
             train = np.asarray(D.load_split(input_dir(data, "dataset"), "train", params).maps) if first else None
             evaluation.evaluate_heuristics(params, maps, data, {start: starts[start]}, [reward],
-                                           oracle_kinds=[k for k in YARDSTICK_REWARDS if k == reward],
+                                           oracle_kinds=[k for k in yardstick_rewards(params) if k == reward],
                                            progress=progress, train_maps=train, cache=cache)
         return {"job": job, **_tally(cache)}
     if kind == "ablation":

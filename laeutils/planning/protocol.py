@@ -1,13 +1,20 @@
 """What notebook 06 evaluates, named once: the notebook and the pool's jobs (`laeutils.planning.jobs`) read it.
 
-    PLANNING_REWARDS     the reward reconstructors the heuristics are evaluated under
-    YARDSTICK_REWARDS    ... and the one-step oracle, the open-loop yardstick and the placement floor
-    planning_starts      the starts: the `planning` start first, the centre beside it
+    planning_rewards(params)    the reward reconstructors the heuristics are evaluated under: `planning.rewards`
+                                and tps (the thin-plate spline, seconds)
+    yardstick_rewards(params)   ... and the one-step oracle, the open-loop yardstick and the placement floor (and
+                                every planner, notebooks 07, 08, 10): `planning.rewards`
+    planning_starts(params)     the starts: the `planning` start first, the centre beside it
 """
 from __future__ import annotations
 
-PLANNING_REWARDS = ("stage1", "tuned", "tps")
-YARDSTICK_REWARDS = ("stage1", "tuned")
+
+def yardstick_rewards(params: dict) -> list[str]:
+    return list(params["planning"]["rewards"])
+
+
+def planning_rewards(params: dict) -> list[str]:
+    return list(dict.fromkeys([*params["planning"]["rewards"], "tps"]))
 
 
 def planning_starts(params: dict) -> dict:

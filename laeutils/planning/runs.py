@@ -152,17 +152,17 @@ def evaluation_cache(data: Path, name: str):
     return cache_for(Path(data), f"planners/{name}/evaluation")
 
 
-def evaluate_saved(params: dict, name: str, maps: np.ndarray, data: Path, cache=None, rewards=("stage1", "tuned"),
+def evaluate_saved(params: dict, name: str, maps: np.ndarray, data: Path, cache=None, rewards=None,
                    progress: bool = True) -> dict:
     """Run `name`'s saved policy (data/planners/<name>/policy.pt) on the test `maps` with the run's spacing and UAVs,
-    `planning.repeats` repeats, under each reward reconstructor: {reward: {per_slot_mse
+    `planning.repeats` repeats, under each reward reconstructor of `rewards` (default `planning.rewards`): {reward: {per_slot_mse
     [episodes, repeats, n_T] dB², cumulative_mse [episodes, repeats], cumulative_mse_mean, cumulative_mse_std}},
     each reward's result through `cache` (default evaluation_cache) under the policy's sha256, the maps and the code."""
     run = params["planner_runs"][name]
     policy = input_dir(Path(data), f"planners/{name}") / "policy.pt"
     cache = evaluation_cache(data, name) if cache is None else cache
     out = {}
-    for kind in rewards:
+    for kind in params["planning"]["rewards"] if rewards is None else rewards:
         rp = run_params(params, {**run, "reward": kind})
 
         def compute(rp=rp, kind=kind):
