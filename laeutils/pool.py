@@ -13,8 +13,9 @@ result in seconds. A job already done (or shipped, `laeutils.shipped`) costs sec
         every planner run (trained, then evaluated on the test episodes) and the yardsticks of notebooks 06 and 10
         (after planning_reconstructor)
 
-Each phase writes results/timings/pool/<phase>.json: every job's wall time, threads and what it computed, and
-the phase's wall time.
+Each phase writes results/timings/pool/<phase>.json: every job's wall time, threads, what it computed and its
+length from scratch (what its results took when computed), the phase's wall time, and the phase's wall time from
+scratch on its workers (`makespan`), which the summary's from-scratch estimate uses.
 """
 from __future__ import annotations
 
@@ -64,13 +65,21 @@ def run_all(params: dict, todo: list[tuple], data: Path, results: Path, jobs: in
                 print(f"[{len(done) + len(failed)}/{len(order)}] {futures[f]}: FAILED ({e})", flush=True)
                 continue
             done.append(row)
-            what = "reused" if row.get("reused") else "computed"
+            what = {True: "reused", False: "computed"}.get(row.get("reused"), "done")  # a training: adopted or trained
             print(f"[{len(done) + len(failed)}/{len(order)}] {tuple(row['job'])}: {what} "
                   f"({row['wall_s'] / 60:.1f} min)", flush=True)
     if failed:
         raise RuntimeError(f"{len(failed)} of {len(order)} jobs failed, the first {failed[0][0]}: {failed[0][1]}") \
             from failed[0][1]
     return done
+
+
+def makespan(seconds, workers: int) -> float:
+    """The wall time of jobs of these lengths on `workers` workers, the longest first, each to the first free one."""
+    load = [0.0] * workers
+    for s in sorted(seconds, reverse=True):
+        load[load.index(min(load))] += s
+    return max(load)
 
 
 def phase_jobs(params: dict, phase: str, runs=None, yardsticks: bool = True) -> list[tuple]:
@@ -85,8 +94,8 @@ def phase_jobs(params: dict, phase: str, runs=None, yardsticks: bool = True) -> 
 def repro(jobs: int = 2, threads: int = 1) -> None:
     """REPRO's steps in the project at the working directory, each pool phase as its own process."""
     for step in REPRO:
-        cmd = list(step) if isinstance(step, tuple) else [sys.executable, "-m", __name__, step, "--jobs", str(jobs),
-                                                           "--threads", str(threads)]
+        cmd = list(step) if isinstance(step, tuple) else [sys.executable, "-m", "laeutils.pool", step, "--jobs",
+                                                           str(jobs), "--threads", str(threads)]
         print(f"== {' '.join(['python', *cmd[1:]] if isinstance(step, str) else cmd)}", flush=True)
         subprocess.run(cmd, check=True)
 
@@ -107,8 +116,13 @@ def main(argv=None) -> None:
     rows = run_all(params, todo, root / "data", root / "results", a.jobs, a.threads)
     wall = time.perf_counter() - t0
     out = root / "results" / "timings" / "pool" / f"{a.phase}.json"
+    scratch = [r["from_scratch_s"] for r in rows]
     save_json(out, {"phase": a.phase, "profile": params["profile"], "workers": a.jobs, "threads": a.threads,
                     "wall_s": round(wall, 1), "jobs_s": round(sum(r["wall_s"] for r in rows), 1),
+                    # without checkpoints or cached results: the jobs' work, and its wall time on the workers
+                    "jobs_from_scratch_s": round(sum(scratch), 1),
+                    "from_scratch_makespan_s": round(makespan(scratch, a.jobs), 1),
+                    "untimed": sum(r.get("untimed", 0) for r in rows),
                     "jobs": [{**r, "wall_s": round(r["wall_s"], 1)} for r in rows]})
     print(f"{len(rows)} jobs in {wall / 60:.1f} min with {a.jobs} workers × {a.threads} thread(s) "
           f"({sum(r['wall_s'] for r in rows) / 60:.1f} min of jobs); {rel(out)}; `dvc repro` now collects them")

@@ -89,3 +89,27 @@ def test_make_repro_s_stages_read_what_the_pool_computed(smoke_dvc):
     timing = json.loads((smoke_dvc.results / "timings" / "pool" / "planning.json").read_text())
     assert timing["workers"] == 1 and all(j["threads"] == 1 for j in timing["jobs"])
     assert {j["job"][0] for j in timing["jobs"]} == {"planner", "planning", "floor", "ablation"}
+
+
+def test_the_makespan_is_worked_out_longest_first():
+    # 3 -> A, 3 -> B, 2 -> A (5), 2 -> B (5), 2 -> A (7): longest-first gives 7 (the optimum, 3+3 | 2+2+2, is 6)
+    assert pool.makespan([2, 3, 2, 3, 2], 2) == 7
+    assert pool.makespan([5.0], 2) == 5.0 and pool.makespan([], 2) == 0.0 and pool.makespan([1, 1, 1], 1) == 3
+
+
+def test_the_summary_counts_the_pool_s_jobs_on_its_workers(tmp_path):
+    """A stage's from-scratch time holds its pooled work one job at a time; the main pipeline's replaces that sum
+    by the pool phase's makespan, and its this-run time adds the phase's wall time (values in s, by hand)."""
+    from laeutils.io import save_json
+    from laeutils.reporting import summary
+
+    for stem, wall, scratch in (("03_recmae_training", 60.0, 3060.0), ("04_baselines", 120.0, 2520.0)):
+        save_json(tmp_path / "timings" / f"{stem}.json", {"profile": "cpu", "threads": 1, "wall_s": wall,
+                                                          "from_scratch_s": scratch})
+    save_json(tmp_path / "timings" / "pool" / "reconstructors.json",
+              {"phase": "reconstructors", "workers": 2, "wall_s": 30.0, "jobs_from_scratch_s": 5400.0,
+               "from_scratch_makespan_s": 3000.0})
+    text = summary.headline(tmp_path)
+    assert "| pool: `reconstructors` (2 workers) | 30 s | 50.0 min |" in text
+    # this run 60 + 120 + 30 = 210 s; from scratch 3060 + 2520 − 5400 + 3000 = 3180 s
+    assert "| main pipeline (`make repro`) | 3.5 min | 53.0 min |" in text

@@ -90,8 +90,11 @@ def _test_maps(params: dict, data: Path, n: int | None = None) -> np.ndarray:
     return maps if n is None else maps[:n]
 
 
-def _tally(cache) -> dict:
-    return {"computed": cache.misses, "computed_s": cache.computed_s, "reused": cache.misses == 0}
+def _tally(cache, extra_s: float = 0.0) -> dict:
+    """What a job's cache did; from_scratch_s: the job's length without any cached result (what its results took
+    when computed), as its stage counts it (runtime.finish's from_scratch_s)."""
+    return {"computed": cache.misses, "computed_s": cache.computed_s, "reused": cache.misses == 0,
+            "from_scratch_s": extra_s + cache.reused_s + cache.computed_s, "untimed": cache.reused_untimed}
 
 
 def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = False) -> dict:
@@ -108,8 +111,8 @@ def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = Fa
         train = D.load_split(input_dir(data, "dataset"), "train", params)
         ckpt = data / section / "checkpoint.pt"
         S.train(params, model, params[section]["seed"], np.asarray(train.slots), ckpt, progress=progress,
-                device=device_for(params))
-        return {"job": job, "epochs": len(load_checkpoint(ckpt)["history"])}  # (adopted or trained)
+                device=device_for(params))  # adopts a finished checkpoint with these settings (data/ or shipped)
+        return {"job": job, "epochs": len(load_checkpoint(ckpt)["history"]), "from_scratch_s": S.training_seconds(ckpt)}
     if kind == "planner":
         from laeutils.planning import runs
 
@@ -118,7 +121,7 @@ def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = Fa
                              live_log=Path(results) / "planners" / name / "diagnostics.csv")
         cache = runs.evaluation_cache(data, name)
         runs.evaluate_saved(params, name, _test_maps(params, data), data, cache=cache, progress=progress)
-        return {"job": job, **_tally(cache), "reused": out["reused"], "episodes": out["episodes"],
+        return {"job": job, **_tally(cache, out["train_s"]), "reused": out["reused"], "episodes": out["episodes"],
                 "threads": out["threads"]}
     if kind in ("planning", "floor"):
         from laeutils.planning import evaluation

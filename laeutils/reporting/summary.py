@@ -50,6 +50,11 @@ def _jsons(results: Path, sub: str) -> dict:
     return {p.stem: load_json(p) for p in files}
 
 
+def pool_phases(results: Path) -> list[dict]:
+    """results/timings/pool/<phase>.json of the last `make repro` (laeutils.pool)."""
+    return [load_json(p) for p in sorted((Path(results) / "timings" / "pool").glob("*.json"))]
+
+
 def _get(d: dict, *keys):
     for k in keys:
         if not isinstance(d, dict) or k not in d:
@@ -169,7 +174,10 @@ def headline(results: str | Path, params: dict | None = None) -> str:
               "another job takes longer than alone)")
         lines += ["", f"Wall time per stage on {on} (`results/timings/`): "
                       "in the run that wrote these results, and estimated for a run without checkpoints "
-                      "(training resumed from a persisted checkpoint is counted at the time its epochs took):", "",
+                      "(training resumed from a persisted checkpoint is counted at the time its epochs took). "
+                      "A stage's from-scratch time counts the work the pool did for it (its trainings, its cached "
+                      "results) as if the stage ran it, one job at a time; the main pipeline's counts the pool's "
+                      "jobs on its workers, the longest first (`results/timings/pool/`):", "",
                   "| stage | this run | from scratch |", "|---|---|---|"]
         for nb, stage in STAGES:
             group = [t for name, t in times.items() if fnmatch.fnmatch(name, nb)]
@@ -178,8 +186,13 @@ def headline(results: str | Path, params: dict | None = None) -> str:
                 lines.append(f"| `{stage}` | {minutes(this)} | {minutes(scr)} |")
         studies = [t for name, t in times.items() if name.startswith(STUDY_STAGES)]
         main = [t for name, t in times.items() if not name.startswith(STUDY_STAGES)]
-        lines.append(f"| main pipeline (`make repro`) | {minutes(sum(t['wall_s'] for t in main))} | "
-                     f"{minutes(sum(t.get('from_scratch_s', t['wall_s']) for t in main))} |")
+        this, scratch = sum(t["wall_s"] for t in main), sum(t.get("from_scratch_s", t["wall_s"]) for t in main)
+        for p in pool_phases(results):  # the pool's jobs ran apart, two at a time: their wall time, not their sum
+            lines.append(f"| pool: `{p['phase']}` ({p['workers']} workers) | {minutes(p['wall_s'])} | "
+                         f"{minutes(p['from_scratch_makespan_s'])} |")
+            this += p["wall_s"]
+            scratch += p["from_scratch_makespan_s"] - p["jobs_from_scratch_s"]
+        lines.append(f"| main pipeline (`make repro`) | {minutes(this)} | {minutes(scratch)} |")
         if studies:
             lines.append(f"| the studies (`make studies`) | {minutes(sum(t['wall_s'] for t in studies))} | "
                          f"{minutes(sum(t.get('from_scratch_s', t['wall_s']) for t in studies))} |")
