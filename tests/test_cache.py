@@ -183,3 +183,26 @@ def test_a_yardsticks_code_digest_ignores_the_trainer_and_a_policys_does_not(tmp
     for rel_path in ("laeutils/planning/env.py", "laeutils/planning/yardsticks.py", "laeutils/planning/ablations.py",
                      "laeutils/reconstruction/recmae.py"):
         assert edited(rel_path)["oracle"] != before["oracle"], f"editing {rel_path} left a yardstick's key unchanged"
+
+
+# the module whose function computes each shipped folder's results (the second part of their code digest)
+STAGE_MODULES = {"planning": "laeutils.planning.evaluation", "planners": "laeutils.planning.evaluation",
+                 "planning_settings": "laeutils.planning.ablations", "ablations": "laeutils.planning.ablations"}
+
+
+def test_every_shipped_cached_result_was_computed_by_the_code_of_this_commit():
+    """A shipped yardstick or evaluation whose code digest is not this code's is refused, and the stage computes it
+    again (hours, for the oracle and the floor): an edit to a file of the closure, a docstring included, must come
+    with a rerun and `python -m laeutils.shipped freeze`, or be left out of the digest (cache.NOT_COMPUTING)."""
+    from laeutils.paths import project_root
+
+    folder = project_root() / shipped.FOLDER
+    files = [f for f in sorted(folder.glob("**/*.json")) if f.name != "MANIFEST.json"]
+    assert len(files) > 30
+    stale = []
+    for f in files:
+        spec = json.loads(f.read_text())["spec"]
+        part = f.relative_to(folder).parts[0]
+        if spec["source"] != C.source_digest(spec["what"], STAGE_MODULES[part]):
+            stale.append(str(f.relative_to(folder)))
+    assert not stale, f"{len(stale)} of {len(files)} shipped results were computed by other code, e.g. {stale[:3]}"
