@@ -1,0 +1,75 @@
+"""`make repro` on a fresh clone (issue 25 item 1: every table and figure within 30 min on 2 cores, reusing the
+shipped checkpoints and cached results).
+
+    .venv/bin/python benchmarks/fresh_repro.py [--keep DIR]
+
+Clones the committed HEAD into a temporary folder (or DIR, kept afterwards), times `make env` there (a new
+.venv) and `make repro` (the default profile, the Makefile's threads and jobs), then runs `python -m laeutils.verify`
+in the clone: the regenerated results against the committed ones. Writes results/benchmarks/fresh_repro.json: the
+commit, the wall times (s), each pool phase's wall time and what its jobs computed, every stage's wall time, and
+verify's exit status and last line. Uncommitted changes are not in it. Needs a quiet machine.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from laeutils import io
+from laeutils.paths import project_root
+
+
+def timed(cmd: list[str], cwd: Path) -> tuple[int, float]:
+    t0 = time.perf_counter()
+    rc = subprocess.call(cmd, cwd=cwd)
+    return rc, time.perf_counter() - t0
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--keep", type=Path, help="clone into this folder and keep it (default: a temporary one)")
+    a = ap.parse_args(argv)
+    root = project_root()
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True,
+                            check=True).stdout.strip()
+    base = a.keep or Path(tempfile.mkdtemp(prefix="fresh_repro_"))
+    clone = base / "clone"
+    if clone.exists():
+        raise FileExistsError(f"{clone} exists: pass another --keep folder or remove it")
+    subprocess.run(["git", "clone", "-q", "--no-hardlinks", str(root), str(clone)], check=True)
+    drop = ("VIRTUAL_ENV", "PYTHONPATH", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "OMP_WAIT_POLICY")
+    env = {k: v for k, v in os.environ.items() if k not in drop and not k.startswith("LAE_")}  # the Makefile's defaults
+    os.environ.clear()
+    os.environ.update(env)
+    out: dict = {"what": "make env and make repro on a fresh clone of the committed HEAD", "commit": commit,
+                 "cpu_count": os.cpu_count()}
+    rc, out["env_s"] = timed(["make", "env"], clone)
+    if rc:
+        raise SystemExit(f"make env failed ({rc})")
+    rc, out["repro_s"] = timed(["make", "repro"], clone)
+    out["repro_exit"] = rc
+    res = subprocess.run([str(clone / ".venv" / "bin" / "python"), "-m", "laeutils.verify"], cwd=clone,
+                         capture_output=True, text=True)
+    out["verify_exit"], out["verify_last_line"] = res.returncode, (res.stdout.strip().splitlines() or [""])[-1]
+    out["total_min"] = round((out["env_s"] + out["repro_s"]) / 60, 1)
+    pool = clone / "results" / "timings" / "pool"
+    out["pool"] = {p.stem: {k: v for k, v in json.loads(p.read_text()).items() if k != "jobs"}
+                   | {"computed": sum(j.get("computed", 0) for j in json.loads(p.read_text())["jobs"])}
+                   for p in sorted(pool.glob("*.json"))}
+    out["stages_s"] = {p.stem: json.loads(p.read_text())["wall_s"]
+                       for p in sorted((clone / "results" / "timings").glob("*.json"))}
+    io.save_json(root / "results" / "benchmarks" / "fresh_repro.json", out)
+    print(json.dumps({k: v for k, v in out.items() if k not in ("stages_s", "pool")}, indent=1))
+    if not a.keep:
+        shutil.rmtree(base, ignore_errors=True)
+    sys.exit(rc)
+
+
+if __name__ == "__main__":
+    main()
