@@ -37,6 +37,16 @@ REPRO = (("dvc", "repro", "dataset"), "reconstructors", ("dvc", "repro", "planni
          ("dvc", "repro", "summary"))  # `make repro`: DVC's stages, each pool phase before the stages that use it
 
 
+def _die_with_parent() -> None:
+    """A worker's initializer: on Linux the worker gets SIGTERM when the pool's process dies (an interrupted
+    `make repro` leaves no worker computing on); elsewhere a no-op."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
+
+
 def _one(params: dict, job: tuple, data: str, results: str, threads: int) -> dict:
     """One job in a worker process: threads and seed as its notebook sets them, then jobs.run."""
     from laeutils import runtime  # after spawn: the thread count must be set before torch starts its pools
@@ -55,7 +65,7 @@ def run_all(params: dict, todo: list[tuple], data: Path, results: Path, jobs: in
             raise ParamError(f"{key}={value!r} is not allowed: expected an integer >= 1")
     order = sorted(todo, key=lambda j: -J.cost(params, j))
     done, failed = [], []
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn")) as ex:
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"), initializer=_die_with_parent) as ex:
         futures = {ex.submit(_one, params, j, str(data), str(results), threads): j for j in order}
         for f in as_completed(futures):
             try:

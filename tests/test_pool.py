@@ -113,3 +113,38 @@ def test_the_summary_counts_the_pool_s_jobs_on_its_workers(tmp_path):
     assert "| pool: `reconstructors` (2 workers) | 30 s | 50.0 min |" in text
     # this run 60 + 120 + 30 = 210 s; from scratch 3060 + 2520 − 5400 + 3000 = 3180 s
     assert "| main pipeline (`make repro`) | 3.5 min | 53.0 min |" in text
+
+
+@pytest.mark.skipif(not __import__("sys").platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
+def test_a_worker_stops_when_the_pool_s_process_dies(tmp_path):
+    """An interrupted `make repro` leaves no worker computing on: the worker's initializer asks for SIGTERM on its
+    parent's death (a parent killed with SIGKILL, its sleeping child gone within seconds)."""
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "parent.py"
+    script.write_text(
+        "import multiprocessing as mp, os, time\n"
+        "from laeutils.pool import _die_with_parent\n"
+        "def child(path):\n"
+        "    _die_with_parent()\n"
+        "    open(path, 'w').write(str(os.getpid()))\n"
+        "    time.sleep(120)\n"
+        "if __name__ == '__main__':\n"
+        f"    mp.get_context('spawn').Process(target=child, args=({str(tmp_path / 'pid')!r},)).start()\n"
+        "    time.sleep(120)\n")
+    parent = subprocess.Popen([sys.executable, str(script)])
+    for _ in range(200):
+        if (tmp_path / "pid").is_file() and (tmp_path / "pid").read_text():
+            break
+        time.sleep(0.1)
+    pid = int((tmp_path / "pid").read_text())
+    parent.kill()
+    parent.wait()
+    stat = __import__("pathlib").Path(f"/proc/{pid}/stat")
+    for _ in range(100):
+        if not stat.exists() or stat.read_text().split(") ")[-1][0] in "ZX":  # gone, or dead and not yet reaped
+            return
+        time.sleep(0.1)
+    raise AssertionError(f"the worker {pid} outlived its parent by 10 s")
