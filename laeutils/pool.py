@@ -127,7 +127,8 @@ def main(argv=None) -> None:
     wall = time.perf_counter() - t0
     out = root / "results" / "timings" / "pool" / f"{a.phase}.json"
     scratch = [r["from_scratch_s"] for r in rows]
-    save_json(out, {"phase": a.phase, "profile": params["profile"], "workers": a.jobs, "threads": a.threads,
+    save_json(out, {"phase": a.phase, "step": PHASES.index(a.phase), "profile": params["profile"], "workers": a.jobs,
+                    "threads": a.threads,
                     "wall_s": round(wall, 1), "jobs_s": round(sum(r["wall_s"] for r in rows), 1),
                     # without checkpoints or cached results: the jobs' work, and its wall time on the workers
                     "jobs_from_scratch_s": round(sum(scratch), 1),

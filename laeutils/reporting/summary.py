@@ -52,7 +52,8 @@ def _jsons(results: Path, sub: str) -> dict:
 
 def pool_phases(results: Path) -> list[dict]:
     """results/timings/pool/<phase>.json of the last `make repro` (laeutils.pool)."""
-    return [load_json(p) for p in sorted((Path(results) / "timings" / "pool").glob("*.json"))]
+    phases = [load_json(p) for p in sorted((Path(results) / "timings" / "pool").glob("*.json"))]
+    return sorted(phases, key=lambda p: p.get("step", 0))  # in the order make repro runs them
 
 
 def _get(d: dict, *keys):
