@@ -18,17 +18,12 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
+
+from test_suite import timed  # benchmarks/ is on sys.path when run as a script
 
 from laeutils import io
 from laeutils.paths import project_root
-
-
-def timed(cmd: list[str], cwd: Path) -> tuple[int, float]:
-    t0 = time.perf_counter()
-    rc = subprocess.call(cmd, cwd=cwd)
-    return rc, time.perf_counter() - t0
 
 
 def main(argv=None) -> None:

@@ -83,11 +83,10 @@ def seed_of(params: dict, job: tuple) -> int:
     return params[job[1]]["seed"] if job[0] == "reconstructor" else params["planning"]["seed"]
 
 
-def _test_maps(params: dict, data: Path, n: int | None = None) -> np.ndarray:
+def _test_maps(params: dict, data: Path) -> np.ndarray:
     from laeutils.world import dataset as D
 
-    maps = np.asarray(D.load_split(input_dir(data, "dataset"), "test", params).maps)
-    return maps if n is None else maps[:n]
+    return np.asarray(D.load_split(input_dir(data, "dataset"), "test", params).maps)
 
 
 def _tally(cache, extra_s: float = 0.0) -> dict:
@@ -121,8 +120,9 @@ def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = Fa
                              live_log=Path(results) / "planners" / name / "diagnostics.csv")
         cache = runs.evaluation_cache(data, name)
         runs.evaluate_saved(params, name, _test_maps(params, data), data, cache=cache, progress=progress)
-        return {"job": job, **_tally(cache, out["train_s"]), "reused": out["reused"], "episodes": out["episodes"],
-                "threads": out["threads"]}
+        tally = _tally(cache, out["train_s"])
+        return {"job": job, **tally, "reused": out["reused"] and tally["reused"],  # the policy and its evaluation
+                "episodes": out["episodes"], "threads": out["threads"]}
     if kind in ("planning", "floor"):
         from laeutils.planning import evaluation
         from laeutils.planning.cache import cache_for
@@ -146,7 +146,7 @@ def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = Fa
 
         _, spacing, n_uavs, reward, slug = job
         cache = cache_for(data, "ablations", also=("planning_settings",))
-        maps = _test_maps(params, data, params["ablations"]["test_episodes"])
+        maps = ablations.test_subset(_test_maps(params, data), params["ablations"]["test_episodes"])
         ablations.evaluate(with_planning(params, static_spacing=spacing, n_uavs=n_uavs), maps, data, reward, slug, cache,
                            progress=progress)
         return {"job": job, **_tally(cache)}
