@@ -160,20 +160,28 @@ planner_runs:
   cnn-stage1-s0: {planner: cnn, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4}
   cnn-stage1-s1: {planner: cnn, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 4}
   cnn-stage1-s2: {planner: cnn, reward: stage1, seed: 2, static_spacing: 16, n_uavs: 4}
-  madp-sp4-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 4, n_uavs: 4, episodes: 1000}
-  madp-sp8-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 8, n_uavs: 4, episodes: 1000}
-  madp-nostatic-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: null, n_uavs: 4, episodes: 1000}
-  madp-u1-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 1, episodes: 1000}
-  madp-u2-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 2, episodes: 1000}
-  madp-u3-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 3, episodes: 1000}
-  madp-sp16-u4-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4, episodes: 1000}
+  madp-sp4-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 4, n_uavs: 4, episodes: 500}
+  madp-sp8-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 8, n_uavs: 4, episodes: 500}
+  madp-nostatic-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: null, n_uavs: 4, episodes: 500}
+  madp-u1-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 1, episodes: 500}
+  madp-u2-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 2, episodes: 500}
+  madp-u3-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 3, episodes: 500}
+  madp-sp4-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 4, n_uavs: 4, episodes: 500}
+  madp-sp8-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 8, n_uavs: 4, episodes: 500}
+  madp-nostatic-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: null, n_uavs: 4, episodes: 500}
+  madp-u1-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 1, episodes: 500}
+  madp-u2-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 2, episodes: 500}
+  madp-u3-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 3, episodes: 500}
+  madp-sp16-u4-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4, episodes: 500}
+  madp-sp16-u4-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 4, episodes: 500}
 ablations:
   planner: madp
   reward: stage1
-  episodes: 1000
+  episodes: 500
   spacing_sweep_uavs: 4
   uav_sweep_spacing: 16
   test_episodes: 10
+  yardsticks: [random, greedy, static]
 planning_settings:
   formations: [centre, quadrants, corners]
   max_moves: [2, 4, 8]

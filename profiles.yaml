@@ -176,6 +176,12 @@ paper:
     madp-u1-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 1}
     madp-u2-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 2}
     madp-u3-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 3}
+    madp-sp4-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 4, n_uavs: 4}
+    madp-sp8-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 8, n_uavs: 4}
+    madp-nostatic-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: null, n_uavs: 4}
+    madp-u1-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 1}
+    madp-u2-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 2}
+    madp-u3-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 3}
   ablations:                   # Figs. ex2_2 / ex2_3 (notebook 10); its runs: the planner_runs entries of this
     planner: madp              # planner, training reward and episodes; the spacing sweep = those with
     reward: stage1             # spacing_sweep_uavs UAVs, the UAV sweep = those with spacing uav_sweep_spacing
@@ -183,6 +189,7 @@ paper:
     spacing_sweep_uavs: 4      # the paper: spacing 4, 8, 16, none with 4 UAVs
     uav_sweep_spacing: 16      # the paper: 1, 2, 3, 4 UAVs with spacing 16
     test_episodes: null        # yardsticks and planners on the first N test episodes (null: all)
+    yardsticks: [random, greedy, static, oracle, floor]  # beside MADP in every configuration
   planning_settings:           # where planning matters (notebook 09, no training; ours, not in the paper):
     formations: [centre, quadrants, corners]   # one setting varied at a time around the `planning` section
     max_moves: [2, 4, 8]       # cells per axis per slot
@@ -241,18 +248,26 @@ cpu:
     floor_candidate_step: 16   # 16 candidate cells per UAV: ~2 min per reward on 2 cores (step 8: ~8 min)
     floor_refine_sweeps: 1     # one coordinate-descent sweep (±2 cells): 100 more reconstructions per episode slot
     open_loop_episodes: 8      # 8 training episodes: (n_T − 1) · M · 25 · 8 = 7200 reconstructions per reward
-  planner_runs:               # the ablation runs at half the episodes, one seed (budget: ~3.3 min each on 2 cores)
-    madp-sp4-s0: {episodes: 1000}
-    madp-sp8-s0: {episodes: 1000}
-    madp-nostatic-s0: {episodes: 1000}
-    madp-u1-s0: {episodes: 1000}
-    madp-u2-s0: {episodes: 1000}
-    madp-u3-s0: {episodes: 1000}
-    madp-sp16-u4-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4, episodes: 1000}
+  planner_runs:               # the ablation runs at a quarter of the episodes, two seeds (~3.3 min each on 1 core)
+    madp-sp4-s0: {episodes: 500}
+    madp-sp8-s0: {episodes: 500}
+    madp-nostatic-s0: {episodes: 500}
+    madp-u1-s0: {episodes: 500}
+    madp-u2-s0: {episodes: 500}
+    madp-u3-s0: {episodes: 500}
+    madp-sp4-s1: {episodes: 500}
+    madp-sp8-s1: {episodes: 500}
+    madp-nostatic-s1: {episodes: 500}
+    madp-u1-s1: {episodes: 500}
+    madp-u2-s1: {episodes: 500}
+    madp-u3-s1: {episodes: 500}
+    madp-sp16-u4-s0: {planner: madp, reward: stage1, seed: 0, static_spacing: 16, n_uavs: 4, episodes: 500}
+    madp-sp16-u4-s1: {planner: madp, reward: stage1, seed: 1, static_spacing: 16, n_uavs: 4, episodes: 500}
     madp-tuned-s0: null        # trained on the tuned reward: beyond the paper, and tuned is not evaluated here
   ablations:
-    episodes: 1000
-    test_episodes: 10          # the oracle costs ~80 s per reward and 4 UAVs on 10 episodes (2 cores)
+    episodes: 500
+    test_episodes: 10
+    yardsticks: [random, greedy, static]  # the oracle and the floor per configuration cost 46 min of a core (issue 25)
   planning_settings:
     test_episodes: 10
 
@@ -299,6 +314,12 @@ smoke:                         # precision and device as the cpu profile, so the
     madp-sp8-s0: null
     madp-u2-s0: null
     madp-u3-s0: null
+    madp-sp4-s1: null          # the second ablation seeds (the main configuration keeps two seeds here)
+    madp-sp8-s1: null
+    madp-nostatic-s1: null
+    madp-u1-s1: null
+    madp-u2-s1: null
+    madp-u3-s1: null
   planner_training:
     episodes: 8
     n_envs: 4

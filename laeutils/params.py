@@ -30,6 +30,7 @@ PLANNERS = ("madp", "cnn_attention", "cnn")          # laeutils.planning.maddpg.
 DEVICES = ("auto", "cpu", "cuda")                    # laeutils.device.DEVICES
 PRECISIONS = ("fp32", "bf16")                        # laeutils.device.PRECISIONS
 REWARD_RECONSTRUCTORS = ("stage1", "tuned", "tps", "kriging")  # laeutils.planning.rewards (the one list)
+ABLATION_YARDSTICKS = ("random", "greedy", "static", "oracle", "floor")  # laeutils.planning.ablations.SLUGS
 
 
 class ParamError(ValueError):
@@ -239,6 +240,9 @@ SCHEMA: dict[str, dict[str, Spec]] = {
                                   "an integer >= 1 (cells: the static spacing the UAV-count sweep holds), or null"),
         "test_episodes": Spec("opt_int", lambda v: v is None or v >= 1,
                               "an integer >= 1 (the first N test episodes), or null for all"),
+        "yardsticks": Spec("list_str", lambda v: "random" in v and len(set(v)) == len(v) and all(
+            x in ABLATION_YARDSTICKS for x in v), f"a list without repeats of {list(ABLATION_YARDSTICKS)} holding "
+            "random (the room's and the claims' base): the heuristics and yardsticks beside MADP per configuration"),
     },
     "planning_settings": {  # notebook 09: where planning matters (no training), one setting varied at a time
         "formations": Spec("list_str", lambda v: len(v) >= 1 and all(x in FORMATION_NAMES for x in v),

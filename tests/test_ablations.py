@@ -1,5 +1,7 @@
 """Notebooks 09 and 10: the settings swept one at a time, the ablation sweeps read from planner_runs, the
 result cache, the oracle's move lattice, and the tables and claims on numbers worked out by hand."""
+import copy
+
 import numpy as np
 import pytest
 
@@ -139,3 +141,39 @@ def test_ablation_rows_put_the_papers_madp_beside_ours_in_the_stage1_rows_only()
     assert s1["value"] == "none" and s1["paper_madp_db2"] == 225.71 and s1["madp_db2"] == 205.0
     assert s1["madp_std"] == pytest.approx(7.0710678) and s1["seeds"] == 2
     assert next(r for r in rows if r["reward_reconstructor"] == "tuned")["paper_madp_db2"] is None
+
+
+def test_without_the_oracle_and_the_floor_the_rows_metrics_and_report_leave_them_out(smoke_params):
+    """The cpu profile's ablations.yardsticks: Random, Greedy and Static UAVs only (issue 25's budget)."""
+    from laeutils.reporting.planning import render_ablations
+
+    params = copy.deepcopy(smoke_params)
+    params["ablations"]["yardsticks"] = ["random", "greedy", "static"]
+    res = {(None, 4): {"stage1": {"madp": [{"cumulative_mse_db2": 200.0}, {"cumulative_mse_db2": 210.0}],
+                                  **{s: {"cumulative_mse_db2": v, "std": 0.0}
+                                     for s, v in (("random", 300.0), ("greedy", 250.0), ("static", 280.0))}}},
+           (16, 4): {"stage1": {"madp": [{"cumulative_mse_db2": 50.0}],
+                                **{s: {"cumulative_mse_db2": 60.0, "std": 0.0} for s in ("random", "greedy", "static")}}}}
+    configs = {"spacing": [(16, 4, ["c"]), (None, 4, ["a", "b"])]}
+    rows = ablations.ablation_rows(configs, res, REPORTED)
+    none = next(r for r in rows if r["value"] == "none")
+    assert none["oracle_db2"] is None and none["floor_db2"] is None and none["madp_room"] is None
+    assert none["greedy_db2"] == 250.0 and none["madp_db2"] == 205.0
+    metrics = ablations.ablation_metrics(rows, params)
+    assert set(metrics["spacing"]["none"]["stage1"]) == {"madp", "madp_std", "seeds", "madp_room", "random", "greedy",
+                                                        "static"}
+    assert metrics["yardsticks"] == ["random", "greedy", "static"]
+    text = render_ablations(params, rows, [])
+    header = next(line for line in text.splitlines() if line.startswith("| value"))
+    assert "Greedy" in header and "oracle" not in header and "floor" not in header and "room" not in header
+    assert "the one-step oracle and the placement floor per configuration are the paper profile's" in text
+
+
+@pytest.mark.parametrize("bad", [["greedy", "static"], ["random", "random"], ["random", "genie"]])
+def test_ablation_yardsticks_must_hold_random_once_and_name_known_ones(smoke_params, bad):
+    from laeutils.params import ParamError, validate
+
+    params = copy.deepcopy(smoke_params)
+    params["ablations"]["yardsticks"] = bad
+    with pytest.raises(ParamError, match=r"ablations\.yardsticks"):
+        validate(params)

@@ -46,10 +46,10 @@ def test_the_jobs_leave_notebooks_06_and_10_nothing_to_compute(smoke, smoke_para
     configs = {(s, m) for found in ablations.ablation_configs(smoke_params).values() for s, m, _ in found}
     for s, m in configs:
         for kind in yard:
-            for slug in ablations.SLUGS:
+            for slug in smoke_params["ablations"]["yardsticks"]:
                 ablations.evaluate(with_planning(smoke_params, static_spacing=s, n_uavs=m), maps, data, kind, slug,
                                    cache, progress=False)
-    assert cache.misses == 0 and cache.hits == len(configs) * len(yard) * len(ablations.SLUGS)
+    assert cache.misses == 0 and cache.hits == len(configs) * len(yard) * len(smoke_params["ablations"]["yardsticks"])
 
 
 def test_a_failed_job_is_named_once_the_others_have_finished(smoke_params, tmp_path):

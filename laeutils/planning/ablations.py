@@ -11,7 +11,7 @@ it is (Random − planner) / room.
     evaluate(...)                   one planner or yardstick, one reward, one environment: through the cache of
                                     laeutils.planning.cache (a rerun after a figure edit, an interrupted notebook or
                                     a fresh clone with the shipped results costs seconds, not the oracle's hours)
-    *_rows / *_metrics              table rows, results/metrics/*.json (laeutils.reporting.planning writes
+    *_rows / *_metrics              table rows, results/{studies/,}metrics/*.json (laeutils.reporting.planning writes
                                     the claims and the Markdown)
 """
 from __future__ import annotations
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from laeutils.params import run_episodes
+from laeutils.params import ABLATION_YARDSTICKS, run_episodes
 from laeutils.paths import input_dir
 from laeutils.planning.cache import Cache, file_digest, spec_for
 from laeutils.planning.evaluation import floor_of, read_curve, with_planning
@@ -29,7 +29,7 @@ from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import load_policy
 from laeutils.planning.yardsticks import OneStepOracle, room_share_reported
 
-SLUGS = ("random", "greedy", "static", "oracle", "floor")
+SLUGS = ABLATION_YARDSTICKS  # every heuristic and yardstick notebook 10 can set beside MADP (ablations.yardsticks)
 AXES = (("init_positions", "formations", "start"), ("max_move", "max_moves", "max move (cells)"),
         ("uav_footprint", "uav_footprints", "UAV footprint (cells)"))
 
@@ -154,7 +154,7 @@ def settings_rows(params: dict, results: dict) -> list[dict]:
 
 
 def settings_metrics(results: dict) -> dict:
-    """results/metrics/planning_settings.json: {setting: {reward: {slug: {cumulative_mse_db2, std}}, room...}}."""
+    """results/studies/metrics/planning_settings.json: {setting: {reward: {slug: {cumulative_mse_db2, std}}, room...}}."""
     out: dict = {}
     for name, by_kind in results.items():
         for kind, res in by_kind.items():
@@ -168,13 +168,14 @@ def settings_metrics(results: dict) -> dict:
 # --- notebook 10: the ablations -----------------------------------------------------------------------
 def evaluate_config(params: dict, maps: np.ndarray, data: Path, spacing, n_uavs: int, runs, kinds, cache: Cache,
                     progress: bool = True) -> dict:
-    """{reward: {"madp": [result per run], slug: result}} in the configuration (static spacing, UAV count)."""
+    """{reward: {"madp": [result per run], slug: result}} in the configuration (static spacing, UAV count), a slug
+    per entry of ablations.yardsticks."""
     p = with_planning(params, static_spacing=spacing, n_uavs=n_uavs)
     out: dict = {}
     for kind in kinds:
         d = {"madp": [evaluate(p, maps, data, kind, "policy", cache, policy=input_dir(Path(data), f"planners/{run}")
                                / "policy.pt", progress=progress) for run in runs]}
-        for slug in SLUGS:
+        for slug in params["ablations"]["yardsticks"]:
             d[slug] = evaluate(p, maps, data, kind, slug, cache, progress=progress)
         out[kind] = d
     return out
@@ -185,7 +186,8 @@ def label(sweep: str, spacing, n_uavs) -> str:
 
 
 def ablation_rows(configs: dict, results: dict, reported: dict) -> list[dict]:
-    """One row per (sweep, configuration, reward): MADP mean ± std over seeds beside the heuristics and yardsticks."""
+    """One row per (sweep, configuration, reward): MADP mean ± std over seeds beside the heuristics and yardsticks
+    (None for a slug that was not evaluated; MADP's room share needs the floor)."""
     paper = {"spacing": reported["fig_ex2_2_static_spacing"], "uavs": reported["fig_ex2_3_uav_count"]}
     rows = []
     for sweep, found in configs.items():
@@ -196,8 +198,9 @@ def ablation_rows(configs: dict, results: dict, reported: dict) -> list[dict]:
                 row = {"sweep": sweep, "value": value, "static_spacing": spacing, "n_uavs": n_uavs,
                        "reward_reconstructor": kind, "seeds": len(madp), "madp_db2": float(np.mean(madp)),
                        "madp_std": float(np.std(madp, ddof=1)) if len(madp) > 1 else 0.0}
-                row.update({f"{slug}_db2": res[slug]["cumulative_mse_db2"] for slug in SLUGS})
-                row["madp_room"] = room_share_reported(row["random_db2"], row["madp_db2"], row["floor_db2"])
+                row.update({f"{slug}_db2": res[slug]["cumulative_mse_db2"] if slug in res else None for slug in SLUGS})
+                row["madp_room"] = None if row["floor_db2"] is None else \
+                    room_share_reported(row["random_db2"], row["madp_db2"], row["floor_db2"])
                 pv = paper[sweep].get(int(value) if value != "none" else "none")
                 row["paper_madp_db2"] = pv if kind == "stage1" else None
                 rows.append(row)
@@ -205,12 +208,13 @@ def ablation_rows(configs: dict, results: dict, reported: dict) -> list[dict]:
 
 
 def ablation_metrics(rows: list[dict], params: dict) -> dict:
-    """results/metrics/ablations.json: {sweep: {value: {reward: {madp, madp_std, seeds, random, ..., floor}}}}."""
-    out: dict = {"test_episodes": params["ablations"]["test_episodes"],
+    """results/metrics/ablations.json: {sweep: {value: {reward: {madp, madp_std, seeds, random, ...}}}}, the
+    yardsticks of ablations.yardsticks (madp_room: None without the floor)."""
+    out: dict = {"test_episodes": params["ablations"]["test_episodes"], "yardsticks": params["ablations"]["yardsticks"],
                  "episodes": params["ablations"]["episodes"] or params["planner_training"]["episodes"]}
     for r in rows:
         d = {"madp": r["madp_db2"], "madp_std": r["madp_std"], "seeds": r["seeds"], "madp_room": r["madp_room"],
-             **{slug: r[f"{slug}_db2"] for slug in SLUGS}}
+             **{slug: r[f"{slug}_db2"] for slug in SLUGS if r[f"{slug}_db2"] is not None}}
         out.setdefault(r["sweep"], {}).setdefault(r["value"], {})[r["reward_reconstructor"]] = d
     return out
 

@@ -49,11 +49,11 @@ def planning_jobs(params: dict) -> list[tuple]:
 def ablation_jobs(params: dict) -> list[tuple]:
     """Notebook 10's yardsticks and heuristics, per configuration of either sweep and reward of planning.rewards
     (its policies are evaluated by the notebook: seconds each, and only once they are trained)."""
-    from laeutils.planning.ablations import SLUGS, ablation_configs
+    from laeutils.planning.ablations import ablation_configs
 
     configs = {(s, m) for found in ablation_configs(params).values() for s, m, _ in found}
     return [("ablation", s, m, k, slug) for s, m in sorted(configs, key=lambda c: (c[0] is None, c[0] or 0, c[1]))
-            for k in yardstick_rewards(params) for slug in SLUGS]
+            for k in yardstick_rewards(params) for slug in params["ablations"]["yardsticks"]]
 
 
 def cost(params: dict, job: tuple) -> float:

@@ -82,7 +82,8 @@ _MARK = {"madp": ("C0", "o", "MADP"), "random": ("C1", "s", "Random"),
 def fig_ablation(rows: list[dict], sweep: str, curves: dict, kinds, explore_fraction: float, lr_decay_from: float,
                  episodes: int, xlabel: str, paper: dict | None = None):
     """Figs. ex2_2 / ex2_3: (a, b) cumulative MSE (dB², log scale) per configuration of one sweep under each reward
-    reconstructor, MADP beside Random, Greedy, Static UAVs, the one-step oracle and the placement floor (the paper's
+    reconstructor, MADP beside Random, Greedy, Static UAVs, the one-step oracle and the placement floor (those of
+    ablations.yardsticks; the paper's
     MADP as red crosses in the stage1 panel); (c) MADP's team reward per training episode per configuration.
     rows: ablations.ablation_rows; curves: {label: [log rows per seed]}."""
     fig, axes = plt.subplots(1, len(kinds) + 1, figsize=(4.3 * len(kinds) + 5.2, 4.5), constrained_layout=True)
@@ -91,6 +92,8 @@ def fig_ablation(rows: list[dict], sweep: str, curves: dict, kinds, explore_frac
         x = np.arange(len(rs))
         for k, (slug, (color, marker, label)) in enumerate(_MARK.items()):
             y = [r[f"{slug}_db2"] for r in rs]
+            if all(v is None for v in y):  # a yardstick this profile does not evaluate (ablations.yardsticks)
+                continue
             err = [r["madp_std"] for r in rs] if slug == "madp" else None
             ax.errorbar(x + (k - 2.5) * 0.06, y, yerr=err, color=color, marker=marker, ms=5 if slug != "floor" else 14,
                         lw=1 if slug in ("madp", "floor") else 0.6, ls="-" if slug in ("madp", "floor") else ":",
