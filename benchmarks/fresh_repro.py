@@ -1,13 +1,17 @@
 """`make repro` on a fresh clone (issue 25 item 1: every table and figure within 30 min on 2 cores, reusing the
 shipped checkpoints and cached results).
 
-    .venv/bin/python benchmarks/fresh_repro.py [--keep DIR]
+    .venv/bin/python benchmarks/fresh_repro.py [--keep DIR] [--scratch]
 
 Clones the committed HEAD into a temporary folder (or DIR, kept afterwards), times `make env` there (a new
 .venv) and `make repro` (the default profile, the Makefile's threads and jobs), then runs `python -m laeutils.verify`
 in the clone: the regenerated results against the committed ones. Writes results/benchmarks/fresh_repro.json: the
 commit, the wall times (s), each pool phase's wall time and what its jobs computed, every stage's wall time, and
 verify's exit status and last line. Uncommitted changes are not in it. Needs a quiet machine.
+
+--scratch runs `make repro-scratch` instead (every checkpoint retrained, no shipped result read: issue 25 item 4,
+the main pipeline from scratch within 150 min) and writes results/benchmarks/fresh_repro_scratch.json; its verify
+compares what the scratch run computed with the committed results.
 """
 from __future__ import annotations
 
@@ -29,7 +33,9 @@ from laeutils.paths import project_root
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--keep", type=Path, help="clone into this folder and keep it (default: a temporary one)")
+    ap.add_argument("--scratch", action="store_true", help="make repro-scratch: retrain everything (hours)")
     a = ap.parse_args(argv)
+    target = "repro-scratch" if a.scratch else "repro"
     root = project_root()
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True,
                             check=True).stdout.strip()
@@ -42,12 +48,12 @@ def main(argv=None) -> None:
     env = {k: v for k, v in os.environ.items() if k not in drop and not k.startswith("LAE_")}  # the Makefile's defaults
     os.environ.clear()
     os.environ.update(env)
-    out: dict = {"what": "make env and make repro on a fresh clone of the committed HEAD", "commit": commit,
+    out: dict = {"what": f"make env and make {target} on a fresh clone of the committed HEAD", "commit": commit,
                  "cpu_count": os.cpu_count()}
     rc, out["env_s"] = timed(["make", "env"], clone)
     if rc:
         raise SystemExit(f"make env failed ({rc})")
-    rc, out["repro_s"] = timed(["make", "repro"], clone)
+    rc, out["repro_s"] = timed(["make", target], clone)
     out["repro_exit"] = rc
     res = subprocess.run([str(clone / ".venv" / "bin" / "python"), "-m", "laeutils.verify"], cwd=clone,
                          capture_output=True, text=True)
@@ -59,7 +65,7 @@ def main(argv=None) -> None:
                    for p in sorted(pool.glob("*.json"))}
     out["stages_s"] = {p.stem: json.loads(p.read_text())["wall_s"]
                        for p in sorted((clone / "results" / "timings").glob("*.json"))}
-    io.save_json(root / "results" / "benchmarks" / "fresh_repro.json", out)
+    io.save_json(root / "results" / "benchmarks" / f"fresh_{target.replace('-', '_')}.json", out)
     print(json.dumps({k: v for k, v in out.items() if k not in ("stages_s", "pool")}, indent=1))
     if not a.keep:
         shutil.rmtree(base, ignore_errors=True)
