@@ -95,3 +95,17 @@ def test_the_headline_is_the_only_metrics_file_dvc_shows():
     # besides the headline, only ablations.json: tests/test_scaleout.py reads a queued seed's from `dvc exp show`
     assert sorted(next(iter(m)) if isinstance(m, dict) else m for m in declared) == \
         ["results/headline.json", "results/metrics/ablations.json"]
+
+
+def test_summary_ablation_tables_show_madp_with_its_seed_std_and_only_the_evaluated_yardsticks(tmp_path):
+    (tmp_path / "metrics").mkdir()
+    cell = lambda madp, std, seeds: {"stage1": {"madp": madp, "madp_std": std, "seeds": seeds, "random": 300.0,  # noqa: E731
+                                                "greedy": 250.0, "static": 280.0}}
+    (tmp_path / "metrics" / "ablations.json").write_text(json.dumps(
+        {"episodes": 500, "test_episodes": 10, "yardsticks": ["random", "greedy", "static"],
+         "spacing": {"16": cell(140.0, 2.5, 2), "none": cell(500.0, 10.0, 2)}}))
+    text = summary.headline(tmp_path)
+    assert "MADP (500 training episodes, 2 seed(s) per configuration, mean ± std) beside Random, Greedy, Static UAVs," \
+        in text
+    assert "| MADP | 140.00 ± 2.50 | 500.00 ± 10.00 |" in text and "| Greedy | 250.00 | 250.00 |" in text
+    assert "oracle" not in text.split("Ablation over", 1)[1].split("\n\n", 2)[1]  # no row for an unevaluated yardstick

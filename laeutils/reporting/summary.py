@@ -68,6 +68,17 @@ HEADLINE_RECON = ("recmae", "recmae_tps", "ae", "kriging", "tps")
 HEADLINE_PLANNERS = ("madp", "cnn_attention", "cnn", "random", "static", "greedy", "open_loop", "oracle", "floor")
 
 
+ABLATION_ROWS = (("madp", "MADP"), ("random", "Random"), ("greedy", "Greedy"), ("static", "Static UAVs"),
+                 ("oracle", "One-step oracle"), ("floor", "Placement floor"))
+
+
+def _ablation_cell(abl: dict, sweep: str, value: str, slug: str) -> str:
+    """One number of the README's ablation tables: MADP as mean ± std over seeds (std with two seeds or more)."""
+    d = _get(abl, sweep, value, "stage1") or {}
+    std = d.get("madp_std") if slug == "madp" and (d.get("seeds") or 0) > 1 else None
+    return num(d.get(slug), ".2f") + (f" ± {std:.2f}" if std is not None else "")
+
+
 def headline_metrics(results: str | Path) -> dict:
     """results/headline.json: {table_II: {method: {rho_P: MSE dB²}}, fig_ex2_1: {planner: cumulative MSE dB², stage1},
     fig_ex2_2: {static spacing (cells): MADP's cumulative MSE dB², stage1}, fig_ex2_3: {UAVs: the same}}; a number
@@ -161,12 +172,17 @@ def headline(results: str | Path, params: dict | None = None) -> str:
         if sweep not in abl:
             continue
         values = list(abl[sweep])
-        lines += ["", f"Ablation over the {title}: MADP ({abl.get('episodes')} training episodes) beside Random and the "
-                      f"placement floor, cumulative MSE (dB², stage1 reward, first {abl.get('test_episodes') or 'all'} "
-                      "test episodes; `results/metrics/ablations.json`):", "",
+        shown = [(slug, name) for slug, name in ABLATION_ROWS
+                 if any(_get(abl, sweep, v, "stage1", slug) is not None for v in values)]  # ablations.yardsticks
+        seeds = sorted({_get(abl, sweep, v, "stage1", "seeds") for v in values} - {None})
+        lines += ["", f"Ablation over the {title}: MADP ({abl.get('episodes')} training episodes, "
+                      f"{'/'.join(map(str, seeds))} seed(s) per configuration"
+                      + (", mean ± std" if seeds and max(seeds) > 1 else "") + ") beside "
+                      + ", ".join(name for slug, name in shown[1:]) + ", cumulative MSE (dB², stage1 reward, first "
+                      f"{abl.get('test_episodes') or 'all'} test episodes; `results/metrics/ablations.json`):", "",
                   "| | " + " | ".join(values) + " |", "|---|" + "---|" * len(values)]
-        for slug, name in (("madp", "MADP"), ("random", "Random"), ("oracle", "One-step oracle"), ("floor", "Placement floor")):
-            lines.append(f"| {name} | " + " | ".join(num(_get(abl, sweep, v, "stage1", slug), ".2f") for v in values) + " |")
+        for slug, name in shown:
+            lines.append(f"| {name} | " + " | ".join(_ablation_cell(abl, sweep, v, slug) for v in values) + " |")
     times = _jsons(results, "timings")
     if times:
         threads = sorted({t["threads"] for t in times.values()})
