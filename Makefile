@@ -45,6 +45,9 @@ repro-scratch: env  ## the same, retraining everything: data/ moved to data.prev
 	LAE_SHIPPED=0 $(MAKE) repro
 
 studies: env  ## the studies beyond the paper (notebooks 09, 11, 12; hours from scratch, minutes with the shipped results; `make repro` skips them)
+	$(BIN)/dvc repro planning_reconstructor
+	$(BIN)/python -m laeutils.pool scaling --jobs $(JOBS)
+	$(BIN)/python -m laeutils.pool settings --jobs $(JOBS)
 	$(BIN)/dvc repro planning_settings recmae_scaling training_seeds
 	$(BIN)/dvc repro --force --single-item summary
 

@@ -12,10 +12,13 @@ result in seconds. A job already done (or shipped, `laeutils.shipped`) costs sec
     python -m laeutils.pool planning [--jobs 2] [--threads 1] [--runs NAME ...] [--no-yardsticks]
         every planner run (trained, then evaluated on the test episodes) and the yardsticks of notebooks 06 and 10
         (after planning_reconstructor)
+    python -m laeutils.pool settings | scaling [--jobs 2] [--threads 1]   `make studies`: notebook 09's yardsticks per
+        setting and reward (after planning_reconstructor), notebook 11's RecMAE runs per width and budget
 
-Each phase writes results/timings/pool/<phase>.json: every job's wall time, threads, what it computed and its
-length from scratch (what its results took when computed), the phase's wall time, and the phase's wall time from
-scratch on its workers (`makespan`), which the summary's from-scratch estimate uses.
+Each phase writes results/timings/pool/<phase>.json (the studies': results/studies/timings/pool/<phase>.json):
+every job's wall time, threads, what it computed and its length from scratch (what its results took when
+computed), the phase's wall time, and the phase's wall time from scratch on its workers (`makespan`), which the
+summary's from-scratch estimate uses.
 """
 from __future__ import annotations
 
@@ -32,7 +35,8 @@ from laeutils.params import ParamError, load
 from laeutils.paths import project_root, rel
 from laeutils.planning import jobs as J
 
-PHASES = ("reconstructors", "planning")
+PHASES = ("reconstructors", "planning")  # make repro's
+STUDY_PHASES = ("settings", "scaling")  # make studies' (notebooks 09 and 11)
 REPRO = (("dvc", "repro", "dataset"), "reconstructors", ("dvc", "repro", "planning_reconstructor"), "planning",
          ("dvc", "repro", "summary"))  # `make repro`: DVC's stages, each pool phase before the stages that use it
 
@@ -98,7 +102,16 @@ def phase_jobs(params: dict, phase: str, runs=None, yardsticks: bool = True) -> 
         return J.reconstructor_jobs(params)
     if phase == "planning":
         return J.planner_jobs(params, runs) + (J.planning_jobs(params) + J.ablation_jobs(params) if yardsticks else [])
-    raise ParamError(f"phase={phase!r} is not allowed: expected one of {list(PHASES)}")
+    if phase == "settings":
+        return J.settings_jobs(params)
+    if phase == "scaling":
+        return J.scaling_jobs(params)
+    raise ParamError(f"phase={phase!r} is not allowed: expected one of {list(PHASES + STUDY_PHASES)}")
+
+
+def timing_file(root: Path, phase: str) -> Path:
+    """Where a phase's timing goes: results/timings/pool/ (make repro's) or results/studies/timings/pool/."""
+    return root / "results" / ("studies/timings" if phase in STUDY_PHASES else "timings") / "pool" / f"{phase}.json"
 
 
 def repro(jobs: int = 2, threads: int = 1) -> None:
@@ -112,7 +125,7 @@ def repro(jobs: int = 2, threads: int = 1) -> None:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(prog="python -m laeutils.pool", description=__doc__.split("\n\n")[0])
-    ap.add_argument("phase", choices=(*PHASES, "repro"))
+    ap.add_argument("phase", choices=(*PHASES, *STUDY_PHASES, "repro"))
     ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2: the machine's cores)")
     ap.add_argument("--threads", type=int, default=1, help="threads per worker (default 1)")
     ap.add_argument("--runs", nargs="*", help="planning: entries of planner_runs (default: all)")
@@ -125,10 +138,10 @@ def main(argv=None) -> None:
     t0 = time.perf_counter()
     rows = run_all(params, todo, root / "data", root / "results", a.jobs, a.threads)
     wall = time.perf_counter() - t0
-    out = root / "results" / "timings" / "pool" / f"{a.phase}.json"
+    out = timing_file(root, a.phase)
     scratch = [r["from_scratch_s"] for r in rows]
-    save_json(out, {"phase": a.phase, "step": PHASES.index(a.phase), "profile": params["profile"], "workers": a.jobs,
-                    "threads": a.threads,
+    save_json(out, {"phase": a.phase, "step": (PHASES + STUDY_PHASES).index(a.phase), "profile": params["profile"],
+                    "workers": a.jobs, "threads": a.threads,
                     "wall_s": round(wall, 1), "jobs_s": round(sum(r["wall_s"] for r in rows), 1),
                     # without checkpoints or cached results: the jobs' work, and its wall time on the workers
                     "jobs_from_scratch_s": round(sum(scratch), 1),

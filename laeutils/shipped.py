@@ -44,6 +44,7 @@ MANIFEST = "MANIFEST.json"
 SWITCH = "LAE_SHIPPED"  # "0": never adopt
 PATTERNS = ("recmae/checkpoint.pt", "ae/checkpoint.pt", "recmae_tps/checkpoint.pt", "planning_rec/checkpoint.pt",
             "planners/*/policy.pt", "training_seeds/*.pt",  # notebook 12's extra training seeds
+            "recmae_scaling/*.pt",  # notebook 11's runs, one per (width, budget)
             "planning/*.json", "planning_settings/*.json", "ablations/*.json",  # notebooks 06, 09, 10's cached results
             "planners/*/evaluation/*.json")  # each planner run's test evaluation (notebook 07)
 # (laeutils.planning.cache: read where their spec matches, not adopted into data/ by a training)

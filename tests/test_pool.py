@@ -52,6 +52,43 @@ def test_the_jobs_leave_notebooks_06_and_10_nothing_to_compute(smoke, smoke_para
     assert cache.misses == 0 and cache.hits == len(configs) * len(yard) * len(smoke_params["ablations"]["yardsticks"])
 
 
+def test_the_study_jobs_leave_notebooks_09_and_11_nothing_to_compute(smoke, smoke_params, tmp_path):
+    """`make studies`' pool phases: notebook 09's loop then reads every result from the cache, and notebook 11's
+    trainings find each run finished (its checkpoint untouched)."""
+    from laeutils.params import SETTINGS_REWARDS
+    from laeutils.reconstruction import scaling as S
+
+    smoke.run_through("05_planning_reconstructor")
+    data = tmp_path / "data"
+    for name in ("dataset", "recmae", "planning_rec"):
+        shutil.copytree(smoke.workspace / "data" / name, data / name)
+    todo = pool.phase_jobs(smoke_params, "settings") + pool.phase_jobs(smoke_params, "scaling")
+    sc = smoke_params["recmae_scaling"]
+    n_settings = len(ablations.settings(smoke_params))
+    floors = len({(s["overrides"].get("init_positions"), s["overrides"].get("uav_footprint"))
+                  for s in ablations.settings(smoke_params).values()})  # each axis varied alone: distinct or main
+    assert len(todo) == n_settings * len(SETTINGS_REWARDS) * 3 + floors * len(SETTINGS_REWARDS) \
+        + len(sc["embed_dims"]) * len(sc["epochs"])
+    rows = pool.run_all(smoke_params, todo, data, tmp_path / "results", jobs=2)
+    assert sorted(map(tuple, (r["job"] for r in rows)), key=str) == sorted(todo, key=str)
+
+    test = D.load_split(data / "dataset", "test", smoke_params)
+    maps = ablations.test_subset(np.asarray(test.maps), smoke_params["planning_settings"]["test_episodes"])
+    cache = cache_for(data, "planning_settings")
+    res = ablations.evaluate_settings(smoke_params, maps, data, list(SETTINGS_REWARDS), cache, progress=False)
+    # the floor is shared by the settings of one footprint, so the jobs computed fewer results than they read
+    assert cache.misses == 0 and cache.hits == n_settings * len(SETTINGS_REWARDS) * 4
+    assert set(res) == set(ablations.settings(smoke_params))
+
+    train = np.asarray(D.load_split(data / "dataset", "train", smoke_params).slots)
+    for d in sc["embed_dims"]:
+        for e in sc["epochs"]:
+            ckpt = S.checkpoint_path(data / "recmae_scaling", d, e)
+            before = ckpt.stat().st_mtime_ns
+            _, _, history = S.train_run(smoke_params, train, data / "recmae_scaling", d, e, progress=False)
+            assert len(history) == e and ckpt.stat().st_mtime_ns == before, (d, e)
+
+
 def test_a_failed_job_is_named_once_the_others_have_finished(smoke_params, tmp_path):
     with pytest.raises(RuntimeError, match=r"1 of 1 jobs failed, the first \('reconstructor', 'ae'\)"):
         pool.run_all(smoke_params, [("reconstructor", "ae")], tmp_path / "data", tmp_path / "results", jobs=1)  # no dataset

@@ -7,10 +7,12 @@ seconds, and computes itself whatever no job did, so a job list that misses some
 wrong number.
 
     reconstructor_jobs / planner_jobs / planning_jobs / ablation_jobs(params)   the jobs of each stage
+    settings_jobs / scaling_jobs(params)  the studies' (notebooks 09 and 11, `make studies`)
     run(params, job, data, results)       compute one job (in a worker process: threads already set)
 
 A job is a tuple: ("reconstructor", section), ("planner", run), ("planning", start, reward),
-("floor", reward), ("ablation", static spacing, UAVs, reward, slug); `cost` is its rough length (min on one
+("floor", reward), ("ablation", static spacing, UAVs, reward, slug), ("setting", name, reward, slug),
+("scaling", width D, budget E epochs); `cost` is its rough length (min on one
 core of the cpu profile, from results/timings/ and the caches' compute times), only to start the longest first.
 """
 from __future__ import annotations
@@ -19,12 +21,14 @@ from pathlib import Path
 
 import numpy as np
 
-from laeutils.params import run_episodes
+from laeutils.params import SETTINGS_REWARDS, run_episodes
 from laeutils.paths import input_dir
 from laeutils.planning.protocol import planning_rewards, planning_starts, yardstick_rewards
 
 RECONSTRUCTORS = ("recmae", "ae", "recmae_tps")  # notebooks 03 and 04's trainings (their params sections)
-KINDS = ("reconstructor", "planner", "planning", "floor", "ablation")
+KINDS = ("reconstructor", "planner", "planning", "floor", "ablation", "setting", "scaling")
+SETTINGS_SLUGS = ("random", "greedy", "oracle", "floor")  # what notebook 09 evaluates per setting and reward
+# (laeutils.planning.ablations.evaluate_settings; tests/test_pool.py checks that the jobs leave it nothing)
 
 
 def reconstructor_jobs(params: dict) -> list[tuple]:
@@ -56,6 +60,27 @@ def ablation_jobs(params: dict) -> list[tuple]:
             for k in yardstick_rewards(params) for slug in params["ablations"]["yardsticks"]]
 
 
+def settings_jobs(params: dict) -> list[tuple]:
+    """Notebook 09's results: Random, Greedy, the oracle and the floor per setting and reward reconstructor; the
+    floor once per (start, footprint), which is all it depends on (two workers would otherwise compute it twice)."""
+    from laeutils.planning.ablations import settings
+
+    out, floors = [], set()
+    for name, s in settings(params).items():
+        pl = {**params["planning"], **s["overrides"]}
+        first = (key := repr((pl["init_positions"], pl["uav_footprint"]))) not in floors
+        floors.add(key)
+        out += [("setting", name, k, slug) for k in SETTINGS_REWARDS for slug in SETTINGS_SLUGS
+                if slug != "floor" or first]
+    return out
+
+
+def scaling_jobs(params: dict) -> list[tuple]:
+    """Notebook 11's trainings: one RecMAE run per (width D, budget E epochs)."""
+    sc = params["recmae_scaling"]
+    return [("scaling", int(d), int(e)) for d in sc["embed_dims"] for e in sc["epochs"]]
+
+
 def cost(params: dict, job: tuple) -> float:
     """Rough minutes on one core of the cpu profile (only the order matters: the longest first)."""
     n_test = params["dataset"]["test_episodes"]
@@ -73,6 +98,11 @@ def cost(params: dict, job: tuple) -> float:
     if kind == "ablation":
         slug, m = job[4], job[2]
         return {"floor": 0.55, "oracle": 0.28}.get(slug, 0.02) * n_ab * m / 4
+    if kind == "setting":
+        n = params["planning_settings"]["test_episodes"] or n_test
+        return {"floor": 0.55, "oracle": 0.28}.get(job[3], 0.02) * n
+    if kind == "scaling":  # RecMAE's 23.6 s per epoch at D = 64 (notebook 03 on a pool worker), about ∝ D
+        return 0.4 * job[2] * job[1] / 64
     raise ValueError(f"job={job!r}: expected a job of {__name__} ({', '.join(KINDS)})")
 
 
@@ -80,6 +110,8 @@ def seed_of(params: dict, job: tuple) -> int:
     """The global seed the job's notebook sets before it (its stage's `seed_section`)."""
     if job[0] == "planner":
         return params["planner_runs"][job[1]]["seed"]
+    if job[0] == "scaling":
+        return params["recmae_scaling"]["seed"]
     return params[job[1]]["seed"] if job[0] == "reconstructor" else params["planning"]["seed"]
 
 
@@ -150,4 +182,26 @@ def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = Fa
         ablations.evaluate(with_planning(params, static_spacing=spacing, n_uavs=n_uavs), maps, data, reward, slug, cache,
                            progress=progress)
         return {"job": job, **_tally(cache)}
+    if kind == "setting":
+        from laeutils.planning import ablations
+        from laeutils.planning.cache import cache_for
+        from laeutils.planning.evaluation import with_planning
+
+        _, name, reward, slug = job
+        ps = params["planning_settings"]
+        cache = cache_for(data, "planning_settings")  # what notebook 09 reads
+        maps = ablations.test_subset(_test_maps(params, data), ps["test_episodes"])
+        ablations.evaluate(with_planning(params, **ablations.settings(params)[name]["overrides"]), maps, data, reward,
+                           slug, cache, oracle_moves_per_axis=ps["oracle_moves_per_axis"], progress=progress)
+        return {"job": job, **_tally(cache)}
+    if kind == "scaling":
+        from laeutils.device import device_for
+        from laeutils.reconstruction import scaling as S
+        from laeutils.world import dataset as D
+
+        _, width, epochs = job
+        train = D.load_split(input_dir(data, "dataset"), "train", params)
+        _, _, history = S.train_run(params, np.asarray(train.slots), data / "recmae_scaling", width, epochs,
+                                    progress=progress, device=device_for(params))  # adopts a shipped checkpoint
+        return {"job": job, "epochs": len(history), "from_scratch_s": sum(h["time_s"] for h in history)}
     raise ValueError(f"job={job!r}: expected a job of {__name__} ({', '.join(KINDS)})")
