@@ -45,10 +45,12 @@ repro-scratch: env  ## the same, retraining everything: data/ moved to data.prev
 	LAE_SHIPPED=0 $(MAKE) repro
 
 studies: env  ## the studies beyond the paper (notebooks 09, 11, 12; hours from scratch, minutes with the shipped results; `make repro` skips them)
-	$(BIN)/dvc repro planning_reconstructor
+	$(BIN)/dvc repro dataset
 	$(BIN)/python -m laeutils.pool scaling --jobs $(JOBS)
+	$(BIN)/dvc repro recmae_scaling training_seeds
+	$(BIN)/dvc repro planning_reconstructor
 	$(BIN)/python -m laeutils.pool settings --jobs $(JOBS)
-	$(BIN)/dvc repro planning_settings recmae_scaling training_seeds
+	$(BIN)/dvc repro planning_settings
 	$(BIN)/dvc repro --force --single-item summary
 
 test: env  ## lint (ruff: line length, import order, pyflakes), then the test suite (every notebook under papermill, smoke profile)
