@@ -540,9 +540,11 @@ stages:
       - laeutils/planning/env.py
       - laeutils/planning/evaluation.py
       - laeutils/planning/glimpse.py
+      - laeutils/planning/jobs.py
       - laeutils/planning/maddpg.py
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py
+      - laeutils/planning/protocol.py
       - laeutils/planning/rewards.py
       - laeutils/planning/runs.py
       - laeutils/planning/sensors.py
@@ -550,6 +552,7 @@ stages:
       - laeutils/plots.py
       - laeutils/progress.py
       - laeutils/reconstruction/__init__.py
+      - laeutils/reconstruction/ae.py
       - laeutils/reconstruction/api.py
       - laeutils/reconstruction/interpolators.py
       - laeutils/reconstruction/kriging.py
@@ -557,6 +560,9 @@ stages:
       - laeutils/reconstruction/masks.py
       - laeutils/reconstruction/recmae.py
       - laeutils/reconstruction/recmae_fit.py
+      - laeutils/reconstruction/recmae_residual.py
+      - laeutils/reconstruction/scaling.py
+      - laeutils/reconstruction/seeds.py
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/figures.py

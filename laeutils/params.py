@@ -31,7 +31,6 @@ DEVICES = ("auto", "cpu", "cuda")                    # laeutils.device.DEVICES
 PRECISIONS = ("fp32", "bf16")                        # laeutils.device.PRECISIONS
 REWARD_RECONSTRUCTORS = ("stage1", "tuned", "tps", "kriging")  # laeutils.planning.rewards (the one list)
 ABLATION_YARDSTICKS = ("random", "greedy", "static", "oracle", "floor")  # laeutils.planning.ablations.SLUGS
-SETTINGS_REWARDS = ("stage1", "tuned", "tps")  # notebook 09's reward reconstructors (and laeutils.pool settings')
 
 
 class ParamError(ValueError):

@@ -55,7 +55,7 @@ def test_the_jobs_leave_notebooks_06_and_10_nothing_to_compute(smoke, smoke_para
 def test_the_study_jobs_leave_notebooks_09_and_11_nothing_to_compute(smoke, smoke_params, tmp_path):
     """`make studies`' pool phases: notebook 09's loop then reads every result from the cache, and notebook 11's
     trainings find each run finished (its checkpoint untouched)."""
-    from laeutils.params import SETTINGS_REWARDS
+    from laeutils.planning.jobs import SETTINGS_REWARDS
     from laeutils.reconstruction import scaling as S
 
     smoke.run_through("05_planning_reconstructor")

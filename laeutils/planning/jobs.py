@@ -21,12 +21,13 @@ from pathlib import Path
 
 import numpy as np
 
-from laeutils.params import SETTINGS_REWARDS, run_episodes
+from laeutils.params import run_episodes
 from laeutils.paths import input_dir
 from laeutils.planning.protocol import planning_rewards, planning_starts, yardstick_rewards
 
 RECONSTRUCTORS = ("recmae", "ae", "recmae_tps")  # notebooks 03 and 04's trainings (their params sections)
 KINDS = ("reconstructor", "planner", "planning", "floor", "ablation", "setting", "scaling")
+SETTINGS_REWARDS = ("stage1", "tuned", "tps")  # notebook 09's reward reconstructors (the notebook reads it here)
 SETTINGS_SLUGS = ("random", "greedy", "oracle", "floor")  # what notebook 09 evaluates per setting and reward
 # (laeutils.planning.ablations.evaluate_settings; tests/test_pool.py checks that the jobs leave it nothing)
 
