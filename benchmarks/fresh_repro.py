@@ -1,7 +1,7 @@
 """`make repro` on a fresh clone (issue 25 item 1: every table and figure within 30 min on 2 cores, reusing the
 shipped checkpoints and cached results).
 
-    .venv/bin/python benchmarks/fresh_repro.py [--keep DIR] [--scratch]
+    .venv/bin/python benchmarks/fresh_repro.py [--keep DIR] [--scratch] [--studies]
 
 Clones the committed HEAD into a temporary folder (or DIR, kept afterwards), times `make env` there (a new
 .venv) and `make repro` (the default profile, the Makefile's threads and jobs), then runs `python -m laeutils.verify`
@@ -12,6 +12,10 @@ verify's exit status and last line. Uncommitted changes are not in it. Needs a q
 --scratch runs `make repro-scratch` instead (every checkpoint retrained, no shipped result read: issue 25 item 4,
 the main pipeline from scratch within 150 min) and writes results/benchmarks/fresh_repro_scratch.json; its verify
 compares what the scratch run computed with the committed results.
+
+--studies then runs `make studies` in the same clone (issue 25 item 4: notebooks 09, 11 and 12 with the shipped
+checkpoints and cached results, each within 60 min) and adds its wall time and each study's (`studies_s`,
+`study_stages_s`, results/studies/timings/) to the file.
 """
 from __future__ import annotations
 
@@ -34,6 +38,7 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--keep", type=Path, help="clone into this folder and keep it (default: a temporary one)")
     ap.add_argument("--scratch", action="store_true", help="make repro-scratch: retrain everything (hours)")
+    ap.add_argument("--studies", action="store_true", help="then make studies in the same clone")
     a = ap.parse_args(argv)
     target = "repro-scratch" if a.scratch else "repro"
     root = project_root()
@@ -59,6 +64,12 @@ def main(argv=None) -> None:
                          capture_output=True, text=True)
     out["verify_exit"], out["verify_last_line"] = res.returncode, (res.stdout.strip().splitlines() or [""])[-1]
     out["total_min"] = round((out["env_s"] + out["repro_s"]) / 60, 1)
+    if a.studies:
+        rc_studies, out["studies_s"] = timed(["make", "studies"], clone)
+        out["studies_exit"] = rc_studies
+        out["study_stages_s"] = {p.stem: json.loads(p.read_text())["wall_s"]
+                                 for p in sorted((clone / "results" / "studies" / "timings").glob("*.json"))}
+        rc = rc or rc_studies
     pool = clone / "results" / "timings" / "pool"
     out["pool"] = {p.stem: {k: v for k, v in json.loads(p.read_text()).items() if k != "jobs"}
                    | {"computed": sum(j.get("computed", 0) for j in json.loads(p.read_text())["jobs"])}

@@ -151,6 +151,18 @@ def test_the_summary_counts_the_pool_s_jobs_on_its_workers(tmp_path):
     # this run 60 + 120 + 30 = 210 s; from scratch 3060 + 2520 − 5400 + 3000 = 3180 s
     assert "| main pipeline (`make repro`) | 3.5 min | 53.0 min |" in text
 
+    # the studies the same way, from results/studies/timings/ and its pool/ (values in s, by hand)
+    save_json(tmp_path / "studies" / "timings" / "11_recmae_scaling.json",
+              {"profile": "cpu", "threads": 1, "wall_s": 300.0, "from_scratch_s": 4300.0})
+    save_json(tmp_path / "studies" / "timings" / "pool" / "scaling.json",
+              {"phase": "scaling", "workers": 2, "wall_s": 2100.0, "jobs_from_scratch_s": 4000.0,
+               "from_scratch_makespan_s": 2100.0})
+    text = summary.headline(tmp_path)
+    assert "| pool: `scaling` (2 workers) | 35.0 min | 35.0 min |" in text
+    # this run 300 + 2100 = 2400 s; from scratch 4300 − 4000 + 2100 = 2400 s
+    assert "| the studies (`make studies`) | 40.0 min | 40.0 min |" in text
+    assert "| main pipeline (`make repro`) | 3.5 min | 53.0 min |" in text  # the studies' pool is not the main's
+
 
 @pytest.mark.skipif(not __import__("sys").platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
 def test_a_worker_stops_when_the_pool_s_process_dies(tmp_path):

@@ -50,9 +50,11 @@ def _jsons(results: Path, sub: str) -> dict:
     return {p.stem: load_json(p) for p in files}
 
 
-def pool_phases(results: Path) -> list[dict]:
-    """results/timings/pool/<phase>.json of the last `make repro` (laeutils.pool)."""
-    phases = [load_json(p) for p in sorted((Path(results) / "timings" / "pool").glob("*.json"))]
+def pool_phases(results: Path, studies: bool = False) -> list[dict]:
+    """results/timings/pool/<phase>.json of the last `make repro` (laeutils.pool), or with `studies`
+    results/studies/timings/pool/<phase>.json of the last `make studies`."""
+    folder = Path(results) / (f"{STUDIES}/timings" if studies else "timings") / "pool"
+    phases = [load_json(p) for p in sorted(folder.glob("*.json"))]
     return sorted(phases, key=lambda p: p.get("step", 0))  # in the order make repro runs them
 
 
@@ -211,8 +213,13 @@ def headline(results: str | Path, params: dict | None = None) -> str:
             scratch += p["from_scratch_makespan_s"] - p["jobs_from_scratch_s"]
         lines.append(f"| main pipeline (`make repro`) | {minutes(this)} | {minutes(scratch)} |")
         if studies:
-            lines.append(f"| the studies (`make studies`) | {minutes(sum(t['wall_s'] for t in studies))} | "
-                         f"{minutes(sum(t.get('from_scratch_s', t['wall_s']) for t in studies))} |")
+            this, scratch = sum(t["wall_s"] for t in studies), sum(t.get("from_scratch_s", t["wall_s"]) for t in studies)
+            for p in pool_phases(results, studies=True):  # notebooks 09 and 11's work, two jobs at a time
+                lines.append(f"| pool: `{p['phase']}` ({p['workers']} workers) | {minutes(p['wall_s'])} | "
+                             f"{minutes(p['from_scratch_makespan_s'])} |")
+                this += p["wall_s"]
+                scratch += p["from_scratch_makespan_s"] - p["jobs_from_scratch_s"]
+            lines.append(f"| the studies (`make studies`) | {minutes(this)} | {minutes(scratch)} |")
         untimed = {name: t["cache_reused_untimed"] for name, t in times.items() if t.get("cache_reused_untimed")}
         if untimed:
             lines += ["", "From scratch is an underestimate: " + ", ".join(f"{n} reused {k} cached results" for n, k in
