@@ -13,7 +13,10 @@ pretanh_penalty, reward_baseline, position_inputs, actor_starts, explore_sigma_m
 the glimpse critic (and the actor's local view) of laeutils/planning/glimpse.py.
 
 Needs data/dataset (and the reward's checkpoint for stage1 / tuned). Writes
-results/benchmarks/planner_recipe_<reward>.json (each run's final diagnostics and test cumulative MSE, dB²).
+results/benchmarks/planner_recipe_<reward>.json (each run's final diagnostics and test cumulative MSE, dB²). With
+`--without`, or with `--report` alone (no training), it also writes the table of what each change buys, mean ± std
+over the seeds in the file: results/benchmarks/planner_recipe_<reward>_<planner>_e<episodes>.md
+(laeutils.reporting.recipe).
 """
 from __future__ import annotations
 
@@ -37,10 +40,13 @@ from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import PLANNERS, config_for
 from laeutils.planning.spatial_critic import use_spatial_critic
 from laeutils.planning.yardsticks import OneStepOracle, OpenLoop, search_open_loop
+from laeutils.reporting.recipe import CHANGES, render_leave_one_out
 from laeutils.world import dataset as D
 
 UNDO = {"twin_critics": False, "policy_delay": 1, "target_noise": 0.0, "max_grad_norm": 0.0, "pretanh_penalty": 0.0,
         "reward_baseline": "none", "position_inputs": False, "actor_starts": 0, "explore_sigma_min": 0.02}
+if set(UNDO) != set(CHANGES):  # the report describes every change a run can undo
+    raise RuntimeError(f"UNDO {sorted(UNDO)} and laeutils.reporting.recipe.CHANGES {sorted(CHANGES)} differ")
 
 
 def save(path, out: dict) -> None:
@@ -68,7 +74,10 @@ def main(argv=None):
     ap.add_argument("--test-episodes", type=int, default=10)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--open-loop-episodes", type=int, default=16, help="training episodes the open loop is searched on")
+    ap.add_argument("--report", action="store_true", help="only write the leave-one-out tables from the file")
     args = ap.parse_args(argv)
+    if args.report:
+        return report(args.reward, args.planners, args.episodes)
     runtime.configure(args.threads, seed=0)
     overrides = {k: yaml.safe_load(v) for k, v in (kv.split("=", 1) for kv in args.set)}
     root = project_root()
@@ -135,6 +144,18 @@ def main(argv=None):
                 save(out_path, out)
                 r = runs[key]
                 print(json.dumps({k: v for k, v in r.items() if k != "curve"}, indent=1), out["heuristics"])
+    if args.without:
+        report(args.reward, args.planners, args.episodes)
+
+
+def report(reward: str, planners, episodes: int) -> None:
+    """The leave-one-out table per planner from planner_recipe_<reward>.json (every seed in the file)."""
+    bench = project_root() / "results" / "benchmarks"
+    out = io.load_json(bench / f"planner_recipe_{reward}.json")
+    for planner in planners:
+        path = bench / f"planner_recipe_{reward}_{planner}_e{episodes}.md"
+        io.atomic_write_text(path, render_leave_one_out(out, planner, episodes))
+        print(f"wrote {path.relative_to(project_root())}")
 
 
 if __name__ == "__main__":
