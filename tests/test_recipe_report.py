@@ -14,7 +14,7 @@ RUNS = {
     "madp/without_twin_critics/episodes_1000/s0": _run(150.0, sat=0.5, move_std=0.0),
     "madp/without_twin_critics/episodes_1000/s1": _run(154.0, sat=0.3, move_std=0.2),
     "madp/without_policy_delay/episodes_1000/s0": _run(131.0), "madp/without_policy_delay/episodes_1000/s1": _run(135.0),
-    "madp/recipe/bc_weight=0.1/episodes_1000/s0": _run(140.0),
+    "madp/recipe/bc_weight=0.1/episodes_1000/s0": _run(140.0), "madp/recipe/gamma=0.5/episodes_1000/s0": _run(133.0),
     "madp/recipe/episodes_2000/s0": _run(1.0), "cnn/recipe/episodes_1000/s0": _run(2.0), "heuristics": {},
 }
 
@@ -22,7 +22,7 @@ RUNS = {
 def test_each_row_is_a_variant_with_its_delta_against_the_recipe():
     rows = {r["variant"]: r for r in leave_one_out_rows(RUNS, "madp", 1000)}
     assert list(rows)[0] == "recipe" and set(rows) == {"recipe", "without_twin_critics", "without_policy_delay",
-                                                       "recipe/bc_weight=0.1"}  # other planners and budgets left out
+                                                       "recipe/bc_weight=0.1", "recipe/gamma=0.5"}  # not other planners, budgets
     # by hand: the recipe 132 ± 2.83 (std of 130, 134, ddof 1); without twin critics 152 ± 2.83, Δ +20 > 2 · 2.83
     assert rows["recipe"]["mean_db2"] == 132.0 and rows["recipe"]["std_db2"] == pytest.approx(8 ** 0.5)
     t = rows["without_twin_critics"]
@@ -43,6 +43,8 @@ def test_the_report_names_each_change_and_what_its_run_did_instead():
     assert f"| without {what}: {instead} | 2 | 152.00 ± 2.83 | +20.00 | yes |" in text
     assert "| the recipe (every change) | 2 | 132.00 ± 2.83 | – | – |" in text
     assert "Random 172.00, the one-step oracle 114.00." in text
+    eta = "| the recipe (every change), with Diffusion-QL's denoising loss on replayed actions, η = 0.1 (`bc_weight=0.1`) | 1 |"
+    assert eta in text and "| the recipe (every change), `gamma=0.5` | 1 | 133.00 |" in text
 
 
 def test_a_file_without_the_recipe_at_that_budget_is_refused():

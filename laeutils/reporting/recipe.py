@@ -26,6 +26,8 @@ CHANGES = {
     "actor_starts": ("a critic-only warm-up: the actor learns from 1024 transitions on", "the actor from the start"),
     "explore_sigma_min": ("an exploration floor σ_min 0.15 (crosses the rounding thresholds)", "σ_min 0.02"),
 }
+# a run's --set override in words ({}: its value)
+TAGS = {"bc_weight": "with Diffusion-QL's denoising loss on replayed actions, η = {}"}
 
 
 def _parse(key: str) -> tuple[str, str, int, int] | None:
@@ -43,7 +45,13 @@ def _label(variant: str) -> str:
     else:
         change = head.removeprefix("without_")
         text = f"without {CHANGES[change][0]}: {CHANGES[change][1]}" if change in CHANGES else head
-    return text + "".join(f", {t}" for t in tags)
+    return text + "".join(f", {_tag(t)}" for t in tags)
+
+
+def _tag(tag: str) -> str:
+    """A `--set` override in words where TAGS has it ("bc_weight=0.1" -> "with ... η = 0.1 (`bc_weight=0.1`)")."""
+    key, _, value = tag.partition("=")
+    return f"{TAGS[key].format(value)} (`{tag}`)" if key in TAGS else f"`{tag}`"
 
 
 def leave_one_out_rows(runs: dict, planner: str, episodes: int) -> list[dict]:
