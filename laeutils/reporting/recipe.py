@@ -23,7 +23,7 @@ CHANGES = {
     "pretanh_penalty": ("a penalty 0.1 on the pre-tanh excess over atanh(0.8)", "no penalty"),
     "reward_baseline": ("the learning reward −(E_t − E_t^Static)/s", "the reward 30 − E_t"),
     "position_inputs": ("every UAV's coordinates in the actors' and critics' inputs", "the pooled maps only"),
-    "actor_starts": ("a critic-only warm-up: the actor learns from 1024 transitions on", "the actor from the start"),
+    "actor_starts": ("a critic-only warm-up (the actor learns from transition 1024 on)", "the actor from the start"),
     "explore_sigma_min": ("an exploration floor σ_min 0.15 (crosses the rounding thresholds)", "σ_min 0.02"),
 }
 # a run's --set override in words ({}: its value)
