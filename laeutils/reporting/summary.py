@@ -58,6 +58,19 @@ def pool_phases(results: Path, studies: bool = False) -> list[dict]:
     return sorted(phases, key=lambda p: p.get("step", 0))  # in the order make repro runs them
 
 
+def _pooled_rows(label: str, stages: list[dict], phases: list[dict]) -> list[str]:
+    """A row per pool phase and the total row of `label`: the stages' times plus each phase's wall time; from
+    scratch, the phase's jobs counted on its workers (makespan) in place of their sum, which the stages hold."""
+    rows, this = [], sum(t["wall_s"] for t in stages)
+    scratch = sum(t.get("from_scratch_s", t["wall_s"]) for t in stages)
+    for p in phases:  # the pool's jobs ran apart, two at a time: their wall time, not their sum
+        rows.append(f"| pool: `{p['phase']}` ({p['workers']} workers) | {minutes(p['wall_s'])} | "
+                    f"{minutes(p['from_scratch_makespan_s'])} |")
+        this += p["wall_s"]
+        scratch += p["from_scratch_makespan_s"] - p["jobs_from_scratch_s"]
+    return rows + [f"| {label} | {minutes(this)} | {minutes(scratch)} |"]
+
+
 def _get(d: dict, *keys):
     for k in keys:
         if not isinstance(d, dict) or k not in d:
@@ -205,21 +218,9 @@ def headline(results: str | Path, params: dict | None = None) -> str:
                 lines.append(f"| `{stage}` | {minutes(this)} | {minutes(scr)} |")
         studies = [t for name, t in times.items() if name.startswith(STUDY_STAGES)]
         main = [t for name, t in times.items() if not name.startswith(STUDY_STAGES)]
-        this, scratch = sum(t["wall_s"] for t in main), sum(t.get("from_scratch_s", t["wall_s"]) for t in main)
-        for p in pool_phases(results):  # the pool's jobs ran apart, two at a time: their wall time, not their sum
-            lines.append(f"| pool: `{p['phase']}` ({p['workers']} workers) | {minutes(p['wall_s'])} | "
-                         f"{minutes(p['from_scratch_makespan_s'])} |")
-            this += p["wall_s"]
-            scratch += p["from_scratch_makespan_s"] - p["jobs_from_scratch_s"]
-        lines.append(f"| main pipeline (`make repro`) | {minutes(this)} | {minutes(scratch)} |")
-        if studies:
-            this, scratch = sum(t["wall_s"] for t in studies), sum(t.get("from_scratch_s", t["wall_s"]) for t in studies)
-            for p in pool_phases(results, studies=True):  # notebooks 09 and 11's work, two jobs at a time
-                lines.append(f"| pool: `{p['phase']}` ({p['workers']} workers) | {minutes(p['wall_s'])} | "
-                             f"{minutes(p['from_scratch_makespan_s'])} |")
-                this += p["wall_s"]
-                scratch += p["from_scratch_makespan_s"] - p["jobs_from_scratch_s"]
-            lines.append(f"| the studies (`make studies`) | {minutes(this)} | {minutes(scratch)} |")
+        lines += _pooled_rows("main pipeline (`make repro`)", main, pool_phases(results))
+        if studies:  # notebooks 09 and 11's pool phases
+            lines += _pooled_rows("the studies (`make studies`)", studies, pool_phases(results, studies=True))
         untimed = {name: t["cache_reused_untimed"] for name, t in times.items() if t.get("cache_reused_untimed")}
         if untimed:
             lines += ["", "From scratch is an underestimate: " + ", ".join(f"{n} reused {k} cached results" for n, k in
