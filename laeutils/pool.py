@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import multiprocessing as mp
+import os
 import subprocess
 import sys
 import time
@@ -51,6 +52,19 @@ def _die_with_parent() -> None:
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG = 1
 
 
+def _quiet_bars() -> None:
+    """No progress bars in a worker. Its jobs run with progress=False, but the reconstruction API's own bar (any
+    batch of >= 50 slots, such as each candidate cell of the TPS placement floor) would print hundreds of bars per
+    job into the phase's log. The pool prints one line per finished job instead."""
+    os.environ["LAE_PROGRESS"] = "off"
+
+
+def _init_worker() -> None:
+    """A worker's initializer: _die_with_parent, then _quiet_bars."""
+    _die_with_parent()
+    _quiet_bars()
+
+
 def _one(params: dict, job: tuple, data: str, results: str, threads: int) -> dict:
     """One job in a worker process: threads and seed as its notebook sets them, then jobs.run."""
     from laeutils import runtime  # after spawn: the thread count must be set before torch starts its pools
@@ -69,7 +83,7 @@ def run_all(params: dict, todo: list[tuple], data: Path, results: Path, jobs: in
             raise ParamError(f"{key}={value!r} is not allowed: expected an integer >= 1")
     order = sorted(todo, key=lambda j: -J.cost(params, j))
     done, failed = [], []
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"), initializer=_die_with_parent) as ex:
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"), initializer=_init_worker) as ex:
         futures = {ex.submit(_one, params, j, str(data), str(results), threads): j for j in order}
         for f in as_completed(futures):
             try:

@@ -197,3 +197,14 @@ def test_a_worker_stops_when_the_pool_s_process_dies(tmp_path):
             return
         time.sleep(0.1)
     raise AssertionError(f"the worker {pid} outlived its parent by 10 s")
+
+
+def test_a_worker_prints_no_progress_bars(monkeypatch, capfd):
+    """The pool's workers run their jobs without bars: after the initializer's _quiet_bars, even a bar that its
+    caller did not disable (the reconstruction API's, for a batch of >= 50 slots) writes nothing."""
+    from laeutils.progress import bar
+
+    monkeypatch.setenv("LAE_PROGRESS", "text")  # monkeypatch restores the variable after the test
+    pool._quiet_bars()
+    assert list(bar(range(60), desc="slots")) == list(range(60))
+    assert capfd.readouterr().err == ""  # fd-level: a text bar writes to the real stderr
