@@ -15,7 +15,8 @@ compares what the scratch run computed with the committed results.
 
 --studies then runs `make studies` in the same clone (issue 25 item 4: notebooks 09, 11 and 12 with the shipped
 checkpoints and cached results, each within 60 min) and adds its wall time and each study's (`studies_s`,
-`study_stages_s`, results/studies/timings/) to the file.
+`study_stages_s`, results/studies/timings/; each of its pool phases and what its jobs computed, `study_pool`),
+then runs `verify` again, the studies' results included (`studies_verify_exit`).
 """
 from __future__ import annotations
 
@@ -67,9 +68,16 @@ def main(argv=None) -> None:
     if a.studies:
         rc_studies, out["studies_s"] = timed(["make", "studies"], clone)
         out["studies_exit"] = rc_studies
-        out["study_stages_s"] = {p.stem: json.loads(p.read_text())["wall_s"]
-                                 for p in sorted((clone / "results" / "studies" / "timings").glob("*.json"))}
-        rc = rc or rc_studies
+        timings = clone / "results" / "studies" / "timings"
+        out["study_stages_s"] = {p.stem: json.loads(p.read_text())["wall_s"] for p in sorted(timings.glob("*.json"))}
+        out["study_pool"] = {p.stem: {k: v for k, v in json.loads(p.read_text()).items() if k != "jobs"}
+                             | {"computed": sum(j.get("computed", 0) for j in json.loads(p.read_text())["jobs"])}
+                             for p in sorted((timings / "pool").glob("*.json"))}
+        res = subprocess.run([str(clone / ".venv" / "bin" / "python"), "-m", "laeutils.verify"], cwd=clone,
+                             capture_output=True, text=True)  # the studies' results too, against the committed ones
+        out["studies_verify_exit"] = res.returncode
+        out["studies_verify_last_line"] = (res.stdout.strip().splitlines() or [""])[-1]
+        rc = rc or rc_studies or res.returncode
     pool = clone / "results" / "timings" / "pool"
     out["pool"] = {p.stem: {k: v for k, v in json.loads(p.read_text()).items() if k != "jobs"}
                    | {"computed": sum(j.get("computed", 0) for j in json.loads(p.read_text())["jobs"])}
