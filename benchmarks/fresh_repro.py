@@ -35,6 +35,28 @@ from laeutils import io
 from laeutils.paths import project_root
 
 
+def wall_times(timings: Path) -> dict:
+    """Each stage's wall time (s) from the timing files in `timings` (results/timings/ or results/studies/timings/)."""
+    return {p.stem: json.loads(p.read_text())["wall_s"] for p in sorted(timings.glob("*.json"))}
+
+
+def pool_phases(timings: Path) -> dict:
+    """Each pool phase's file in `timings`/pool/ without its job list, plus how many results its jobs computed."""
+    out = {}
+    for p in sorted((timings / "pool").glob("*.json")):
+        phase = json.loads(p.read_text())
+        jobs = phase.pop("jobs")
+        out[p.stem] = phase | {"computed": sum(j.get("computed", 0) for j in jobs)}
+    return out
+
+
+def verify(clone: Path) -> tuple[int, str]:
+    """`python -m laeutils.verify` in the clone, the rebuilt results against the committed ones: exit status, last line."""
+    res = subprocess.run([str(clone / ".venv" / "bin" / "python"), "-m", "laeutils.verify"], cwd=clone,
+                         capture_output=True, text=True)
+    return res.returncode, (res.stdout.strip().splitlines() or [""])[-1]
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--keep", type=Path, help="clone into this folder and keep it (default: a temporary one)")
@@ -61,29 +83,16 @@ def main(argv=None) -> None:
         raise SystemExit(f"make env failed ({rc})")
     rc, out["repro_s"] = timed(["make", target], clone)
     out["repro_exit"] = rc
-    res = subprocess.run([str(clone / ".venv" / "bin" / "python"), "-m", "laeutils.verify"], cwd=clone,
-                         capture_output=True, text=True)
-    out["verify_exit"], out["verify_last_line"] = res.returncode, (res.stdout.strip().splitlines() or [""])[-1]
+    out["verify_exit"], out["verify_last_line"] = verify(clone)
     out["total_min"] = round((out["env_s"] + out["repro_s"]) / 60, 1)
     if a.studies:
         rc_studies, out["studies_s"] = timed(["make", "studies"], clone)
         out["studies_exit"] = rc_studies
-        timings = clone / "results" / "studies" / "timings"
-        out["study_stages_s"] = {p.stem: json.loads(p.read_text())["wall_s"] for p in sorted(timings.glob("*.json"))}
-        out["study_pool"] = {p.stem: {k: v for k, v in json.loads(p.read_text()).items() if k != "jobs"}
-                             | {"computed": sum(j.get("computed", 0) for j in json.loads(p.read_text())["jobs"])}
-                             for p in sorted((timings / "pool").glob("*.json"))}
-        res = subprocess.run([str(clone / ".venv" / "bin" / "python"), "-m", "laeutils.verify"], cwd=clone,
-                             capture_output=True, text=True)  # the studies' results too, against the committed ones
-        out["studies_verify_exit"] = res.returncode
-        out["studies_verify_last_line"] = (res.stdout.strip().splitlines() or [""])[-1]
-        rc = rc or rc_studies or res.returncode
-    pool = clone / "results" / "timings" / "pool"
-    out["pool"] = {p.stem: {k: v for k, v in json.loads(p.read_text()).items() if k != "jobs"}
-                   | {"computed": sum(j.get("computed", 0) for j in json.loads(p.read_text())["jobs"])}
-                   for p in sorted(pool.glob("*.json"))}
-    out["stages_s"] = {p.stem: json.loads(p.read_text())["wall_s"]
-                       for p in sorted((clone / "results" / "timings").glob("*.json"))}
+        studies = clone / "results" / "studies" / "timings"
+        out["study_stages_s"], out["study_pool"] = wall_times(studies), pool_phases(studies)
+        out["studies_verify_exit"], out["studies_verify_last_line"] = verify(clone)  # the studies' results too
+        rc = rc or rc_studies or out["studies_verify_exit"]
+    out["pool"], out["stages_s"] = pool_phases(clone / "results" / "timings"), wall_times(clone / "results" / "timings")
     io.save_json(root / "results" / "benchmarks" / f"fresh_{target.replace('-', '_')}.json", out)
     print(json.dumps({k: v for k, v in out.items() if k not in ("stages_s", "pool")}, indent=1))
     if not a.keep:
