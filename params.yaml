@@ -79,6 +79,8 @@ recmae_scaling:
   warmup_fraction: 0.06
   fit_from_epochs: 12
   extrapolate_to: 2000
+  long_run_epochs: 480
+  long_run_snapshots: [120, 240]
   seed: 0
 training_seeds:
   seeds: [1, 2]

@@ -83,6 +83,8 @@ paper:
     warmup_fraction: 0.02      # warm-up share of each run (the recmae section: 40 of 2000 epochs)
     fit_from_epochs: 100       # the power law is fitted on the budgets of at least this many epochs
     extrapolate_to: 2000       # epochs: the paper's budget
+    long_run_epochs: null      # one longer run of the recmae width (a held-out test of the fit): none, 2000 is the paper's
+    long_run_snapshots: []     # epochs at which the long run's weights are also evaluated, on its way
     seed: 0
   training_seeds:              # beyond the paper: RecMAE, RecMAE-TPS and the AE trained again with these seeds (notebook 12)
     seeds: [1, 2]              # beside each section's own seed 0: three training seeds in all
@@ -228,6 +230,9 @@ cpu:
     epochs: [3, 6, 12, 24, 48]   # log-spaced; the recmae section's 120 lies beyond: a test of the extrapolation
     warmup_fraction: 0.06      # as the recmae section: 7 of 120 epochs
     fit_from_epochs: 12        # the three largest budgets: below 12 epochs the error is still in its steep start
+    long_run_epochs: 480       # 4x Table II's 120 epochs, D 64, one cosine schedule (issue 44): ~5.3 h of one core
+                               # (40 s per epoch on an AVX-512 core, 1 thread); resumes from its checkpoint
+    long_run_snapshots: [120, 240]  # that schedule's weights at 120 and 240 epochs, not decayed yet: where it stands
   ae:
     epochs: 30                 # 11 s per epoch on 2 cores in fp32 (AMX CPU; 7 s in bf16): ~6 minutes
     batch_size: 8
@@ -355,6 +360,8 @@ smoke:                         # precision and device as the cpu profile, so the
     embed_dims: [16, 32]
     epochs: [1, 2]
     fit_from_epochs: 1
+    long_run_epochs: 4         # the long run and a snapshot on its way, at the smoke width
+    long_run_snapshots: [2]
   training_seeds:
     seeds: [1]
   evaluation:

@@ -7,7 +7,9 @@ Clones the committed HEAD into a temporary folder (or DIR, kept afterwards), tim
 .venv) and `make repro` (the default profile, the Makefile's threads and jobs), then runs `python -m laeutils.verify`
 in the clone: the regenerated results against the committed ones. Writes results/benchmarks/fresh_repro.json: the
 commit, the wall times (s), each pool phase's wall time and what its jobs computed, every stage's wall time, and
-verify's exit status and last line. Uncommitted changes are not in it. Needs a quiet machine.
+verify's exit status and last line, the CPU's model and SIMD flags, and how many pool results were computed
+(`jobs_computed`): with the shipped set that must be 0, else the run fails (exit 3), naming the phases. Uncommitted
+changes are not in it. Needs a quiet machine.
 
 --scratch runs `make repro-scratch` instead (every checkpoint retrained, no shipped result read: issue 25 item 4,
 the main pipeline from scratch within 150 min) and writes results/benchmarks/fresh_repro_scratch.json; its verify
@@ -32,6 +34,7 @@ from pathlib import Path
 from test_suite import timed  # benchmarks/ is on sys.path when run as a script
 
 from laeutils import io
+from laeutils.device import cpu_record
 from laeutils.paths import project_root
 
 
@@ -77,7 +80,7 @@ def main(argv=None) -> None:
     os.environ.clear()
     os.environ.update(env)
     out: dict = {"what": f"make env and make {target} on a fresh clone of the committed HEAD", "commit": commit,
-                 "cpu_count": os.cpu_count()}
+                 "cpu_count": os.cpu_count(), "cpu": cpu_record()}
     rc, out["env_s"] = timed(["make", "env"], clone)
     if rc:
         raise SystemExit(f"make env failed ({rc})")
@@ -93,6 +96,13 @@ def main(argv=None) -> None:
         out["studies_verify_exit"], out["studies_verify_last_line"] = verify(clone)  # the studies' results too
         rc = rc or rc_studies or out["studies_verify_exit"]
     out["pool"], out["stages_s"] = pool_phases(clone / "results" / "timings"), wall_times(clone / "results" / "timings")
+    phases = [*out["pool"].values(), *out.get("study_pool", {}).values()]
+    out["jobs_computed"] = sum(ph["computed"] for ph in phases)
+    if not a.scratch and out["jobs_computed"]:  # issue 41: a shipped result recomputed on this CPU is a failure
+        print(f"{out['jobs_computed']} pool results were computed, not read from the shipped set: "
+              + ", ".join(f"{name} {ph['computed']}" for name, ph in {**out["pool"], **out.get("study_pool", {})}.items()
+                          if ph["computed"]), file=sys.stderr)
+        rc = rc or 3
     io.save_json(root / "results" / "benchmarks" / f"fresh_{target.replace('-', '_')}.json", out)
     print(json.dumps({k: v for k, v in out.items() if k not in ("stages_s", "pool")}, indent=1))
     if not a.keep:

@@ -27,6 +27,7 @@ from collections import defaultdict
 from pathlib import Path
 
 from laeutils import io
+from laeutils.device import cpu_record
 from laeutils.paths import project_root
 
 
@@ -87,7 +88,7 @@ def main(argv=None) -> int:
         outcomes[r["outcome"]] += 1
     out = {
         "what": "make test's lint and pytest, timed; per-test seconds from pytest's JUnit XML",
-        "cpu_count": os.cpu_count(), "pytest_args": args.pytest_args,
+        "cpu_count": os.cpu_count(), "cpu": cpu_record(), "pytest_args": args.pytest_args,
         "lint_exit": lint_rc, "lint_s": round(lint_s, 1),
         "pytest_exit": rc, "pytest_s": round(pytest_s, 1), "pytest_min": round(pytest_s / 60, 1),
         "outcomes": dict(outcomes), "background_s": background,

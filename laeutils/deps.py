@@ -59,15 +59,33 @@ def closure(sources: list[str], root: str | Path) -> list[str]:
     return sorted(str(_module_file(root, m).relative_to(root)) for m in seen)
 
 
+def _strip_docstrings(tree: ast.AST) -> ast.AST:
+    """`tree` without the docstrings of its module, classes and functions (a lone string first in their body)."""
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and body
+                and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    return tree
+
+
+def code_of(text: str) -> str:
+    """What a file computes, as a canonical string: its syntax tree without docstrings, comments, line numbers
+    or layout (ast.dump). Two files with the same code_of run the same code."""
+    return ast.dump(_strip_docstrings(ast.parse(text)), include_attributes=False)
+
+
 def source_digest(modules: tuple[str, ...], root: str | Path, leave_out: tuple[str, ...] = ()) -> str:
     """sha256 over the import closure of `modules` (dotted laeutils names): each file's path relative to
-    `root` and its bytes, in sorted order. A result cached under this digest is recomputed after an edit to
-    any file the modules run, directly or transitively, and only then (the closure `dvc.yaml` is checked against);
+    `root` and its code (`code_of`: no docstrings, comments or layout), in sorted order. A result cached under
+    this digest is recomputed after an edit to the code of any file the modules run, directly or transitively,
+    and only then (the closure `dvc.yaml` is checked against): documenting, commenting or reflowing code keeps it;
     `leave_out`: files of the closure (paths relative to `root`) whose edits keep it."""
     root = Path(root)
     h = hashlib.sha256()
     for rel_path in (p for p in closure([f"import {m}" for m in modules], root) if p not in leave_out):
-        h.update(rel_path.encode() + b"\0" + (root / rel_path).read_bytes() + b"\0")
+        h.update(rel_path.encode() + b"\0" + code_of((root / rel_path).read_text()).encode() + b"\0")
     return h.hexdigest()
 
 

@@ -90,6 +90,20 @@ def native_bf16(cpuinfo: str = "/proc/cpuinfo") -> bool:
     return "avx512_bf16" in flags or "amx_bf16" in flags
 
 
+SIMD_FLAGS = ("avx2", "avx512f", "avx512_bf16", "amx_bf16", "amx_tile")  # what decides a float kernel's speed here
+
+
+@functools.cache
+def cpu_record(cpuinfo: str = "/proc/cpuinfo") -> dict:
+    """This CPU for a timing's record: {"model": /proc/cpuinfo's model name, "simd": which of SIMD_FLAGS it has}
+    (AVX2 only, AVX-512, AVX-512 bf16, AMX: bf16 is native on the last two and emulated elsewhere)."""
+    info = Path(cpuinfo)
+    text = info.read_text() if info.is_file() else ""
+    model = next((ln.split(":", 1)[1].strip() for ln in text.splitlines() if ln.startswith("model name")), "unknown")
+    flags = set(next((ln.split(":", 1)[1].split() for ln in text.splitlines() if ln.startswith("flags")), []))
+    return {"model": model, "simd": [f for f in SIMD_FLAGS if f in flags]}
+
+
 @functools.cache
 def _warn_emulated_bf16() -> None:
     warnings.warn("precision='bf16' on a CPU without native bf16 (no avx512_bf16 or amx_bf16 in /proc/cpuinfo): "

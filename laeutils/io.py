@@ -85,8 +85,29 @@ def save_json(path: str | Path, obj) -> None:
     atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, default=_json_default, allow_nan=False) + "\n")
 
 
+class UnreadableFileError(ValueError):
+    """A file to be read is not what it should be: not JSON, truncated, or holding a NaN or ±inf."""
+
+
+def _refuse_constant(name: str):
+    raise NonFiniteResultError(f"non-finite value {name}")
+
+
 def load_json(path: str | Path):
-    return json.loads(Path(path).read_text())
+    """Strict JSON, as save_json writes it: a truncated or malformed file, or a NaN or ±inf anywhere, raises
+    UnreadableFileError naming the file (a result holding NaN is never returned as a result)."""
+    path = Path(path)
+    try:
+        return json.loads(path.read_text(), parse_constant=_refuse_constant)
+    except (json.JSONDecodeError, UnicodeDecodeError, NonFiniteResultError) as e:
+        raise UnreadableFileError(f"{_shown(path)} is not valid strict JSON ({e}): delete it, or rerun the stage "
+                                  "that writes it") from None
+
+
+def plain(obj):
+    """`obj` as it reads back from save_json's file: numpy scalars and arrays as Python numbers and lists, paths
+    as strings, tuples as lists. The one normalisation a spec gets before it is compared with a stored one."""
+    return json.loads(json.dumps(obj, default=_json_default))
 
 
 def _json_default(o):
@@ -119,6 +140,17 @@ def _shown(path: Path) -> Path:
     return Path(rel(path))
 
 
+class Written(list):
+    """The files a save_* call wrote (paths relative to the project root). A notebook cell ending in the call shows
+    one line, `wrote results/figures/x.png, results/figures/x.pdf`, not a list of PosixPath reprs."""
+
+    def __str__(self) -> str:
+        return "wrote " + ", ".join(map(str, self))
+
+    def _repr_pretty_(self, printer, cycle) -> None:
+        printer.text(str(self))
+
+
 def save_figure(fig, path: str | Path, pdf: bool = False) -> list[Path]:
     """Save a matplotlib figure as PNG (and PDF) atomically, without time stamps; return the paths
     (relative to the project root when inside it)."""
@@ -129,7 +161,7 @@ def save_figure(fig, path: str | Path, pdf: bool = False) -> list[Path]:
         with atomic_open(target, "wb") as f:
             fig.savefig(f, format=suffix[1:], dpi=120, bbox_inches="tight", metadata=meta)
         written.append(_shown(target))
-    return written
+    return Written(written)
 
 
 def save_table(df_rows: list[dict], path_stem: str | Path, floatfmt: str = ".3f", latex: bool = False,
@@ -145,6 +177,10 @@ def save_table(df_rows: list[dict], path_stem: str | Path, floatfmt: str = ".3f"
         except NonFiniteResultError as e:
             raise NonFiniteResultError(f"refusing to write {stem.name}: {e}") from None
     cols = list(df_rows[0].keys()) if df_rows else []
+    for i, r in enumerate(df_rows):  # every row checked before anything is written: no .csv without its .md
+        if set(r) != set(cols):
+            raise ValueError(f"refusing to write {stem.name}: row {i} lacks {sorted(set(cols) - set(r))} and has "
+                             f"{sorted(set(r) - set(cols))} beyond row 0's columns {cols} (every row needs the same)")
     buf = _io.StringIO()
     w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
     w.writeheader()
@@ -158,4 +194,4 @@ def save_table(df_rows: list[dict], path_stem: str | Path, floatfmt: str = ".3f"
         tex += ["\\hline", "\\end{tabular}"]
         atomic_write_text(stem.with_suffix(".tex"), "\n".join(tex) + "\n")
         out.append(_shown(stem.with_suffix(".tex")))
-    return out
+    return Written(out)

@@ -148,6 +148,12 @@ SCHEMA: dict[str, dict[str, Spec]] = {
         "fit_from_epochs": Spec("int", _pos,
                                 "an integer >= 1: the power law is fitted on the budgets of at least this many epochs"),
         "extrapolate_to": Spec("int", _pos, "an integer >= 1 (epochs; the paper trains 2000)"),
+        "long_run_epochs": Spec("opt_int", lambda v: v is None or v >= 2,
+                                "an integer >= 2 (epochs of one longer run of the recmae section's width by the study's "
+                                "recipe, a held-out test of the fit), or null for none"),
+        "long_run_snapshots": Spec("list_int", lambda v: all(e >= 1 for e in v),
+                                   "a list of epochs >= 1 (possibly empty) at which the long run's weights are also "
+                                   "evaluated, each below long_run_epochs"),
         "seed": Spec("int", _nonneg, "an integer >= 0"),
     },
     "training_seeds": {  # beyond the paper: the spread over training seeds of RecMAE, RecMAE-TPS, AE (notebook 12)
@@ -332,6 +338,21 @@ def check_values(section: str, values: dict) -> None:
             _fail(f"{section}.{key}", v, spec.allowed)
 
 
+def check_planner_training(values: dict, max_move: int | None = None) -> None:
+    """The cross-key rules of `planner_training`, shared by the parameter files (validate) and MADDPGConfig built
+    directly: a warm-up threshold the replay buffer can reach (it never holds more than buffer_size
+    transitions, so a larger threshold would leave the actor or critics untrained, silently), and, given the
+    environment's max_move, no more counterfactual moves than there are moves."""
+    for key in ("learning_starts", "actor_starts"):
+        if values[key] > values["buffer_size"]:
+            _fail(f"planner_training.{key}", values[key],
+                  f"at most planner_training.buffer_size = {values['buffer_size']} transitions (the replay buffer never "
+                  "holds more, so the updates would never start)")
+    if max_move is not None and values["counterfactual_moves"] > (2 * max_move + 1) ** 2:
+        _fail("planner_training.counterfactual_moves", values["counterfactual_moves"],
+              f"at most (2·max_move + 1)² = {(2 * max_move + 1) ** 2} moves (planning.max_move = {max_move})")
+
+
 def validate(params: dict) -> dict:
     """Check every key against SCHEMA and the cross-key rules; return `params` unchanged."""
     if not isinstance(params, dict):
@@ -407,9 +428,7 @@ def _check_cross(p: dict) -> None:
             if v is not None and v > p["dataset"]["test_episodes"]:
                 _fail(f"{sec}.{key}", v, f"at most dataset.test_episodes = {p['dataset']['test_episodes']}")
     pt_ = p["planner_training"]
-    if pt_["learning_starts"] > pt_["buffer_size"]:
-        _fail("planner_training.learning_starts", pt_["learning_starts"],
-              f"at most planner_training.buffer_size = {pt_['buffer_size']} transitions")
+    check_planner_training(pt_, max_move=pl["max_move"])
     if h % pt_["pool"] or w % pt_["pool"]:
         _fail("planner_training.pool", pt_["pool"], f"a factor dividing the {h} x {w} grid")
     n_tokens = (t // pt) * (h // ph) * (w // pw)
@@ -439,6 +458,9 @@ def _check_cross(p: dict) -> None:
     if sum(e >= sc["fit_from_epochs"] for e in sc["epochs"]) < 2:
         _fail("recmae_scaling.fit_from_epochs", sc["fit_from_epochs"],
               f"at most the second largest of recmae_scaling.epochs = {sc['epochs']} (a power law needs two budgets)")
+    long, snaps = sc["long_run_epochs"], sc["long_run_snapshots"]
+    if len(set(snaps)) != len(snaps) or any(e >= (long or 0) for e in snaps):
+        _fail("recmae_scaling.long_run_snapshots", snaps, f"distinct epochs below recmae_scaling.long_run_epochs = {long}")
     seeds = p["training_seeds"]["seeds"]
     if len(set(seeds)) != len(seeds):
         _fail("training_seeds.seeds", seeds, "a list without repeated values")

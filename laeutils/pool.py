@@ -81,6 +81,8 @@ def run_all(params: dict, todo: list[tuple], data: Path, results: Path, jobs: in
     for key, value in (("jobs", jobs), ("threads", threads)):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ParamError(f"{key}={value!r} is not allowed: expected an integer >= 1")
+    for job in todo:  # a job the profile does not define fails here, by name, before any worker starts
+        J.check(params, job)
     order = sorted(todo, key=lambda j: -J.cost(params, j))
     done, failed = [], []
     with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"), initializer=_init_worker) as ex:

@@ -17,8 +17,8 @@ _THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "N
 
 def configure(threads: int, seed: int | None = None) -> dict:
     """Set BLAS/OpenMP/torch thread counts to `threads` and seed python, numpy and torch."""
-    if not isinstance(threads, int) or threads < 1:
-        raise ValueError(f"threads={threads!r} must be an integer >= 1")
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ValueError(f"threads={threads!r} must be an integer >= 1 (a bool is not a thread count)")
     for var in _THREAD_VARS:
         os.environ[var] = str(threads)
     info = {"threads": threads}
@@ -144,7 +144,21 @@ def finish(stage: Stage, name: str, training_s: float = 0.0, training_this_run_s
     if cache is not None:
         out.update(cache_reused_s=round(reused, 1), cache_reused_untimed=cache.reused_untimed)
     save_json(Path(stage.results) / folder / f"{name}.json", out)
-    return out
+    return StageRecord(out)
+
+
+class StageRecord(dict):
+    """What runtime.finish wrote to the stage's timing file. The notebook's last cell shows it as one line
+    (`01_channel_model: 3 s on 2 threads, cpu profile; from scratch 3 s`), not as a dict."""
+
+    def __str__(self) -> str:
+        from laeutils.reporting.text import minutes
+
+        return (f"{self['stage']}: {minutes(self['wall_s'])} on {self['threads']} threads, {self['profile']} profile; "
+                f"from scratch {minutes(self['from_scratch_s'])}")
+
+    def _repr_pretty_(self, printer, cycle) -> None:
+        printer.text(str(self))
 
 
 def _relative_warnings() -> None:

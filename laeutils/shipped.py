@@ -77,9 +77,43 @@ def counterpart(path: Path, root: Path | None = None) -> Path | None:
     return root / FOLDER / sub
 
 
+class ManifestError(ValueError):
+    """checkpoints/MANIFEST.json is not a manifest this module wrote."""
+
+
 def _manifest(root: Path) -> dict:
+    """{sub: {"sha256", "bytes"}} of checkpoints/MANIFEST.json ({} when there is none); a malformed one raises
+    ManifestError naming the file and what is wrong."""
     f = root / FOLDER / MANIFEST
-    return load_json(f)["files"] if f.is_file() else {}
+    if not f.is_file():
+        return {}
+    shown = f"{FOLDER}/{MANIFEST}"
+    try:
+        m = load_json(f)
+    except ValueError as e:
+        raise ManifestError(f"{shown} is not readable ({e}): restore it with `git checkout {shown}`") from None
+    if not isinstance(m, dict) or not isinstance(m.get("files"), dict):
+        raise ManifestError(f"{shown} has no 'files' object (found {reprlib.repr(m)}): restore it with "
+                            f"`git checkout {shown}`")
+    for sub, entry in m["files"].items():
+        if not (isinstance(entry, dict) and isinstance(entry.get("sha256"), str) and isinstance(entry.get("bytes"), int)):
+            raise ManifestError(f"{shown}: the entry of {sub!r} is {reprlib.repr(entry)}, not "
+                                "{'sha256': <hex string>, 'bytes': <int>}: restore it with `git checkout " + shown + "`")
+    return m["files"]
+
+
+def listed_but_missing(src: Path) -> bool:
+    """The manifest lists `src` (a path under checkpoints/) but the file is not there: say so (-> True)."""
+    try:
+        root = _root_of(Path(src))
+    except ValueError:  # not below a checkpoints/ folder: no manifest lists it
+        return False
+    sub = Path(src).relative_to(root / FOLDER).as_posix()
+    if Path(src).is_file() or sub not in _manifest(root):
+        return False
+    print(f"shipped {FOLDER}/{sub} is listed in {FOLDER}/{MANIFEST} but missing (restore it with "
+          f"`git checkout {FOLDER}`): it will be computed")
+    return True
 
 
 def adopt(path: Path, mismatch: Callable[[dict], str | None], root: Path | None = None) -> bool:
@@ -91,6 +125,8 @@ def adopt(path: Path, mismatch: Callable[[dict], str | None], root: Path | None 
         return False
     src = counterpart(path, root)
     if src is None or not src.is_file():
+        if src is not None:
+            listed_but_missing(src)
         return False
     if not verified(src):
         print(f"shipped {rel(src)} is not the committed file (sha256 differs from {FOLDER}/{MANIFEST}): not used")
@@ -103,6 +139,15 @@ def adopt(path: Path, mismatch: Callable[[dict], str | None], root: Path | None 
         shutil.copyfileobj(fin, fout)
     print(f"adopted the shipped {rel(src)} (same settings): no training")
     return True
+
+
+def is_copy(path: Path, root: Path | None = None) -> bool:
+    """`path` (below data/) holds exactly its shipped counterpart's committed bytes (adopted, not trained here)."""
+    src = counterpart(Path(path), root)
+    if src is None or not Path(path).is_file():
+        return False
+    entry = _manifest(_root_of(src)).get(src.relative_to(_root_of(src) / FOLDER).as_posix())
+    return entry is not None and sha256_file(path) == entry["sha256"]
 
 
 def verified(src: Path) -> bool:
@@ -126,6 +171,8 @@ def finished(state: dict) -> bool:
         return True
     if state.get("kind") == "maddpg-policy":
         return bool(state.get("finished"))
+    if "snapshot_of" in state:  # a long run's weights on the way (reconstruction.scaling.train_long_run): complete as such
+        return True
     return state.get("epoch") == state.get("config", {}).get("epochs")
 
 
@@ -157,26 +204,57 @@ def reason(diffs: list[str], shown: int = 3) -> str | None:
     return "; ".join(diffs[:shown]) + more if diffs else None
 
 
-def freeze(data: Path, root: Path | None = None) -> dict:
+def freeze(data: Path, root: Path | None = None, prune: bool = False) -> dict:
     """Copy every finished checkpoint of `data` matching PATTERNS into checkpoints/ and write the manifest
-    {sub: {sha256, bytes}}. -> the manifest's files."""
-    root, files = root or project_root(), {}
+    {sub: {sha256, bytes}}. -> the manifest's files.
+
+    Nothing shipped is lost to a wrong call: a missing `data` folder, or one holding nothing to ship, raises before
+    anything is touched. The new files are first written to a staging folder beside checkpoints/, then moved in one
+    by one (each move atomic), and only then is the manifest written. A shipped file that `data` does not hold is
+    kept and stays in the manifest, unless `prune` (then removed after the new set is in place)."""
+    root = root or project_root()
+    data, ship = Path(data), root / FOLDER
+    if not data.is_dir():
+        raise FileNotFoundError(f"--data {rel(data)} is not a folder: nothing frozen, checkpoints/ unchanged")
+    todo = []
     for pattern in PATTERNS:
-        for old in (root / FOLDER).glob(pattern):  # a run no longer in data/ is not shipped any more
-            old.unlink()
-        for src in sorted(Path(data).glob(pattern)):
-            sub = src.relative_to(data).as_posix()
+        for src in sorted(data.glob(pattern)):
             state = load_json(src) if src.suffix == ".json" else torch.load(src, map_location="cpu", weights_only=True)
-            if not finished(state):
+            if finished(state):
+                todo.append(src)
+            else:
                 print(f"{rel(src)} is not finished: not shipped")
-                continue
-            dst = root / FOLDER / sub
-            with open(src, "rb") as fin, atomic_open(dst, "wb") as fout:
-                shutil.copyfileobj(fin, fout)
-            files[sub] = {"sha256": sha256_file(dst), "bytes": dst.stat().st_size}
-    save_json(root / FOLDER / MANIFEST, {"about": "trained checkpoints of the pipeline's data/ (python -m laeutils.shipped "
-                                                  "freeze); reused by a training only where its settings match",
-                                         "files": files})
+    if not todo:
+        raise ValueError(f"--data {rel(data)} holds no finished file matching {', '.join(PATTERNS)}: nothing frozen, "
+                         "checkpoints/ unchanged")
+    old = _manifest(root)
+    staging = root / f".{FOLDER}.staging"
+    shutil.rmtree(staging, ignore_errors=True)
+    for src in todo:  # 1. the new set, beside the old
+        dst = staging / src.relative_to(data)
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src, dst)
+    files = {}
+    for src in todo:  # 2. moved in, each replace atomic
+        sub = src.relative_to(data).as_posix()
+        dst = ship / sub
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(staging / sub, dst)
+        files[sub] = {"sha256": sha256_file(dst), "bytes": dst.stat().st_size}
+    shutil.rmtree(staging, ignore_errors=True)
+    stale = sorted(sub for pattern in PATTERNS for f in ship.glob(pattern)
+                   if (sub := f.relative_to(ship).as_posix()) not in files)
+    for sub in stale:  # 3. what data/ no longer holds: kept, or pruned now that the new set is in place
+        if prune:
+            (ship / sub).unlink()
+        else:
+            files[sub] = old.get(sub) or {"sha256": sha256_file(ship / sub), "bytes": (ship / sub).stat().st_size}
+    if stale:
+        print(f"{len(stale)} shipped files are not in {rel(data)}: " + ("removed (--prune)" if prune else
+              "kept (--prune removes them)"))
+    save_json(ship / MANIFEST, {"about": "trained checkpoints of the pipeline's data/ (python -m laeutils.shipped "
+                                         "freeze); reused by a training only where its settings match",
+                                "files": dict(sorted(files.items()))})
     return files
 
 
@@ -184,9 +262,10 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(prog="python -m laeutils.shipped", description=__doc__.split("\n\n")[0])
     ap.add_argument("command", choices=["freeze", "list"])
     ap.add_argument("--data", default="data", help="the data folder to freeze (default: data)")
+    ap.add_argument("--prune", action="store_true", help="freeze: remove the shipped files that --data does not hold")
     a = ap.parse_args(argv)
     root = project_root()
-    files = freeze(root / a.data, root) if a.command == "freeze" else _manifest(root)
+    files = freeze(root / a.data, root, prune=a.prune) if a.command == "freeze" else _manifest(root)
     total = sum(f["bytes"] for f in files.values())
     for sub, f in files.items():
         print(f"{FOLDER}/{sub}  {f['bytes'] / 1e6:.2f} MB  {f['sha256'][:12]}")

@@ -18,6 +18,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from laeutils.io import load_json
 from laeutils.paths import project_root
 
 _RATIO = "a ratio of differences: amplifies the noise of both"
@@ -132,23 +133,34 @@ STUDIES = "studies"  # results/studies/metrics: the studies (make studies: noteb
 def load_dir(folder: Path) -> dict[str, dict]:
     """A metrics folder's *.json, and the per-run planner metrics of its sibling planners/ folder if there is one."""
     folder = Path(folder)
-    out = {p.name: json.loads(p.read_text()) for p in sorted(folder.glob("*.json"))}
-    out.update({p.name: json.loads(p.read_text()) for p in sorted((folder.parent / STUDIES / folder.name).glob("*.json"))})
+    out = {p.name: load_json(p) for p in sorted(folder.glob("*.json"))}  # strict: a file that is not JSON is named
+    out.update({p.name: load_json(p) for p in sorted((folder.parent / STUDIES / folder.name).glob("*.json"))})
     runs = folder.parent / PLANNERS
-    out.update({f"{PLANNERS}/{p.parent.name}/metrics.json": json.loads(p.read_text())
-                for p in sorted(runs.glob("*/metrics.json"))})
+    out.update({f"{PLANNERS}/{p.parent.name}/metrics.json": load_json(p) for p in sorted(runs.glob("*/metrics.json"))})
     return out
+
+
+def _git(args: list[str], root: Path) -> str:
+    """git's stdout; a failing git (an unknown ref, say) raises ValueError with git's own message."""
+    res = subprocess.run(["git", *args], cwd=root, capture_output=True, text=True)
+    if res.returncode != 0:
+        raise ValueError(f"git {' '.join(args)} failed: {res.stderr.strip() or f'exit {res.returncode}'}")
+    return res.stdout
 
 
 def load_git(ref: str, folder: str, root: Path) -> dict[str, dict]:
     """load_dir of `folder` (results/metrics) as committed at `ref`."""
     planners, studies = str(Path(folder).parent / PLANNERS), str(Path(folder).parent / STUDIES / Path(folder).name)
-    names = subprocess.run(["git", "ls-tree", "-r", "--name-only", ref, "--", folder, studies, planners], cwd=root, check=True,
-                           capture_output=True, text=True).stdout.split()
+    if subprocess.run(["git", "rev-parse", "--verify", "--quiet", f"{ref}^{{commit}}"], cwd=root,
+                      capture_output=True).returncode != 0:
+        raise ValueError(f"--committed git:{ref}: no such commit in this repository")
+    names = _git(["ls-tree", "-r", "--name-only", ref, "--", folder, studies, planners], root).split()
 
     def read(path):
-        return json.loads(subprocess.run(["git", "show", f"{ref}:{path}"], cwd=root, check=True, capture_output=True,
-                                         text=True).stdout)
+        try:
+            return json.loads(_git(["show", f"{ref}:{path}"], root))
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{path} at {ref} is not JSON ({e})") from None
 
     out = {Path(n).name: read(n) for n in names if n.endswith(".json") and str(Path(n).parent) in (folder, studies)}
     out.update({f"{PLANNERS}/{Path(n).parent.name}/metrics.json": read(n) for n in names
@@ -163,14 +175,17 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     root = project_root()
     new_dir = Path(args.results) if args.results else root / "results" / "metrics"
-    if args.committed.startswith("git:"):
-        committed = load_git(args.committed[4:], "results/metrics", root)
-    else:
-        committed = load_dir(Path(args.committed))
+    try:
+        committed = (load_git(args.committed[4:], "results/metrics", root) if args.committed.startswith("git:")
+                     else load_dir(Path(args.committed)))
+        regenerated = load_dir(new_dir)
+    except ValueError as e:  # an unknown ref, a metrics file that is not JSON: named, no traceback
+        print(f"verify: {e}", file=sys.stderr)
+        return 2
     if not committed:
         print(f"no committed metrics found in {args.committed}", file=sys.stderr)
         return 1
-    rows = compare(committed, load_dir(new_dir))
+    rows = compare(committed, regenerated)
     print(render(rows))
     return 0 if all(r["ok"] for r in rows) else 1
 

@@ -75,12 +75,27 @@ def test_the_cache_key_follows_the_import_closure(tmp_path):
     for rel_path in inside:
         f = root / rel_path
         text = f.read_text()
-        f.write_text(text + "\n# edited\n")
+        f.write_text(text + "\n_EDITED = 1\n")
         assert deps.source_digest(modules, root) != before, f"editing {rel_path} left the cache key unchanged"
         f.write_text(text)
     for rel_path in outside:
-        (root / rel_path).write_text((root / rel_path).read_text() + "\n# edited\n")
+        (root / rel_path).write_text((root / rel_path).read_text() + "\n_EDITED = 1\n")
     assert deps.source_digest(modules, root) == before
+
+
+def test_the_code_digest_ignores_docstrings_comments_and_layout_not_code():
+    """Issue 42 item 1: documenting or reflowing code keeps the shipped results; changing what it computes does not."""
+    from laeutils.deps import code_of
+
+    base = 'def f(x):\n    return x + 1\n'
+    same = ('"""A module."""\n# a comment\n\n\ndef f(x):  # why\n    """Add one."""\n'
+            '    return (x +\n            1)\n')
+    assert code_of(same) == code_of(base)
+    for other in ('def f(x):\n    return x + 2\n', 'def f(y):\n    return y + 1\n', 'def f(x):\n    return 1 + x\n'):
+        assert code_of(other) != code_of(base), other
+    later = 'def f(x):\n    y = 0\n    return x + 1\n'  # a string that is not first in its body is no docstring
+    assert code_of('def f(x):\n    y = 0\n    "kept"\n    return x + 1\n') != code_of(later)
+    assert code_of('class A:\n    """doc"""\n') == code_of('class A:\n    pass\n')
 
 
 def _maps(seed=0, e=2, n_t=3):
@@ -167,7 +182,7 @@ def test_a_yardsticks_code_digest_ignores_the_trainer_and_a_policys_does_not(tmp
     def edited(rel_path):
         f = root / rel_path
         text = f.read_text()
-        f.write_text(text + "\n# edited\n")
+        f.write_text(text + "\n_EDITED = 1\n")
         out = {w: C.source_digest.__wrapped__(w, stage, root) for w in ("oracle", "policy")}
         f.write_text(text)
         return out

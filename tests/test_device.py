@@ -161,3 +161,12 @@ def test_setup_resolves_the_device_into_the_stage_and_finish_records_it(tmp_path
                            "data_dir": str(tmp_path / "d")})
     assert stage.device == torch.device("cpu")
     assert stage.finish("xx")["device"] == "cpu"
+
+
+def test_cpu_record_names_the_model_and_the_simd_flags_that_decide_float_speed(tmp_path):
+    from laeutils.device import cpu_record
+
+    f = tmp_path / "cpuinfo"
+    f.write_text("processor\t: 0\nmodel name\t: Some CPU 9000\nflags\t\t: fpu sse2 avx2 avx512f amx_tile amx_bf16\n")
+    assert cpu_record.__wrapped__(str(f)) == {"model": "Some CPU 9000", "simd": ["avx2", "avx512f", "amx_bf16", "amx_tile"]}
+    assert cpu_record.__wrapped__(str(tmp_path / "none")) == {"model": "unknown", "simd": []}

@@ -105,7 +105,7 @@ def test_the_glimpse_critic_needs_coordinates_and_a_valid_radius():
         _cfg(position_inputs=False)
     with pytest.raises(ParamError, match="glimpse_radius' = 0"):
         _cfg(glimpse_radius=0)
-    with pytest.raises(ParamError, match="'MADDPGConfig.critic' = 'cnn'"):
+    with pytest.raises(ParamError, match="'planner_training.critic' = 'cnn'"):
         _cfg().__class__(critic="cnn")
 
 

@@ -281,7 +281,7 @@ def test_the_compact_buffer_returns_exactly_what_was_added():
 
 def _small_cfg(**kw):
     base = dict(encoder="attention", actor_head="diffusion", diffusion_steps=2, episodes=12, n_envs=2, pool=4,
-                width=4, dim=8, hidden=16, batch_size=4, learning_starts=4, buffer_size=64, seed=3)
+                width=4, dim=8, hidden=16, batch_size=4, learning_starts=4, actor_starts=8, buffer_size=64, seed=3)
     return MADDPGConfig(**{**base, **kw})
 
 

@@ -68,7 +68,7 @@ def test_the_study_jobs_leave_notebooks_09_and_11_nothing_to_compute(smoke, smok
     floors = len({(s["overrides"].get("init_positions"), s["overrides"].get("uav_footprint"))
                   for s in ablations.settings(smoke_params).values()})  # each axis varied alone: distinct or main
     assert len(todo) == n_settings * len(SETTINGS_REWARDS) * 3 + floors * len(SETTINGS_REWARDS) \
-        + len(sc["embed_dims"]) * len(sc["epochs"])
+        + len(sc["embed_dims"]) * len(sc["epochs"]) + 1  # the long run
     rows = pool.run_all(smoke_params, todo, data, tmp_path / "results", jobs=2)
     assert sorted(map(tuple, (r["job"] for r in rows)), key=str) == sorted(todo, key=str)
 
@@ -87,12 +87,18 @@ def test_the_study_jobs_leave_notebooks_09_and_11_nothing_to_compute(smoke, smok
             before = ckpt.stat().st_mtime_ns
             _, _, history = S.train_run(smoke_params, train, data / "recmae_scaling", d, e, progress=False)
             assert len(history) == e and ckpt.stat().st_mtime_ns == before, (d, e)
+    d, e = smoke_params["recmae"]["embed_dim"], sc["long_run_epochs"]  # the long run and its snapshots, as notebook 11 calls it
+    paths = S.train_long_run(smoke_params, train, data / "recmae_scaling", d, e, sc["long_run_snapshots"], progress=False)
+    assert [p.name for p in paths] == [f"d{d}_e{e}_at{a}.pt" for a in sc["long_run_snapshots"]] + [f"d{d}_e{e}.pt"]
+    before = [p.stat().st_mtime_ns for p in paths]
+    S.train_long_run(smoke_params, train, data / "recmae_scaling", d, e, sc["long_run_snapshots"], progress=False)
+    assert [p.stat().st_mtime_ns for p in paths] == before, "the long run was trained again"
 
 
 def test_a_failed_job_is_named_once_the_others_have_finished(smoke_params, tmp_path):
     with pytest.raises(RuntimeError, match=r"1 of 1 jobs failed, the first \('reconstructor', 'ae'\)"):
         pool.run_all(smoke_params, [("reconstructor", "ae")], tmp_path / "data", tmp_path / "results", jobs=1)  # no dataset
-    with pytest.raises(ValueError, match=r"job=\('nope', 1\): expected a job of laeutils.planning.jobs"):
+    with pytest.raises(ValueError, match=r"job=\('nope', 1\): expected a tuple whose first item is one of"):
         pool.run_all(smoke_params, [("nope", 1)], tmp_path / "data", tmp_path / "results", jobs=1)
     with pytest.raises(ParamError, match="phase='studies' is not allowed"):
         pool.phase_jobs(smoke_params, "studies")

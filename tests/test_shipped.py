@@ -107,7 +107,8 @@ def test_an_unfinished_checkpoint_is_not_shipped(project):
          {}, progress=False, stop_after_epochs=1)
     shipped.PATTERNS, saved = ("m/checkpoint.pt",), shipped.PATTERNS
     try:
-        assert shipped.freeze(project / "data", project) == {}
+        with pytest.raises(ValueError, match="holds no finished file matching m/checkpoint.pt: nothing frozen"):
+            shipped.freeze(project / "data", project)
     finally:
         shipped.PATTERNS = saved
 

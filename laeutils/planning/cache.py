@@ -10,10 +10,12 @@ notebooks 06, 09 and 10 (hours of reconstructions from scratch), keyed by everyt
 The maps enter a spec by their fingerprint (shape, each slot's mean in dBm, each episode's std in dB), compared
 within shipped.REL_TOL, not by a digest of their bytes: the dataset generated on another CPU differs in its last
 float32 digits (numpy's AVX-512 and AVX2 kernels), and a digest refused every result computed elsewhere. The code
-enters as the sha256 of the import closure it runs (`laeutils.deps`): a heuristic's or yardstick's result that of
-`laeutils.planning.evaluation` (planners, yardsticks, environment, reward reconstructors) and of the stage module
-that computes it; a saved policy's also the learned planners' (runs, maddpg, networks); files that compute no
-result (NOT_COMPUTING: parameter rules, progress bars, writing) are left out. An edit to the trainer or a new
+enters as the sha256 of the import closure it runs (`laeutils.deps`: each file's syntax tree without docstrings
+or comments, as Python 3.11 parses it, so documenting or reflowing code keeps the results, shipped ones included):
+a heuristic's or yardstick's result that of `laeutils.planning.evaluation` (planners, yardsticks, environment,
+reward reconstructors) and of the stage module that computes it; a saved policy's also the learned planners'
+(runs, maddpg, networks); files that compute no result (NOT_COMPUTING: parameter rules, progress bars, writing)
+are left out. An edit to the trainer or a new
 parameter leaves the yardsticks cached.
 
 Shipped results (`checkpoints/<name>/*.json`, `python -m laeutils.shipped freeze`) are read only where their
@@ -25,14 +27,15 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import reprlib
 import time
 from pathlib import Path
 
 import numpy as np
 
 from laeutils import deps, shipped
-from laeutils.io import load_json, save_json, sha256_file
-from laeutils.paths import input_dir, pipeline_copy, project_root
+from laeutils.io import UnreadableFileError, load_json, plain, save_json, sha256_file
+from laeutils.paths import input_dir, pipeline_copy, project_root, rel
 from laeutils.planning.rewards import CHECKPOINTS
 
 YARDSTICK_CODE = ("laeutils.planning.evaluation",)  # what a heuristic's or a yardstick's result runs
@@ -60,7 +63,7 @@ def source_digest(what: str, stage_module: str, root: Path | None = None) -> str
     root = Path(root or project_root())
     modules = YARDSTICK_CODE + (POLICY_CODE if what == "policy" else ())
     h = hashlib.sha256(deps.source_digest(modules, root, NOT_COMPUTING).encode())
-    h.update((root / Path(*stage_module.split("."))).with_suffix(".py").read_bytes())
+    h.update(deps.code_of((root / Path(*stage_module.split("."))).with_suffix(".py").read_text()).encode())
     return h.hexdigest()
 
 
@@ -89,9 +92,28 @@ def spec_for(params: dict, data: Path, maps: np.ndarray, kind: str, what: str, s
             "source": source_digest(what, stage_module), **extra}
 
 
+FINGERPRINT = {"shape", "slot_mean_dbm", "episode_std_db"}  # the keys of maps_fingerprint's dict
+
+
 def _exact(spec: dict) -> dict:
-    """The part of a spec that names its file: the maps by their shape only (their statistics vary by CPU)."""
-    return {**spec, **({"maps": {"shape": spec["maps"]["shape"]}} if isinstance(spec.get("maps"), dict) else {})}
+    """The part of a spec that names its file: every maps fingerprint (the test maps, an open loop's search maps)
+    by its shape only, as their statistics differ by CPU in their last digits; the file's spec then decides."""
+    return {k: {"shape": v["shape"]} if isinstance(v, dict) and FINGERPRINT <= set(v) else v for k, v in spec.items()}
+
+
+def _diff_paths(saved, active, where: str = "") -> list[str]:
+    """The leaves where two specs differ (`shipped.same`), as 'path: saved → active'."""
+    if isinstance(saved, dict) and isinstance(active, dict):
+        return [d for k in sorted(set(saved) | set(active), key=str)
+                for d in _diff_paths(saved.get(k, "—"), active.get(k, "—"), f"{where}.{k}" if where else str(k))]
+    if isinstance(saved, list) and isinstance(active, list) and len(saved) == len(active) and len(saved) > 8:
+        bad = [i for i, (a, b) in enumerate(zip(saved, active)) if not shipped.same(a, b)]
+        return [f"{where}[{bad[0]}] and {len(bad) - 1} more of {len(saved)}"] if bad else []
+    if shipped.same(saved, active):
+        return []
+    r = reprlib.Repr()
+    r.maxstring = r.maxother = 24
+    return [f"{where}: {r.repr(saved)} stored, {r.repr(active)} now"]
 
 
 class Cache:
@@ -109,23 +131,50 @@ class Cache:
 
     @staticmethod
     def key(spec: dict) -> str:
-        return hashlib.sha256(json.dumps(_exact(spec), sort_keys=True, default=str).encode()).hexdigest()
+        """sha256 of the spec (io.plain: as its file stores it), every maps fingerprint by its shape only."""
+        return hashlib.sha256(json.dumps(_exact(plain(spec)), sort_keys=True).encode()).hexdigest()
 
     def _stored(self, name: str, want: dict):
-        """(stored entry, was it shipped) of the first folder holding a matching file, or (None, False)."""
+        """(stored entry, was it shipped) of the first folder holding a matching file, or (None, False).
+        An unreadable file (truncated, not JSON, holding NaN) is recomputed, saying so."""
         for folder, is_shipped in ((self.folder, False), *((a, False) for a in self.also),
                                    *((s, True) for s in self.shipped)):
             f = folder / name
-            if not f.is_file() or (is_shipped and not shipped.verified(f)):
+            if not f.is_file():
+                if is_shipped:
+                    shipped.listed_but_missing(f)
                 continue
-            stored = load_json(f)
-            if shipped.same(stored["spec"], want):
+            if is_shipped and not shipped.verified(f):
+                continue
+            try:
+                stored = load_json(f)
+                ok = shipped.same(stored["spec"], want)
+            except (UnreadableFileError, KeyError, TypeError) as e:
+                print(f"cache: {rel(f)} is unreadable ({type(e).__name__}: {e}): its result will be computed")
+                continue
+            if ok:
                 return stored, is_shipped
         return None, False
 
+    def nearest_shipped(self, spec: dict) -> str | None:
+        """Why no shipped result of `spec`'s kind (what, reward) matches it: the fields in which the nearest one
+        differs (the fewest differing leaves), or None when none of that kind is shipped."""
+        want, best = plain(spec), None
+        for folder in self.shipped:
+            for f in sorted(folder.glob(f"{spec['what']}-{spec['reward']}-*.json")):
+                try:
+                    diffs = _diff_paths(load_json(f)["spec"], want)
+                except (UnreadableFileError, KeyError, TypeError):
+                    continue
+                if best is None or len(diffs) < len(best[1]):
+                    best = (f, diffs)
+        if best is None:
+            return None
+        return f"nearest shipped {rel(best[0])} differs in " + (shipped.reason(best[1]) or "nothing (its file name?)")
+
     def get(self, spec: dict, compute) -> dict:
         name = f"{spec['what']}-{spec['reward']}-{self.key(spec)[:20]}.json"
-        stored, is_shipped = self._stored(name, json.loads(json.dumps(spec, default=str)))
+        stored, is_shipped = self._stored(name, plain(spec))
         if stored is not None:
             self.hits += 1
             if "compute_s" in stored:
@@ -137,6 +186,8 @@ class Cache:
                 save_json(self.folder / name, stored)
             return stored["result"]
         self.misses += 1
+        if self.shipped and (why := self.nearest_shipped(spec)):
+            print(f"cache: computing {name}: {why}")
         t0 = time.perf_counter()
         result = compute()
         seconds = time.perf_counter() - t0

@@ -31,6 +31,9 @@ def rollout_stats(noiseless: np.ndarray, pretanh: np.ndarray, executed: np.ndarr
     the n episodes flew different executed move sequences. executed_differs_share: the share of executed UAV moves
     that differ from the noiseless policy's move (exploration that crosses a rounding threshold)."""
     noiseless, executed = np.asarray(noiseless), np.asarray(executed)
+    if noiseless.ndim != 4 or min(noiseless.shape) < 1 or executed.shape != noiseless.shape:
+        raise ValueError(f"rollout_stats needs the actions of at least one slot, episode and UAV as [slots, episodes, "
+                         f"M, 2], got noiseless {list(noiseless.shape)} and executed {list(executed.shape)}")
     moves = np.rint(np.clip(executed, -1, 1) * max_move).astype(np.int64)
     policy_moves = np.rint(np.clip(noiseless, -1, 1) * max_move).astype(np.int64)
     per_slot_std = noiseless.std(axis=1).mean(axis=(1, 2)) if noiseless.shape[1] > 1 else np.zeros(len(noiseless))

@@ -28,6 +28,8 @@ import functools
 
 import numpy as np
 
+from laeutils.io import plain
+from laeutils.params import check_values
 from laeutils.planning.sensors import apply_moves, footprint_mask, static_grid
 from laeutils.reconstruction.api import Reconstructor
 
@@ -45,13 +47,16 @@ class CartographyVecEnv:
             raise ValueError(f"maps must be [E, n_T, T, H, W] with every size >= 1, got shape {maps.shape}")
         if maps.shape[1] < 2:
             raise ValueError(f"maps has n_T = {maps.shape[1]} slots per episode: planning needs at least 2")
+        bad = ~np.isfinite(maps)
+        if bad.any():
+            raise ValueError(f"maps hold {int(bad.sum())} non-finite cells (the first at [E, n_T, T, H, W] = "
+                             f"{np.argwhere(bad)[0].tolist()}): the rewards and cumulative MSE would be NaN")
         self.maps, self.rec = maps, reconstructor
         self.n_slots, self.frames, h, w = maps.shape[1:]
         self.shape = (h, w)
-        for name, v, lo in (("n_uavs", n_uavs, 1), ("max_move", max_move, 1), ("history", history, 1),
-                            ("uav_footprint", uav_footprint, 1), ("static_footprint", static_footprint, 1)):
-            if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < lo:
-                raise ValueError(f"{name}={v!r} must be an integer >= {lo}")
+        check_values("planning", plain({"n_uavs": n_uavs, "static_spacing": static_spacing, "max_move": max_move,
+                                        "uav_footprint": uav_footprint, "static_footprint": static_footprint,
+                                        "history": history, "reward_offset": reward_offset}))  # the files' rules
         if len(norm) != 2 or not np.isfinite(norm).all() or norm[1] <= 0:
             raise ValueError(f"norm={norm!r} must be (mean dBm, std dB > 0)")
         if init_positions is None:

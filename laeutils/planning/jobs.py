@@ -26,7 +26,7 @@ from laeutils.paths import input_dir
 from laeutils.planning.protocol import planning_rewards, planning_starts, yardstick_rewards
 
 RECONSTRUCTORS = ("recmae", "ae", "recmae_tps")  # notebooks 03 and 04's trainings (their params sections)
-KINDS = ("reconstructor", "planner", "planning", "floor", "ablation", "setting", "scaling")
+KINDS = ("reconstructor", "planner", "planning", "floor", "ablation", "setting", "scaling", "long_run")
 SETTINGS_REWARDS = ("stage1", "tuned", "tps")  # notebook 09's reward reconstructors (the notebook reads it here)
 SETTINGS_SLUGS = ("random", "greedy", "oracle", "floor")  # what notebook 09 evaluates per setting and reward
 # (laeutils.planning.ablations.evaluate_settings; tests/test_pool.py checks that the jobs leave it nothing)
@@ -77,9 +77,22 @@ def settings_jobs(params: dict) -> list[tuple]:
 
 
 def scaling_jobs(params: dict) -> list[tuple]:
-    """Notebook 11's trainings: one RecMAE run per (width D, budget E epochs)."""
+    """Notebook 11's trainings: one RecMAE run per (width D, budget E epochs), and the long run of the recmae
+    section's width (snapshots on its way) when the profile asks for one."""
     sc = params["recmae_scaling"]
-    return [("scaling", int(d), int(e)) for d in sc["embed_dims"] for e in sc["epochs"]]
+    long = [("long_run", int(params["recmae"]["embed_dim"]), int(sc["long_run_epochs"]))] if sc["long_run_epochs"] else []
+    return [("scaling", int(d), int(e)) for d in sc["embed_dims"] for e in sc["epochs"]] + long
+
+
+def check(params: dict, job) -> None:
+    """Refuse, by name, a job that is not one of this module's for `params` (an unknown kind, planner run or
+    reconstructor): a pool given one fails before any worker starts, not with a bare KeyError inside one."""
+    if not isinstance(job, tuple) or not job or job[0] not in KINDS:
+        raise ValueError(f"job={job!r}: expected a tuple whose first item is one of {list(KINDS)}")
+    if job[0] == "planner" and (len(job) != 2 or job[1] not in params["planner_runs"]):
+        raise ValueError(f"job={job!r}: {job[1:]!r} is not an entry of planner_runs: {list(params['planner_runs'])}")
+    if job[0] == "reconstructor" and (len(job) != 2 or job[1] not in RECONSTRUCTORS):
+        raise ValueError(f"job={job!r}: expected ('reconstructor', one of {list(RECONSTRUCTORS)})")
 
 
 def cost(params: dict, job: tuple) -> float:
@@ -102,7 +115,7 @@ def cost(params: dict, job: tuple) -> float:
     if kind == "setting":
         n = params["planning_settings"]["test_episodes"] or n_test
         return {"floor": 0.55, "oracle": 0.28}.get(job[3], 0.02) * n
-    if kind == "scaling":  # RecMAE's 23.6 s per epoch at D = 64 (notebook 03 on a pool worker), about ∝ D
+    if kind in ("scaling", "long_run"):  # RecMAE's 23.6 s per epoch at D = 64 (notebook 03 on a pool worker), ∝ D
         return 0.4 * job[2] * job[1] / 64
     raise ValueError(f"job={job!r}: expected a job of {__name__} ({', '.join(KINDS)})")
 
@@ -111,7 +124,7 @@ def seed_of(params: dict, job: tuple) -> int:
     """The global seed the job's notebook sets before it (its stage's `seed_section`)."""
     if job[0] == "planner":
         return params["planner_runs"][job[1]]["seed"]
-    if job[0] == "scaling":
+    if job[0] in ("scaling", "long_run"):
         return params["recmae_scaling"]["seed"]
     return params[job[1]]["seed"] if job[0] == "reconstructor" else params["planning"]["seed"]
 
@@ -129,6 +142,23 @@ def _tally(cache, extra_s: float = 0.0) -> dict:
             "from_scratch_s": extra_s + cache.reused_s + cache.computed_s, "untimed": cache.reused_untimed}
 
 
+def _state_of(ckpt: Path) -> str | None:
+    """The sha256 of a training's checkpoint before its job ran (None: there was none)."""
+    from laeutils.io import sha256_file
+
+    return sha256_file(ckpt) if ckpt.is_file() else None
+
+
+def _trained(ckpt: Path, before: str | None) -> dict:
+    """{"computed": 1, "reused": False} when the job trained (its checkpoint changed and is not the shipped file),
+    else {"computed": 0, "reused": True}: what `fresh_repro` counts as a recomputed shipped result."""
+    from laeutils import shipped
+    from laeutils.io import sha256_file
+
+    trained = sha256_file(ckpt) != before and not shipped.is_copy(ckpt)
+    return {"computed": int(trained), "reused": not trained}
+
+
 def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = False) -> dict:
     """Compute one job; -> {"job", "reused": bool, ...}. Imports here: a worker process starts light."""
     data, kind = Path(data), job[0]
@@ -142,9 +172,11 @@ def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = Fa
         model = next(m for m, s in S.SECTIONS.items() if s == section)
         train = D.load_split(input_dir(data, "dataset"), "train", params)
         ckpt = data / section / "checkpoint.pt"
+        before = _state_of(ckpt)
         S.train(params, model, params[section]["seed"], np.asarray(train.slots), ckpt, progress=progress,
                 device=device_for(params))  # adopts a finished checkpoint with these settings (data/ or shipped)
-        return {"job": job, "epochs": len(load_checkpoint(ckpt)["history"]), "from_scratch_s": S.training_seconds(ckpt)}
+        return {"job": job, "epochs": len(load_checkpoint(ckpt)["history"]), "from_scratch_s": S.training_seconds(ckpt),
+                **_trained(ckpt, before)}
     if kind == "planner":
         from laeutils.planning import runs
 
@@ -202,7 +234,22 @@ def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = Fa
 
         _, width, epochs = job
         train = D.load_split(input_dir(data, "dataset"), "train", params)
+        before = _state_of(ckpt := S.checkpoint_path(data / "recmae_scaling", width, epochs))
         _, _, history = S.train_run(params, np.asarray(train.slots), data / "recmae_scaling", width, epochs,
                                     progress=progress, device=device_for(params))  # adopts a shipped checkpoint
-        return {"job": job, "epochs": len(history), "from_scratch_s": sum(h["time_s"] for h in history)}
+        return {"job": job, "epochs": len(history), "from_scratch_s": sum(h["time_s"] for h in history),
+                **_trained(ckpt, before)}
+    if kind == "long_run":
+        from laeutils.device import device_for
+        from laeutils.reconstruction import scaling as S
+        from laeutils.world import dataset as D
+
+        _, width, epochs = job
+        train = D.load_split(input_dir(data, "dataset"), "train", params)
+        before = _state_of(ckpt := S.checkpoint_path(data / "recmae_scaling", width, epochs))
+        S.train_long_run(params, np.asarray(train.slots), data / "recmae_scaling", width, epochs,
+                         params["recmae_scaling"]["long_run_snapshots"], progress=progress, device=device_for(params))
+        history = S.load_history(data / "recmae_scaling", width, epochs)
+        return {"job": job, "epochs": len(history), "from_scratch_s": sum(h["time_s"] for h in history),
+                **_trained(ckpt, before)}
     raise ValueError(f"job={job!r}: expected a job of {__name__} ({', '.join(KINDS)})")

@@ -37,7 +37,7 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from laeutils.params import SCHEMA, ParamError, check_values
+from laeutils.params import SCHEMA, ParamError, check_planner_training, check_values
 from laeutils.paths import rel
 from laeutils.planning.diagnostics import discounted_returns, rollout_stats, value_stats, write_csv
 from laeutils.planning.glimpse import GlimpseCritic, GlimpseFeatures, glimpse, glimpse_channels
@@ -46,9 +46,6 @@ from laeutils.planning.planners import Planner
 from laeutils.planning.sensors import apply_moves, local_moves
 from laeutils.progress import bar
 from laeutils.reconstruction.training import DIGEST_KEY, CheckpointError, save_checkpoint, state_digest
-
-REWARD_BASELINES = ("static", "none")
-CRITICS = ("mlp", "glimpse")
 
 
 @dataclass(frozen=True)
@@ -155,27 +152,16 @@ class MADDPGConfig:
         if self.actor_head not in ACTOR_HEADS:
             raise ParamError(f"parameter 'MADDPGConfig.actor_head' = {self.actor_head!r} is not allowed: expected one "
                              f"of {list(ACTOR_HEADS)}")
-        if self.reward_baseline not in REWARD_BASELINES:
-            raise ParamError(f"parameter 'MADDPGConfig.reward_baseline' = {self.reward_baseline!r} is not allowed: "
-                             f"expected one of {list(REWARD_BASELINES)}")
-        if self.critic not in CRITICS:
-            raise ParamError(f"parameter 'MADDPGConfig.critic' = {self.critic!r} is not allowed: expected one of "
-                             f"{list(CRITICS)}")
         if self.critic == "glimpse" and not self.position_inputs:
             raise ParamError("parameter 'MADDPGConfig.critic' = 'glimpse' is not allowed with position_inputs=False: "
                              "the glimpse is read at each UAV's coordinates")
         if self.actor_glimpse and not self.position_inputs:
             raise ParamError("parameter 'MADDPGConfig.actor_glimpse' = True is not allowed with position_inputs=False: "
                              "the window is read at each UAV's coordinates")
-        if isinstance(self.glimpse_radius, bool) or not isinstance(self.glimpse_radius, int) or self.glimpse_radius < 1:
-            raise ParamError(f"parameter 'MADDPGConfig.glimpse_radius' = {self.glimpse_radius!r} is not allowed: "
-                             "expected an integer >= 1 (cells)")
-        if isinstance(self.counterfactual_moves, bool) or not isinstance(self.counterfactual_moves, int) \
-                or self.counterfactual_moves < 0:
-            raise ParamError(f"parameter 'MADDPGConfig.counterfactual_moves' = {self.counterfactual_moves!r} is not "
-                             "allowed: expected an integer >= 0 (moves tried per step beside the executed one)")
         ruled = SCHEMA["planner_training"]
-        check_values("planner_training", {k: v for k, v in asdict(self).items() if k in ruled})
+        values = {k: v for k, v in asdict(self).items() if k in ruled}
+        check_values("planner_training", values)  # each key's rule, then the cross-key ones: one copy of each
+        check_planner_training(values)
         if self.seed < 0 or isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise ParamError(f"parameter 'MADDPGConfig.seed' = {self.seed!r} is not allowed: expected an integer >= 0")
 

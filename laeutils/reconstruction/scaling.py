@@ -20,6 +20,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from laeutils import shipped
+from laeutils.paths import rel
 from laeutils.reconstruction.recmae_fit import train_recmae
 
 
@@ -43,11 +45,76 @@ def checkpoint_path(folder: Path, embed_dim: int, epochs: int) -> Path:
 
 
 def train_run(params: dict, train_maps_dbm: np.ndarray, folder: Path, embed_dim: int, epochs: int,
-              progress: bool = True, device: str | torch.device = "cpu"):
+              progress: bool = True, device: str | torch.device = "cpu", stop_after_epochs: int | None = None):
     """Train (or resume) one scaling run into folder/d{D}_e{E}.pt, on `device`. -> (model, normaliser, history)."""
     return train_recmae(run_params(params, embed_dim, epochs), train_maps_dbm,
                         checkpoint_path(folder, embed_dim, epochs), progress=progress, on_mismatch="restart",
-                        device=device)
+                        device=device, stop_after_epochs=stop_after_epochs)
+
+
+def load_history(folder: Path, embed_dim: int, epochs: int) -> list[dict]:
+    """The per-epoch history of the run folder/d{D}_e{E}.pt (its checkpoint, verified)."""
+    from laeutils.reconstruction.training import load_checkpoint
+
+    return load_checkpoint(checkpoint_path(folder, embed_dim, epochs))["history"]
+
+
+def snapshot_path(folder: Path, embed_dim: int, epochs: int, at: int) -> Path:
+    return Path(folder) / f"d{embed_dim}_e{epochs}_at{at}.pt"
+
+
+def _snapshot_mismatch(state: dict, run: str, at: int, expected: dict) -> str | None:
+    """Why a shipped file is not the snapshot at epoch `at` of the run named `run`, trained with `expected`
+    ({"config": TrainConfig dict, "model": model config, "normaliser": {...}}), or None when it is."""
+    if state.get("snapshot_of") != run or state.get("epoch") != at:
+        return f"a snapshot of {state.get('snapshot_of')!r} at epoch {state.get('epoch')}, not of {run!r} at {at}"
+    meta = state.get("meta", {})
+    return shipped.reason(shipped.differing(state.get("config", {}), expected["config"], "config")
+                          + shipped.differing({k: meta.get(k) for k in ("model", "normaliser")},
+                                              {k: expected[k] for k in ("model", "normaliser")}, "meta"))
+
+
+def train_long_run(params: dict, train_maps_dbm: np.ndarray, folder: Path, embed_dim: int, epochs: int,
+                   snapshots: list[int], progress: bool = True, device: str | torch.device = "cpu") -> list[Path]:
+    """The long run of the study: one E-epoch schedule (warm-up and cosine decay over all E epochs, as every
+    scaling run), its weights snapshot on the way at each epoch of `snapshots` (folder/d{D}_e{E}_at{a}.pt: no
+    optimiser state, `snapshot_of` naming the run). A snapshot is where this schedule stands at epoch a, its
+    learning rate not yet decayed: not what a finished a-epoch schedule reaches. Resumes from the run's
+    checkpoint; a snapshot the checkpoint has already passed cannot be rebuilt and raises.
+    -> the snapshot paths, then the final checkpoint's."""
+    from laeutils.reconstruction.training import CheckpointError, load_checkpoint, save_checkpoint
+
+    bad = [a for a in snapshots if not 1 <= a < epochs]
+    if bad:
+        raise ValueError(f"snapshots = {list(snapshots)}: each must be an epoch in [1, {epochs}) of the {epochs}-epoch run")
+    from dataclasses import asdict
+
+    from laeutils.reconstruction.learned import Normaliser
+    from laeutils.reconstruction.recmae import model_config
+    from laeutils.reconstruction.training import TrainConfig
+
+    rp = run_params(params, embed_dim, epochs)
+    norm = Normaliser.fit(train_maps_dbm)
+    expected = {"config": asdict(TrainConfig.from_section(rp["recmae"])), "model": model_config(rp),
+                "normaliser": {"mean_dbm": norm.mean_dbm, "std_db": norm.std_db}}
+    final = checkpoint_path(folder, embed_dim, epochs)
+    out = [snapshot_path(folder, embed_dim, epochs, at) for at in sorted(snapshots)]
+    for at, snap in zip(sorted(snapshots), out):
+        if snap.exists() or shipped.adopt(snap, lambda s, at=at: _snapshot_mismatch(s, final.name, at, expected)):
+            continue
+        done = load_checkpoint(final)["epoch"] if final.exists() else 0
+        if done > at:
+            raise CheckpointError(f"{rel(final)} holds epoch {done}, past the snapshot at epoch {at} that {snap.name} "
+                                  f"should hold: delete {final.name} to train the run again")
+        if done < at:
+            train_run(params, train_maps_dbm, folder, embed_dim, epochs, progress, device, stop_after_epochs=at)
+        state = load_checkpoint(final)
+        if state["epoch"] != at:  # train_run adopted a shipped finished run whose snapshot is not shipped
+            raise CheckpointError(f"{rel(final)} holds epoch {state['epoch']}, not {at}: {snap.name} is missing")
+        save_checkpoint(snap, {k: v for k, v in state.items() if k not in ("optimizer", "sha256")}
+                        | {"snapshot_of": final.name})
+    train_run(params, train_maps_dbm, folder, embed_dim, epochs, progress, device)
+    return out + [final]
 
 
 @dataclass(frozen=True)
@@ -156,3 +223,43 @@ def held_out(laws: dict, embed_dim: int, epochs: int, measured: dict[float, floa
 def metric_levels(metrics: dict, slug: str, ratios) -> dict[float, float]:
     """{ρ: MSE dB²} of one method from a metrics file (results/metrics/reconstruction.json: slug → rho_10 → mse_db2)."""
     return {rho: metrics[slug][f"rho_{round(100 * rho)}"]["mse_db2"] for rho in ratios}
+
+
+def long_run_rows(paths: list[Path], evaluate) -> list[dict]:
+    """The long run's points: one row per (checkpoint, ρ) of `paths` (train_long_run's snapshots, then its final
+    checkpoint). evaluate(path) -> [{"rho", "mse_db2", "mse_db2_std"}] (the test MSE over the mask seeds).
+    -> {"epochs", "of_epochs", "finished", "rho", "mse_db2", "mse_db2_std"}: a snapshot has finished False."""
+    from laeutils.reconstruction.training import load_checkpoint
+
+    rows = []
+    for path in paths:
+        state = load_checkpoint(Path(path))
+        done, total = state["epoch"], state["config"]["epochs"]
+        for r in evaluate(path):
+            rows.append({"epochs": done, "of_epochs": total, "finished": done == total, "rho": r["rho"],
+                         "mse_db2": r["mse_db2"], "mse_db2_std": r["mse_db2_std"]})
+    return rows
+
+
+def long_run_verdict(long_rows: list[dict], laws: dict, refit_laws: dict, embed_dim: int,
+                     references: dict[str, dict[float, float]], extrapolate_to: int, seed: int = 0) -> list[dict]:
+    """Per long-run point and ρ: the measured MSE beside the study's fit at that epoch (with its band), each
+    reference's level and whether the point is below it; for the finished run also the fit refitted with it
+    (`refit_laws`), extrapolated to `extrapolate_to` epochs, and where that refit reaches each reference."""
+    out = []
+    for r in long_rows:
+        law = laws[(embed_dim, r["rho"])]
+        lo, hi = law.band([r["epochs"]], seed=seed)[:, 0]
+        row = {"epochs": r["epochs"], "of_epochs": r["of_epochs"], "finished": r["finished"], "rho": r["rho"],
+               "measured_db2": r["mse_db2"], "measured_std_db2": r["mse_db2_std"], "predicted_db2": float(law(r["epochs"])),
+               "band_lo_db2": float(lo), "band_hi_db2": float(hi), "inside_band": bool(lo <= r["mse_db2"] <= hi)}
+        for name, levels in references.items():
+            row[f"{name}_db2"] = levels[r["rho"]]
+            row[f"below_{name}"] = bool(r["mse_db2"] < levels[r["rho"]])
+        if r["finished"]:
+            refit = refit_laws[(embed_dim, r["rho"])]
+            row.update({"refit_b": refit.b, f"refit_at_{extrapolate_to}_db2": float(refit(extrapolate_to))})
+            for name, levels in references.items():
+                row[f"refit_epochs_to_{name}"] = refit.crossing(levels[r["rho"]])
+        out.append(row)
+    return out

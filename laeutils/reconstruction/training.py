@@ -135,7 +135,7 @@ def load_checkpoint(path: Path, model_keys: set[str] | None = None, model_name: 
 def check_complete(state: dict, path: Path, require_complete: bool) -> None:
     """Refuse (or warn about) a checkpoint that has not reached its configured number of epochs."""
     done, total = state["epoch"], state["config"]["epochs"]
-    if done < total:
+    if done < total and "snapshot_of" not in state:  # a long run's snapshot is complete as what it is
         msg = f"{path} holds epoch {done} of {total}: training is not finished"
         if require_complete:
             raise CheckpointError(msg + " (pass require_complete=False to use it anyway)")

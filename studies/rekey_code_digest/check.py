@@ -1,0 +1,92 @@
+"""Recompute a sample of the re-keyed shipped results from scratch and compare them with the shipped values.
+
+    .venv/bin/python studies/rekey_code_digest/check.py [--jobs JOB ...]   (after `make repro`, in a clone)
+
+Copies data/ without its result caches into a scratch folder, runs the sample's pool jobs there with no shipped
+result read (LAE_SHIPPED=0; the checkpoints they need are data/'s), then compares every result they wrote with
+the shipped file of the same name: the same name means the re-keyed key is the one the code computes now, and
+the values must agree within verify's tolerance for deterministic quantities (1e-4 relative). Writes
+results/benchmarks/rekey_check.json (the CPU it ran on included).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+from laeutils import runtime, shipped
+from laeutils.device import cpu_record
+from laeutils.io import load_json, save_json
+from laeutils.params import load
+from laeutils.paths import project_root
+from laeutils.planning import jobs as J
+
+SAMPLE = (("ablation", 16, 4, "stage1", "random"), ("ablation", 16, 4, "stage1", "static"),
+          ("ablation", None, 4, "stage1", "greedy"), ("planning", "quadrants", "tps"), ("planner", "madp-stage1-s0"))
+CACHES = ("planning", "planning_settings", "ablations")  # and planners/<run>/evaluation
+REL = 1e-4
+
+
+def leaves(obj, where=""):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from leaves(v, f"{where}/{k}")
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from leaves(v, f"{where}[{i}]")
+    else:
+        yield where, obj
+
+
+def differences(a, b) -> list[str]:
+    out = []
+    for (wa, va), (wb, vb) in zip(leaves(a), leaves(b)):
+        if wa != wb:
+            return [f"structure differs at {wa} / {wb}"]
+        if isinstance(va, float) or isinstance(vb, float):
+            if abs(va - vb) > REL * max(abs(va), abs(vb), 1e-12):
+                out.append(f"{wa}: {va} shipped, {vb} now")
+        elif va != vb:
+            out.append(f"{wa}: {va!r} shipped, {vb!r} now")
+    return out
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.parse_args(argv)
+    root = project_root()
+    params = load()
+    runtime.configure(1, seed=0)
+    scratch = Path(tempfile.mkdtemp(prefix="rekey_check_")) / "data"
+    shutil.copytree(root / "data", scratch, ignore=lambda d, names: [n for n in names if n in CACHES or n == "evaluation"])
+    os.environ[shipped.SWITCH] = "0"
+    rows = []
+    for job in SAMPLE:
+        t0 = time.perf_counter()
+        J.run(params, job, scratch, scratch.parent / "results")
+        rows.append({"job": list(job), "s": round(time.perf_counter() - t0, 1)})
+    compared, missing, bad = 0, [], {}
+    for f in sorted(p for p in scratch.rglob("*.json") if p.relative_to(scratch).parts[0] in (*CACHES, "planners")):
+        sub = f.relative_to(scratch).as_posix()
+        ship = root / shipped.FOLDER / sub
+        if not ship.is_file():
+            missing.append(sub)
+            continue
+        compared += 1
+        diff = differences(load_json(ship)["result"], load_json(f)["result"])
+        if diff:
+            bad[sub] = diff[:5]
+    out = {"what": "a sample of the re-keyed shipped results recomputed from scratch (LAE_SHIPPED=0) and compared",
+           "cpu": cpu_record(), "jobs": rows, "compared": compared, "rel_tolerance": REL,
+           "not_shipped_under_this_name": missing, "differing": bad}
+    save_json(root / "results" / "benchmarks" / "rekey_check.json", out)
+    print(f"{compared} results compared, {len(bad)} differ, {len(missing)} not shipped under the name computed now")
+    shutil.rmtree(scratch.parent, ignore_errors=True)
+    raise SystemExit(1 if bad or missing else 0)
+
+
+if __name__ == "__main__":
+    main()

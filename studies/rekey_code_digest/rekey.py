@@ -1,0 +1,94 @@
+"""Re-key the shipped cached results for the code digest on syntax trees (issue 42 item 1) and for every maps
+fingerprint named by its shape (issue 41 item 1). Run once, at the commit that changed both; kept as the record of
+how the shipped files were renamed (docs note: studies/rekey_code_digest/README.md).
+
+    .venv/bin/python studies/rekey_code_digest/rekey.py --old-ref REF [--dry-run]
+
+A shipped result (checkpoints/**/*.json) stores the code digest of the closure that computed it. For each of the
+four (result kind, stage module) pairs, this computes the digest the old rule (file bytes) gave at --old-ref, the
+commit whose code computed the shipped set, and the one the new rule (laeutils.deps.code_of) gives for the
+working tree. A result whose stored digest is the old one gets the new one and the file name the current
+Cache.key gives its spec; a result with any other digest is left as it is and listed (it was stale already).
+The manifest entries of the renamed files follow; nothing else is touched.
+
+The edits between --old-ref and the working tree to files of these closures must compute the same results
+(refusals of bad input, docstrings): the README says which, and how a sample of the re-keyed results was
+recomputed and compared.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import subprocess
+import tarfile
+import tempfile
+from pathlib import Path
+
+from laeutils import deps, shipped
+from laeutils.io import load_json, save_json, sha256_file
+from laeutils.paths import project_root, rel
+from laeutils.planning import cache as C
+
+STAGE_MODULES = ("laeutils.planning.evaluation", "laeutils.planning.ablations")
+
+
+def old_digest(what: str, stage_module: str, tree: Path) -> str:
+    """cache.source_digest as it was computed at --old-ref: the closure's files' bytes, then the stage module's."""
+    modules = C.YARDSTICK_CODE + (C.POLICY_CODE if what == "policy" else ())
+    inner = hashlib.sha256()
+    for rel_path in (p for p in deps.closure([f"import {m}" for m in modules], tree) if p not in C.NOT_COMPUTING):
+        inner.update(rel_path.encode() + b"\0" + (tree / rel_path).read_bytes() + b"\0")
+    h = hashlib.sha256(inner.hexdigest().encode())
+    h.update((tree / Path(*stage_module.split("."))).with_suffix(".py").read_bytes())
+    return h.hexdigest()
+
+
+def checkout(ref: str, root: Path, into: Path) -> Path:
+    """laeutils/ as committed at `ref`, unpacked into `into`."""
+    archive = into / "old.tar"
+    subprocess.run(["git", "archive", "--format=tar", "-o", str(archive), ref, "laeutils"], cwd=root, check=True)
+    with tarfile.open(archive) as t:
+        t.extractall(into, filter="data")
+    return into
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--old-ref", required=True, help="the commit whose code computed the shipped results")
+    ap.add_argument("--dry-run", action="store_true", help="list what would be renamed, write nothing")
+    a = ap.parse_args(argv)
+    root = project_root()
+    ship = root / shipped.FOLDER
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = checkout(a.old_ref, root, Path(tmp))
+        mapping = {old_digest(w, m, tree): C.source_digest(w, m) for w in ("policy", "other") for m in STAGE_MODULES}
+    manifest = load_json(ship / shipped.MANIFEST)
+    renamed, stale = 0, []
+    for f in sorted(ship.glob("**/*.json")):
+        if f.name == shipped.MANIFEST:
+            continue
+        stored = load_json(f)
+        spec = stored["spec"]
+        if spec["source"] not in mapping:
+            stale.append(rel(f))
+            continue
+        spec["source"] = mapping[spec["source"]]
+        new = f.with_name(f"{spec['what']}-{spec['reward']}-{C.Cache.key(spec)[:20]}.json")
+        old_sub, new_sub = f.relative_to(ship).as_posix(), new.relative_to(ship).as_posix()
+        print(f"{old_sub} -> {new.name}")
+        renamed += 1
+        if a.dry_run:
+            continue
+        save_json(new, stored)
+        if new != f:
+            f.unlink()
+        del manifest["files"][old_sub]
+        manifest["files"][new_sub] = {"sha256": sha256_file(new), "bytes": new.stat().st_size}
+    if not a.dry_run:
+        manifest["files"] = dict(sorted(manifest["files"].items()))
+        save_json(ship / shipped.MANIFEST, manifest)
+    print(f"{renamed} re-keyed, {len(stale)} left as they were (another code's digest): {stale[:5]}")
+
+
+if __name__ == "__main__":
+    main()
