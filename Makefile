@@ -23,9 +23,9 @@ export PATH := $(abspath $(BIN)):$(PATH)
 .PHONY: help env repro repro-scratch studies exp dag test verify lab profile status bench bench-queue bench-training bench-tests clean-env
 
 help:  ## list the targets
-	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/' | awk -F'\t' '{printf "  %-15s %s\n", $$1, $$2}'
 
-$(STAMP): environment.lock pyproject.toml
+$(STAMP): environment.lock pyproject.toml laeutils/kernel.py
 	@$(PY) -c 'import sys; assert sys.version_info[:2] == (3, 11), f"Python 3.11 is required, found {sys.version}"'
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r environment.lock
@@ -34,17 +34,17 @@ $(STAMP): environment.lock pyproject.toml
 	$(BIN)/python -m laeutils.kernel >/dev/null
 	touch $(STAMP)
 
-env: $(STAMP)  ## build .venv from environment.lock (once; again when the lock changes)
+env: $(STAMP)  ## build .venv from environment.lock (once; again when the lock or the kernel changes)
 
-repro: env  ## the whole pipeline with the profile in params.yaml (cpu by default), reusing the shipped checkpoints
+repro: env  ## the whole pipeline, profile of params.yaml (cpu by default), reusing the shipped checkpoints
 	$(BIN)/python -m laeutils.pool repro --jobs $(JOBS)
 
-repro-scratch: env  ## the same, retraining everything: data/ moved to data.previous/, the shipped checkpoints unused
+repro-scratch: env  ## the same, retraining everything (data/ moved to data.previous/, nothing shipped read)
 	rm -rf data.previous
 	if [ -d data ]; then mv data data.previous; fi
 	LAE_SHIPPED=0 $(MAKE) repro
 
-studies: env  ## the studies beyond the paper (notebooks 09, 11, 12; hours from scratch, minutes with the shipped results; `make repro` skips them)
+studies: env  ## the studies beyond the paper, notebooks 09, 11, 12 (minutes when shipped, hours from scratch)
 	$(BIN)/dvc repro dataset
 	$(BIN)/python -m laeutils.pool scaling --jobs $(JOBS)
 	$(BIN)/dvc repro recmae_scaling training_seeds
@@ -53,34 +53,32 @@ studies: env  ## the studies beyond the paper (notebooks 09, 11, 12; hours from 
 	$(BIN)/dvc repro planning_settings
 	$(BIN)/dvc repro --force --single-item summary
 
-test: env  ## lint (ruff: line length, import order, pyflakes), then the test suite (every notebook under papermill, smoke profile)
+test: env  ## ruff, then pytest: every notebook end to end under papermill in the smoke profile
 	$(BIN)/ruff check laeutils tests benchmarks
 	$(BIN)/python -m pytest
 
-verify: env  ## rebuild (or reuse) the pipeline's outputs, then compare every metric with the committed one
+verify: env  ## make repro, then compare every metric with the committed one (within stated tolerances)
 	$(MAKE) repro
 	$(BIN)/python -m laeutils.verify
 
-lab: env  ## open JupyterLab at the project root (kernel "Python (laeutils)"); notebooks run by hand write to scratch/
+lab: env  ## JupyterLab at the project root (kernel "Python (laeutils)"; runs by hand write to scratch/)
 	$(BIN)/jupyter lab --ip 127.0.0.1 --no-browser --allow-root --notebook-dir .
 
 profile: env  ## switch params.yaml to PROFILE=smoke|cpu|paper; then `make repro`
 	$(BIN)/python -m laeutils.params use $(PROFILE)
 
-status: env  ## what dvc would rerun, and the headline numbers (results/summary.md)
-	@$(BIN)/python -m laeutils.status
-	@echo
-	@$(BIN)/python -m laeutils.reporting.summary --print
+status: env  ## what is stale, and the headline tables (the rest: results/summary.md)
+	@$(BIN)/python -m laeutils.status --headline
 
 EXP_COLUMNS := Experiment|Created|^table_II\.recmae\.|^fig_ex2_1\.(madp|cnn_attention|cnn|random)$$
 
-exp: env  ## dvc exp show, a few headline columns (Table II's RecMAE, Fig. ex2_1's planners under stage1; the rest: dvc metrics show)
+exp: env  ## dvc exp show: Table II's RecMAE and Fig. ex2_1's planners (the rest: dvc metrics show)
 	$(BIN)/dvc exp show --no-pager --md --drop '.*' --keep '$(EXP_COLUMNS)'
 
-dag: env  ## the pipeline as a Mermaid flowchart (dvc dag --mermaid; paste into a Markdown viewer)
+dag: env  ## the pipeline as a Mermaid flowchart (dvc dag --mermaid)
 	$(BIN)/dvc dag --mermaid
 
-bench: env  ## time reconstruction and the planning environment (needs `make repro` first); writes results/benchmarks/
+bench: env  ## time reconstruction and planning (after make repro) into results/benchmarks/
 	$(BIN)/python benchmarks/reconstruction.py
 	$(BIN)/python benchmarks/env_throughput.py
 	$(BIN)/python benchmarks/madp_throughput.py
@@ -88,13 +86,13 @@ bench: env  ## time reconstruction and the planning environment (needs `make rep
 	$(BIN)/python benchmarks/ablation_queue.py --sequential-only
 	$(BIN)/python benchmarks/reconstruction_training.py
 
-bench-training: env  ## RecMAE / AE training levers (bf16, batch, threads, compile) with their test MSE (~25 min)
+bench-training: env  ## RecMAE / AE training levers (bf16, batch, threads, compile), test MSE too (~25 min)
 	$(BIN)/python benchmarks/reconstruction_training.py --accuracy
 
-bench-queue: env  ## time the ablation's runs as queued DVC experiments, 2 at a time (~30 min; committed workspace)
+bench-queue: env  ## the ablation's runs as queued DVC experiments, 2 at a time (~30 min)
 	$(BIN)/python benchmarks/ablation_queue.py --jobs 2 --seed 1
 
-bench-tests: env  ## time make test's lint and pytest per test file (results/benchmarks/test_suite.json; run on a quiet machine)
+bench-tests: env  ## time make test per test file (results/benchmarks/test_suite.json; quiet machine)
 	$(BIN)/python benchmarks/test_suite.py
 
 clean-env:  ## remove .venv

@@ -24,6 +24,7 @@ stages:
       - laeutils/paths.py
       - laeutils/plots.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/show.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/world/__init__.py
@@ -60,6 +61,7 @@ stages:
       - laeutils/plots.py
       - laeutils/progress.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/show.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/world/__init__.py
@@ -108,6 +110,7 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/show.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -174,6 +177,7 @@ stages:
       - laeutils/reporting/__init__.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/reconstruction.py
+      - laeutils/reporting/show.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -251,6 +255,7 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/show.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -322,6 +327,7 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/show.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -487,6 +493,7 @@ stages:
       - laeutils/reporting/figures.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/planning.py
+      - laeutils/reporting/show.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -568,6 +575,7 @@ stages:
       - laeutils/reporting/figures.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/planning.py
+      - laeutils/reporting/show.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -644,6 +652,7 @@ stages:
       - laeutils/reporting/figures.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/planning.py
+      - laeutils/reporting/show.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -708,6 +717,7 @@ stages:
       - laeutils/reporting/figures.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/reconstruction.py
+      - laeutils/reporting/show.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -769,6 +779,7 @@ stages:
       - laeutils/reporting/figures.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/reconstruction.py
+      - laeutils/reporting/show.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py

@@ -6,7 +6,9 @@ ipykernel copies what the kernel process writes to its stderr file descriptor in
 output, so under `dvc repro` the progress bars (LAE_PROGRESS=text writes them to the process's stderr)
 landed in the executed notebooks as hundreds of stderr outputs. This kernel sets
 `IPKernelApp.capture_fd_output = False`: the bars stay on the terminal, the executed notebook keeps what
-the cells print and display. JupyterLab keeps the ordinary "Python (laeutils)" kernel (widget bars).
+the cells print and display. Its log level is ERROR: the "Kernel is running over TCP without encryption" warning
+(the kernel listens on 127.0.0.1 only) printed once per notebook into the `make repro` log, glued to a progress
+bar. JupyterLab keeps the ordinary "Python (laeutils)" kernel (widget bars).
 """
 from __future__ import annotations
 
@@ -22,7 +24,7 @@ NAME = "laeutils-pipeline"
 
 def spec() -> dict:
     return {"argv": [sys.executable, "-m", "ipykernel_launcher", "-f", "{connection_file}",
-                     "--IPKernelApp.capture_fd_output=False"],
+                     "--IPKernelApp.capture_fd_output=False", "--IPKernelApp.log_level=ERROR"],
             "display_name": "Python (laeutils, pipeline: no fd capture)", "language": "python",
             "metadata": {"debugger": False}}
 

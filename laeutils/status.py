@@ -2,6 +2,7 @@
 
     python -m laeutils.status           # "up to date", or which stages are stale and why, grouped
     python -m laeutils.status --full    # also every changed path (dvc status, as DVC prints it)
+    python -m laeutils.status --headline   # then Table II and the planners (`make status`: at most 40 lines)
 
 A stage is *stale* when its code, notebook, parameters or inputs changed since dvc.lock recorded it, and
 *not built* when only its outputs are missing (a fresh clone has no data/: the project has no DVC remote).
@@ -12,6 +13,7 @@ import argparse
 import json
 import subprocess
 import sys
+import textwrap
 from collections import Counter
 
 STUDIES = ("planning_settings", "recmae_scaling", "training_seeds")  # `make studies`, beyond the paper
@@ -60,21 +62,43 @@ def render(classes: dict[str, list[str]]) -> str:
         if missing_only:
             lines.append(f"  not built (outputs missing, e.g. a fresh clone's data/): {_group(missing_only)}")
     if studies:
-        lines.append(f"The studies ({_group(studies)}) are stale or not built: `make studies` (about 1 h each from scratch).")
-    return "\n".join(lines)
+        lines.append(f"The studies ({_group(studies)}) are stale or not built: `make studies` (minutes with the shipped "
+                     "results, hours from scratch: docs/pipeline.md).")
+    return "\n".join(textwrap.fill(ln, WIDTH, subsequent_indent="    ") for ln in lines)
+
+
+WIDTH = 120  # columns: every line `make status` prints fits a terminal of this width
+
+
+def dvc_json(stdout: str) -> dict:
+    """The JSON object of `dvc status --json`'s stdout, after any lines that precede it (a warning, a hint);
+    text that holds no such object raises ValueError quoting its start."""
+    start = stdout.find("{")
+    if not stdout.strip():
+        return {}
+    try:
+        return json.loads(stdout[start:]) if start >= 0 else json.loads(stdout)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"`dvc status --json` printed no JSON object ({e}); it began {stdout[:120]!r}") from None
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m laeutils.status", description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true", help="also print `dvc status` itself")
+    ap.add_argument("--headline", action="store_true", help="then Table II and the planners (results/summary.md has all)")
     a = ap.parse_args(argv)
-    res = subprocess.run(["dvc", "status", "--json"], capture_output=True, text=True)
+    res = subprocess.run([sys.executable, "-m", "dvc", "status", "--json"], capture_output=True, text=True)
     if res.returncode != 0:
         print(res.stderr.strip() or "dvc status failed", file=sys.stderr)
         return res.returncode
-    print(render(classify(json.loads(res.stdout or "{}"))))
+    print(render(classify(dvc_json(res.stdout))))
+    if a.headline:
+        from laeutils.paths import project_root
+        from laeutils.reporting.summary import compact
+
+        print("\n" + compact(project_root() / "results", WIDTH))
     if a.full:
-        subprocess.run(["dvc", "status"], check=False)
+        subprocess.run([sys.executable, "-m", "dvc", "status"], check=False)
     return 0
 
 

@@ -7,6 +7,7 @@ alone (`pytest -k 04_baselines` runs 01-04).
 """
 import json
 import math
+from pathlib import Path
 
 import papermill as pm
 import pytest
@@ -69,10 +70,29 @@ PLAUSIBLE = {"mse_db2": (0.0, 500.0), "mse_unobserved_db2": (0.0, 500.0), "cumul
              "room_captured": (-100.0, 100.0), "std": (0.0, 1000.0)}
 
 
+RAW = ("[{", "{'", "[PosixPath", "PosixPath(", '{"')
+
+
+def raw_outputs(path: Path, stderr: bool = False) -> list[str]:
+    """The outputs of an executed notebook a reader should not meet: a result shown as its repr (a list of dicts, a
+    dict, PosixPath lists), and with `stderr` anything a cell wrote to stderr. -> 'cell N: start of the output'."""
+    import nbformat
+
+    bad = []
+    for i, c in enumerate(nbformat.read(path, as_version=4).cells):
+        for o in c.get("outputs", []) if c.cell_type == "code" else ():
+            text = o.get("data", {}).get("text/plain", "") if "data" in o else ""
+            if text.lstrip().startswith(RAW) or (stderr and o.get("output_type") == "stream" and o.get("name") == "stderr"):
+                bad.append(f"cell {i}: {(text or o.get('text', ''))[:60]!r}")
+    return bad
+
+
 @pytest.mark.notebook
 @pytest.mark.parametrize("nb", NOTEBOOKS, ids=[nb.stem for nb in NOTEBOOKS])
 def test_notebook_runs_with_smoke_profile(nb, smoke):
-    smoke.run_through(nb.stem)
+    executed = smoke.run_through(nb.stem)
+    if executed.is_file():
+        assert not raw_outputs(executed), f"{nb.name} shows raw reprs: {raw_outputs(executed)}"
     missing = [f for f in EXPECTED[nb.stem] if not (smoke.results / f).is_file()]
     assert not missing, f"{nb.name} did not write {missing}"
     for stem in TIMINGS.get(nb.stem, [nb.stem]):
@@ -120,3 +140,15 @@ def test_table_ii_shows_as_a_table_in_the_executed_notebook(smoke):
     reprs = [o["data"].get("text/plain", "") for c in executed.cells if c.cell_type == "code" for o in c.get("outputs", [])
              if "data" in o]
     assert not any(r.startswith("[{") for r in reprs), "a table shown as a list of dicts"
+
+
+# executed copies not regenerated since the notebooks learned to show their results: each with why
+NOT_YET_RERUN = {"11_recmae_scaling.ipynb": "reruns when issue 44's 480-epoch run has finished (`make studies`)"}
+
+
+def test_the_committed_executed_notebooks_show_tables_not_reprs_and_no_stderr():
+    """Issue 43 item 2: what `make repro` and `make studies` executed reads as a report."""
+    root = Path(__file__).parent.parent / "results" / "notebooks"
+    bad = {p.relative_to(root).as_posix(): raw_outputs(p, stderr=True) for p in sorted(root.rglob("*.ipynb"))
+           if p.name not in NOT_YET_RERUN}
+    assert not {k: v for k, v in bad.items() if v}, {k: v[:2] for k, v in bad.items() if v}

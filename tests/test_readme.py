@@ -109,3 +109,69 @@ def test_summary_ablation_tables_show_madp_with_its_seed_std_and_only_the_evalua
         in text
     assert "| MADP | 140.00 ± 2.50 | 500.00 ± 10.00 |" in text and "| Greedy | 250.00 | 250.00 |" in text
     assert "oracle" not in text.split("Ablation over", 1)[1].split("\n\n", 2)[1]  # no row for an unevaluated yardstick
+
+
+def test_the_readme_is_a_front_door():
+    """Issue 43 item 1: at most 250 lines, no commit hashes (provenance lives in docs/provenance.md), the two
+    commands first, and every docs page it links exists."""
+    lines = README.splitlines()
+    assert len(lines) <= 250, f"README.md has {len(lines)} lines"
+    assert not re.findall(r"`[0-9a-f]{7,40}`", README), "README.md quotes a commit hash"
+    assert README.index("make repro") < README.index("## What we find") and "make test" in README.split("## What we find")[0]
+    for link in re.findall(r"\]\(([^)#]+)\)", README):
+        assert (ROOT / link).exists(), f"README links {link}, which does not exist"
+
+
+def test_the_run_times_block_is_what_the_committed_benchmarks_give():
+    assert summary.readme_block(README, summary.TIMES_START, summary.TIMES_END) == summary.run_times(ROOT / "results"), \
+        "README run-times block is stale: run `.venv/bin/python -m laeutils.reporting.summary --readme`"
+
+
+def _numbers(obj, key=""):
+    """Every number of a JSON or YAML value; a duration in seconds (a key ending in `_s`) also in minutes and hours."""
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            yield from _numbers(v, str(k))
+    elif isinstance(obj, list):
+        for v in obj:
+            yield from _numbers(v, key)
+    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        yield float(obj)
+        if key.endswith("_s"):
+            yield from (obj / 60, obj / 3600)
+
+
+def _backed() -> set[str]:
+    """The decimal strings a document may quote: every number of results/ and checkpoints/ (JSON, and the text of
+    Markdown, CSV and TXT files), of the paper's numbers and of the profiles, at 0-4 decimals (and as a percentage)."""
+    out = set()
+
+    def add(v):
+        for d in range(5):
+            out.add(f"{abs(v):.{d}f}")
+            if abs(v) <= 1:
+                out.add(f"{100 * abs(v):.{d}f}")
+
+    for f in [*ROOT.glob("results/**/*.json"), *ROOT.glob("checkpoints/**/*.json")]:
+        for v in _numbers(json.loads(f.read_text())):
+            add(v)
+    for f in [*ROOT.glob("results/**/*.md"), *ROOT.glob("results/**/*.csv"), *ROOT.glob("results/**/*.txt")]:
+        out.update(re.findall(r"\d+\.\d+", f.read_text()))
+    for name in ("docs/paper_reported.yaml", "profiles.yaml"):
+        for v in _numbers(yaml.safe_load((ROOT / name).read_text())):
+            add(v)
+    return out
+
+
+def test_every_number_in_the_readme_and_docs_is_backed_by_a_results_file():
+    """Issue 43 item 1: a decimal number in README.md or docs/*.md (outside code spans) is one that a results file,
+    the paper's numbers or the profiles hold, at the precision it is printed with: prose cannot invent a number,
+    and a number a rerun removed from results/ fails here until the prose follows."""
+    backed, unbacked = _backed(), {}
+    for doc in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        text = re.sub(r"`[^`]*`", "", doc.read_text())  # commands, paths and parameter names
+        text = re.sub(r"arXiv \d+\.\d+", "", text)
+        for number in re.findall(r"(?<![\w.])\d+\.\d+(?![\w.])", text):
+            if number not in backed:
+                unbacked.setdefault(doc.name, []).append(number)
+    assert not unbacked, f"numbers no results file backs: {unbacked}"

@@ -164,10 +164,12 @@ def fig_planning_settings(rows: list[dict], kinds):
 
 def fig_recmae_scaling(rows: list[dict], laws: dict, extrapolate_to: int, references: dict[str, dict[float, float]],
            paper: dict[float, float] | None = None, seed: int = 0, fit_from: int | None = None,
-           held: list[dict] | None = None):
+           held: list[dict] | None = None, long: list[dict] | None = None, refit: dict | None = None,
+           long_width: int | None = None):
     """One panel per ρ: test MSE (dB²) against epochs, log-log; points per width, the fitted power laws drawn
     solid over the budgets they were fitted on (E ≥ fit_from) and dashed out to `extrapolate_to` (with their
-    bands), references as lines; `held` (held_out's rows) as stars."""
+    bands), references as lines; `held` (held_out's rows) as stars; `long` (scaling.long_run_rows) as diamonds,
+    hollow for a snapshot on the way, filled for the finished run, and `refit` (its laws) at `long_width` dotted."""
     rhos = sorted({r["rho"] for r in rows}, reverse=True)
     widths = sorted({r["embed_dim"] for r in rows})
     fig, axes = plt.subplots(1, len(rhos), figsize=(4.2 * len(rhos), 3.8), squeeze=False)
@@ -190,11 +192,21 @@ def fig_recmae_scaling(rows: list[dict], laws: dict, extrapolate_to: int, refere
         for h in held or ():
             if h["rho"] == rho:
                 ax.plot([h["epochs"]], [h["measured_db2"]], "*", color="black", ms=11, label="Table II RecMAE (held out)")
+        for r in long or ():
+            if r["rho"] == rho:
+                what = "finished" if r["finished"] else "on its way"
+                ax.plot([r["epochs"]], [r["mse_db2"]], "D", ms=7, color="black", mfc="black" if r["finished"] else "none",
+                        label=f"long run ({r['of_epochs']} epochs), {what}")
+        if refit and long_width is not None and (long_width, rho) in refit:
+            grid = np.geomspace(fit_from or 1, extrapolate_to, 80)
+            ax.plot(grid, refit[(long_width, rho)](grid), ":", color="black", lw=1.2, label="fit with the long run")
         if paper and rho in paper:
             ax.plot([extrapolate_to], [paper[rho]], "x", color="red", ms=8, mew=2, label="paper's RecMAE")
         ax.set(xscale="log", yscale="log", xlabel="training epochs", title=f"ρ = {rho:.0%}")
     axes[0][0].set_ylabel("test MSE (dB²)")
-    axes[0][-1].legend(fontsize=8, loc="upper right")
+    handles, labels = axes[0][-1].get_legend_handles_labels()
+    unique = dict(zip(labels, handles))  # one entry per label (the long run's two snapshots share theirs)
+    axes[0][-1].legend(unique.values(), unique.keys(), fontsize=7, loc="upper right")
     fig.suptitle("RecMAE test MSE against training epochs (dashed: power-law extrapolation, 95 % band)")
     fig.tight_layout()
     return fig

@@ -179,6 +179,39 @@ def render_scaling(rows: list[dict], fit_rows: list[dict], sc: dict, references:
     return "\n".join(lines) + "\n"
 
 
+def render_long_run(verdict: list[dict], embed_dim: int, references: list[str], extrapolate_to: int) -> str:
+    """The long run's section (scaling.long_run_verdict's rows): each point beside the fit and the references,
+    then what the fit refitted with the finished run predicts, and the answer: does RecMAE cross each reference."""
+    if not verdict:
+        return ""
+    total = verdict[0]["of_epochs"]
+    fmt_e = lambda e: "never" if not np.isfinite(e) else f"{e:,.0f}"  # noqa: E731
+    lines = ["", f"## The long run: D {embed_dim}, one {total}-epoch schedule", "",
+             f"Table II's recipe (the recmae section's model and optimiser), its warm-up and cosine decay stretched over "
+             f"{total} epochs. Its weights are also evaluated on the way (snapshots): a snapshot is where this schedule "
+             "stands, its learning rate not yet decayed, so it is above what a finished run of that budget reaches. "
+             "Test MSE over the evaluation's mask seeds (mean ± std over seeds, dB²).", "",
+             "| epochs | ρ | measured (dB²) | the fit predicts (95 % band) | "
+             + " | ".join(f"{n} (dB²)" for n in references) + " | below " + " / ".join(references) + " |",
+             "|---|---|---|---|" + "---|" * len(references) + "---|"]
+    for v in verdict:
+        what = f"{v['epochs']} (finished)" if v["finished"] else f"{v['epochs']} of {v['of_epochs']}"
+        lines.append(f"| {what} | {v['rho']:.0%} | {v['measured_db2']:.3f} ± {v['measured_std_db2']:.3f} | "
+                     f"{v['predicted_db2']:.3f} ({v['band_lo_db2']:.3f} – {v['band_hi_db2']:.3f}) | "
+                     + " | ".join(f"{v[f'{n}_db2']:.3f}" for n in references) + " | "
+                     + " / ".join("yes" if v[f"below_{n}"] else "no" for n in references) + " |")
+    final = [v for v in verdict if v["finished"]]
+    lines += ["", f"Refitted with the finished long run (and Table II's run where it is a held-out point), the power "
+              f"law predicts at {extrapolate_to:,} epochs:", ""]
+    lines += [f"- ρ {v['rho']:.0%}: {v[f'refit_at_{extrapolate_to}_db2']:.3f} dB² (b = {v['refit_b']:.2f}); it reaches "
+              + ", ".join(f"{n} at {fmt_e(v[f'refit_epochs_to_{n}'])} epochs" for n in references) + "." for v in final]
+    for n in references:
+        crossed = [v for v in final if v[f"below_{n}"]]
+        lines.append(f"- **{n}**: the {total}-epoch run is below it at {len(crossed)} of {len(final)} ρ"
+                     + (": " + ", ".join(f"{v['rho']:.0%}" for v in crossed) if crossed else "") + ".")
+    return "\n".join(lines) + "\n"
+
+
 def training_seed_claims(spread_rows: list[dict], variant: str, baselines: dict[str, dict[float, float]]) -> list[dict]:
     """Is `variant` below each baseline at each ρ, judged over training seeds?
 

@@ -1,7 +1,7 @@
 """results/summary.md: the headline numbers, written from the metrics files (never typed by hand).
 
     python -m laeutils.reporting.summary                 # write results/summary.md from results/metrics, results/timings
-    python -m laeutils.reporting.summary --readme        # also refresh the README's block between the summary markers
+    python -m laeutils.reporting.summary --readme        # also refresh the README's summary and run-times blocks
 
 It also writes results/headline.json, the ~30 numbers `dvc metrics show` and `dvc exp show` print (the stage's
 `metrics:`): Table II, Fig. ex2_1 under the stage1 reward, and MADP over the ablations (Figs. ex2_2, ex2_3).
@@ -252,11 +252,73 @@ def paper_comparison(results: str | Path) -> str:
     return head + "\n\n".join(texts) + tail + "\n"
 
 
-def readme_block(readme: str) -> str:
-    """The text between the summary markers of the README."""
-    if START not in readme or END not in readme:
-        raise ValueError(f"the README has no {START} ... {END} block")
-    return readme.split(START, 1)[1].split(END, 1)[0].strip("\n") + "\n"
+def compact(results: str | Path, width: int = 120, params: dict | None = None) -> str:
+    """Table II and the planners' table of `headline`, their introductions wrapped to `width` columns: what
+    `make status` shows beside the stale stages (at most 40 lines in all; results/summary.md has the rest)."""
+    import textwrap
+
+    paragraphs = headline(results, params).split("\n\n")
+    keep = [paragraphs[0], paragraphs[1]] + [p for i, p in enumerate(paragraphs) if p.startswith("Planners, cumulative MSE")
+                                             for p in paragraphs[i:i + 2]]
+    return "\n\n".join("\n".join(ln if ln.startswith("|") else textwrap.fill(ln, width) for ln in p.splitlines())
+                       for p in keep) + "\n"
+
+
+def readme_block(readme: str, start: str = START, end: str = END) -> str:
+    """The text between a pair of markers of the README (by default the summary's)."""
+    if start not in readme or end not in readme:
+        raise ValueError(f"the README has no {start} ... {end} block")
+    return readme.split(start, 1)[1].split(end, 1)[0].strip("\n") + "\n"
+
+
+def replace_block(readme: str, text: str, start: str = START, end: str = END) -> str:
+    """`readme` with the block between `start` and `end` replaced by `text`."""
+    readme_block(readme, start, end)  # raises without markers
+    head, rest = readme.split(start, 1)
+    return head + start + "\n" + text + end + rest.split(end, 1)[1]
+
+
+TIMES_START, TIMES_END = "<!-- times:start -->", "<!-- times:end -->"
+
+
+def _simd(cpu: dict | None) -> str:
+    """A CPU record (device.cpu_record) in words: 'AMD EPYC, AVX-512 bf16', or 'CPU not recorded'."""
+    if not cpu:
+        return "CPU not recorded"
+    simd = cpu.get("simd", [])
+    best = ("AMX" if "amx_bf16" in simd else "AVX-512 bf16" if "avx512_bf16" in simd else "AVX-512" if "avx512f" in simd
+            else "AVX2" if "avx2" in simd else "no AVX2")
+    return f"{cpu.get('model', 'unknown')}, {best}"
+
+
+def run_times(results: str | Path) -> str:
+    """The README's lines on what the two commands cost, from the fresh-clone measurements in results/benchmarks/
+    (fresh_repro.json, test_suite.json; benchmarks/fresh_repro.py and test_suite.py write them)."""
+    bench = Path(results) / "benchmarks"
+    lines = []
+    repro = bench / "fresh_repro.json"
+    if repro.is_file():
+        r = load_json(repro)
+        computed = r.get("jobs_computed")
+        lines.append(f"- `make repro`: {(r['env_s'] + r['repro_s']) / 60:.1f} min on a fresh clone with 2 cores (`make env` "
+                     f"{r['env_s'] / 60:.1f} + `make repro` {r['repro_s'] / 60:.1f} min; {_simd(r.get('cpu'))}), "
+                     + (f"{computed} shipped results recomputed, " if computed is not None else "")
+                     + f"and `python -m laeutils.verify` then finds {r['verify_last_line']} "
+                     "(`results/benchmarks/fresh_repro.json`).")
+    scratch = bench / "fresh_repro_scratch.json"
+    if scratch.is_file():
+        r = load_json(scratch)
+        lines.append(f"- From scratch, nothing shipped (`make repro-scratch`): {(r['env_s'] + r['repro_s']) / 60:.1f} min "
+                     f"({_simd(r.get('cpu'))}; `results/benchmarks/fresh_repro_scratch.json`).")
+    suite = bench / "test_suite.json"
+    if suite.is_file():
+        r = load_json(suite)
+        env_s = r.get("fresh_clone", {}).get("make_env_s", 0.0)
+        lines.append(f"- `make test`: {(env_s + r['lint_s'] + r['pytest_s']) / 60:.1f} min on a fresh clone (`make env` "
+                     f"{env_s / 60:.1f} + pytest {r['pytest_s'] / 60:.1f} min, "
+                     + ", ".join(f"{n} {k}" for k, n in r["outcomes"].items())
+                     + f"; {_simd(r.get('cpu'))}; `results/benchmarks/test_suite.json`).")
+    return "\n".join(lines) + "\n"
 
 
 def main(argv=None) -> None:
@@ -276,11 +338,9 @@ def main(argv=None) -> None:
     print(f"wrote {rel(results / 'summary.md')} and {rel(results / 'paper_comparison.md')}")
     if args.readme:
         path = root / "README.md"
-        text = path.read_text()
-        readme_block(text)  # raises without markers
-        head, rest = text.split(START, 1)
-        atomic_write_text(path, head + START + "\n" + headline(results) + END + rest.split(END, 1)[1])
-        print(f"refreshed the summary block of {path.name}")
+        text = replace_block(path.read_text(), headline(results))
+        atomic_write_text(path, replace_block(text, run_times(results), TIMES_START, TIMES_END))
+        print(f"refreshed the summary and run-times blocks of {path.name}")
 
 
 if __name__ == "__main__":
