@@ -21,6 +21,15 @@ def smoke_params():
 
 
 @pytest.fixture
+def project(tmp_path, monkeypatch):
+    """A project root (dvc.yaml) as cwd, its pipeline folder data/, shipping on (laeutils.shipped)."""
+    (tmp_path / "dvc.yaml").write_text("stages: {}\n")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("LAE_SHIPPED", "1")
+    return tmp_path
+
+
+@pytest.fixture
 def params(smoke_params):
     """A fresh, mutable copy of the smoke profile."""
     return copy.deepcopy(smoke_params)

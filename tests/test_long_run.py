@@ -12,14 +12,6 @@ from laeutils.reconstruction.training import CheckpointError, load_checkpoint
 
 
 @pytest.fixture
-def project(tmp_path, monkeypatch):
-    (tmp_path / "dvc.yaml").write_text("stages: {}\n")
-    monkeypatch.chdir(tmp_path)
-    monkeypatch.setenv(shipped.SWITCH, "1")
-    return tmp_path
-
-
-@pytest.fixture
 def maps():
     return (-65 + 10 * np.random.default_rng(0).standard_normal((8, 16, 64, 64))).astype(np.float32)
 

@@ -16,15 +16,6 @@ from laeutils.planning import cache as C
 from laeutils.planning.cache import Cache
 
 
-@pytest.fixture
-def project(tmp_path, monkeypatch):
-    """A project root (dvc.yaml) as cwd, its pipeline folder data/, shipping on."""
-    (tmp_path / "dvc.yaml").write_text("stages: {}\n")
-    monkeypatch.chdir(tmp_path)
-    monkeypatch.setenv(shipped.SWITCH, "1")
-    return tmp_path
-
-
 def _maps(seed=0, e=2, n_t=3):
     return (-80 + 5 * np.random.default_rng(seed).standard_normal((e, n_t, 2, 8, 8))).astype(np.float32)
 

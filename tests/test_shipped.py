@@ -8,15 +8,6 @@ from laeutils import shipped
 from laeutils.reconstruction.training import TrainConfig, fit
 
 
-@pytest.fixture
-def project(tmp_path, monkeypatch):
-    """A project root (dvc.yaml) as cwd, its pipeline folder data/, shipping on."""
-    (tmp_path / "dvc.yaml").write_text("stages: {}\n")
-    monkeypatch.chdir(tmp_path)
-    monkeypatch.setenv(shipped.SWITCH, "1")
-    return tmp_path
-
-
 def _cfg(**kw):
     base = dict(epochs=3, batch_size=4, lr=1e-2, weight_decay=0.0, warmup_epochs=0, checkpoint_every=1, seed=0,
                 precision="fp32")
