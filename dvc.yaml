@@ -406,6 +406,7 @@ stages:
         - laeutils/reconstruction/recmae_fit.py
         - laeutils/reconstruction/training.py
         - laeutils/reporting/__init__.py
+        - laeutils/reporting/show.py
         - laeutils/reporting/text.py
         - laeutils/runtime.py
         - laeutils/shipped.py
