@@ -2,9 +2,9 @@
 
     .venv/bin/python studies/rekey_code_digest/check.py [--jobs JOB ...]   (after `make repro`, in a clone)
 
-Copies data/ without its result caches into a scratch folder, runs the sample's pool jobs there with no shipped
-result read (LAE_SHIPPED=0; the checkpoints they need are data/'s), then compares every result they wrote with
-the shipped file of the same name: the same name means the re-keyed key is the one the code computes now, and
+Moves data/'s result caches aside (restored afterwards), runs the sample's pool jobs with no shipped result read
+(LAE_SHIPPED=0; the checkpoints they need are data/'s), then compares every result they wrote with the shipped
+file of the same name: the same name means the re-keyed key is the one the code computes now, and
 the values must agree within verify's tolerance for deterministic quantities (1e-4 relative). Writes
 results/benchmarks/rekey_check.json (the CPU it ran on included).
 """
@@ -60,31 +60,41 @@ def main(argv=None) -> None:
     root = project_root()
     params = load()
     runtime.configure(1, seed=0)
-    scratch = Path(tempfile.mkdtemp(prefix="rekey_check_")) / "data"
-    shutil.copytree(root / "data", scratch, ignore=lambda d, names: [n for n in names if n in CACHES or n == "evaluation"])
+    data = root / "data"
+    aside = Path(tempfile.mkdtemp(prefix="rekey_check_", dir=root))
+    caches = [data / c for c in CACHES] + sorted(data.glob("planners/*/evaluation"))
+    for c in caches:  # no result of the sample can be read: each is computed
+        if c.exists():
+            (aside / c.relative_to(data)).parent.mkdir(parents=True, exist_ok=True)
+            c.rename(aside / c.relative_to(data))
     os.environ[shipped.SWITCH] = "0"
-    rows = []
-    for job in SAMPLE:
-        t0 = time.perf_counter()
-        J.run(params, job, scratch, scratch.parent / "results")
-        rows.append({"job": list(job), "s": round(time.perf_counter() - t0, 1)})
-    compared, missing, bad = 0, [], {}
-    for f in sorted(p for p in scratch.rglob("*.json") if p.relative_to(scratch).parts[0] in (*CACHES, "planners")):
-        sub = f.relative_to(scratch).as_posix()
-        ship = root / shipped.FOLDER / sub
-        if not ship.is_file():
-            missing.append(sub)
-            continue
-        compared += 1
-        diff = differences(load_json(ship)["result"], load_json(f)["result"])
-        if diff:
-            bad[sub] = diff[:5]
+    rows, compared, missing, bad = [], 0, [], {}
+    try:
+        for job in SAMPLE:
+            t0 = time.perf_counter()
+            J.run(params, job, data, aside / "results")
+            rows.append({"job": list(job), "s": round(time.perf_counter() - t0, 1)})
+        for f in sorted(p for c in caches if c.exists() for p in c.glob("*.json")):
+            sub = f.relative_to(data).as_posix()
+            ship = root / shipped.FOLDER / sub
+            if not ship.is_file():
+                missing.append(sub)
+                continue
+            compared += 1
+            diff = differences(load_json(ship)["result"], load_json(f)["result"])
+            if diff:
+                bad[sub] = diff[:5]
+    finally:  # data/ as it was
+        for c in caches:
+            shutil.rmtree(c, ignore_errors=True)
+            if (aside / c.relative_to(data)).exists():
+                (aside / c.relative_to(data)).rename(c)
+        shutil.rmtree(aside, ignore_errors=True)
     out = {"what": "a sample of the re-keyed shipped results recomputed from scratch (LAE_SHIPPED=0) and compared",
            "cpu": cpu_record(), "jobs": rows, "compared": compared, "rel_tolerance": REL,
            "not_shipped_under_this_name": missing, "differing": bad}
     save_json(root / "results" / "benchmarks" / "rekey_check.json", out)
     print(f"{compared} results compared, {len(bad)} differ, {len(missing)} not shipped under the name computed now")
-    shutil.rmtree(scratch.parent, ignore_errors=True)
     raise SystemExit(1 if bad or missing else 0)
 
 
