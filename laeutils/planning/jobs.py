@@ -227,29 +227,21 @@ def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = Fa
         ablations.evaluate(with_planning(params, **ablations.settings(params)[name]["overrides"]), maps, data, reward,
                            slug, cache, oracle_moves_per_axis=ps["oracle_moves_per_axis"], progress=progress)
         return {"job": job, **_tally(cache)}
-    if kind == "scaling":
+    if kind in ("scaling", "long_run"):  # one run per (width, budget); the long run also writes its snapshots
         from laeutils.device import device_for
         from laeutils.reconstruction import scaling as S
         from laeutils.world import dataset as D
 
         _, width, epochs = job
-        train = D.load_split(input_dir(data, "dataset"), "train", params)
-        before = _state_of(ckpt := S.checkpoint_path(data / "recmae_scaling", width, epochs))
-        _, _, history = S.train_run(params, np.asarray(train.slots), data / "recmae_scaling", width, epochs,
-                                    progress=progress, device=device_for(params))  # adopts a shipped checkpoint
-        return {"job": job, "epochs": len(history), "from_scratch_s": sum(h["time_s"] for h in history),
-                **_trained(ckpt, before)}
-    if kind == "long_run":
-        from laeutils.device import device_for
-        from laeutils.reconstruction import scaling as S
-        from laeutils.world import dataset as D
-
-        _, width, epochs = job
-        train = D.load_split(input_dir(data, "dataset"), "train", params)
-        before = _state_of(ckpt := S.checkpoint_path(data / "recmae_scaling", width, epochs))
-        S.train_long_run(params, np.asarray(train.slots), data / "recmae_scaling", width, epochs,
-                         params["recmae_scaling"]["long_run_snapshots"], progress=progress, device=device_for(params))
-        history = S.load_history(data / "recmae_scaling", width, epochs)
+        train = np.asarray(D.load_split(input_dir(data, "dataset"), "train", params).slots)
+        folder = data / "recmae_scaling"
+        before = _state_of(ckpt := S.checkpoint_path(folder, width, epochs))
+        if kind == "scaling":  # adopts a shipped checkpoint
+            S.train_run(params, train, folder, width, epochs, progress=progress, device=device_for(params))
+        else:
+            S.train_long_run(params, train, folder, width, epochs, params["recmae_scaling"]["long_run_snapshots"],
+                             progress=progress, device=device_for(params))
+        history = S.load_history(folder, width, epochs)
         return {"job": job, "epochs": len(history), "from_scratch_s": sum(h["time_s"] for h in history),
                 **_trained(ckpt, before)}
     raise ValueError(f"job={job!r}: expected a job of {__name__} ({', '.join(KINDS)})")
