@@ -54,7 +54,7 @@ studies: env  ## the studies beyond the paper, notebooks 09, 11, 12 (minutes whe
 	$(BIN)/dvc repro --force --single-item summary
 
 test: env  ## ruff, then pytest: every notebook end to end under papermill in the smoke profile
-	$(BIN)/ruff check laeutils tests benchmarks
+	$(BIN)/ruff check laeutils tests benchmarks studies
 	$(BIN)/python -m pytest
 
 verify: env  ## make repro, then compare every metric with the committed one (within stated tolerances)

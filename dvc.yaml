@@ -386,13 +386,14 @@ stages:
         - laeutils/planning/diffusion.py
         - laeutils/planning/env.py
         - laeutils/planning/evaluation.py
-        - laeutils/planning/glimpse.py
         - laeutils/planning/maddpg.py
         - laeutils/planning/networks.py
         - laeutils/planning/planners.py
         - laeutils/planning/rewards.py
+        - laeutils/planning/replay.py
         - laeutils/planning/runs.py
         - laeutils/planning/sensors.py
+        - laeutils/planning/trainer.py
         - laeutils/planning/yardsticks.py
         - laeutils/plots.py
         - laeutils/progress.py
@@ -471,13 +472,14 @@ stages:
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
       - laeutils/planning/evaluation.py
-      - laeutils/planning/glimpse.py
       - laeutils/planning/maddpg.py
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py
       - laeutils/planning/rewards.py
+      - laeutils/planning/replay.py
       - laeutils/planning/runs.py
       - laeutils/planning/sensors.py
+      - laeutils/planning/trainer.py
       - laeutils/planning/yardsticks.py
       - laeutils/plots.py
       - laeutils/progress.py
@@ -547,15 +549,16 @@ stages:
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
       - laeutils/planning/evaluation.py
-      - laeutils/planning/glimpse.py
       - laeutils/planning/jobs.py
       - laeutils/planning/maddpg.py
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py
       - laeutils/planning/protocol.py
       - laeutils/planning/rewards.py
+      - laeutils/planning/replay.py
       - laeutils/planning/runs.py
       - laeutils/planning/sensors.py
+      - laeutils/planning/trainer.py
       - laeutils/planning/yardsticks.py
       - laeutils/plots.py
       - laeutils/progress.py
@@ -630,13 +633,14 @@ stages:
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
       - laeutils/planning/evaluation.py
-      - laeutils/planning/glimpse.py
       - laeutils/planning/maddpg.py
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py
       - laeutils/planning/rewards.py
+      - laeutils/planning/replay.py
       - laeutils/planning/runs.py
       - laeutils/planning/sensors.py
+      - laeutils/planning/trainer.py
       - laeutils/planning/yardsticks.py
       - laeutils/plots.py
       - laeutils/progress.py

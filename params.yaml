@@ -146,10 +146,6 @@ planner_training:
   pretanh_free: 1.0986
   reward_baseline: static
   position_inputs: true
-  critic: mlp
-  glimpse_radius: 6
-  actor_glimpse: false
-  counterfactual_moves: 0
   reward_normalise: true
   checkpoint_every: 25
 planner_runs:

@@ -113,7 +113,7 @@ paper:
     rewards: [stage1, tuned]   # every planner and yardstick is evaluated under these (notebooks 06-08, 10; 06's
                                # heuristics also under tps); tuned = the planning-tuned RecMAE (ours)
     reward_r_patch: 0.0        # the RecMAE rewards' inference patch mask: 0 = none, a deterministic reward (ours:
-                               # results/benchmarks/reward_noise.json; Algorithm 1's 0.75 costs a planner more per choice)
+                               # studies/reward_noise/README.md; Algorithm 1's 0.75 costs a planner more per choice)
     reward_patch_draws: 1      # shared patch-mask draws the RecMAE rewards average (when reward_r_patch > 0)
     repeats: 5                 # repeats for the cumulative MSE
     seed: 0
@@ -153,10 +153,6 @@ paper:
     pretanh_free: 1.0986       # atanh(0.8): |a| up to 0.8 is free, and rint(0.8 · max_move) reaches every move (ours)
     reward_baseline: static    # learn from E_t^Static - E_t (same optimum as -E_t, no action-independent part; ours)
     position_inputs: true      # every UAV's (row, col) into the actors and critics (pooling blurs positions; ours)
-    critic: mlp                # 'glimpse' adds a 13 x 13-cell full-resolution window at the post-move cell (ours; issue 24 experiment)
-    glimpse_radius: 6          # cells: the glimpse window is (2r + 1)^2 = 13 x 13 cells, 52 m (ours)
-    actor_glimpse: false       # the actor also sees a full-resolution window of 2(r + max_move) + 1 cells around its UAV (ours)
-    counterfactual_moves: 0    # K other moves one UAV per episode also tries each step, fitted by the critics (ours; 0 = none)
     reward_normalise: true     # learning rewards divided by their std over the random warm-up (ours)
     checkpoint_every: 25       # training iterations between resume checkpoints
   planner_runs:                # one training run each (notebook 07, DVC stage train_planner@<name>)

@@ -19,9 +19,10 @@ import torch
 from laeutils import io, runtime
 from laeutils import params as P
 from laeutils.paths import project_root
-from laeutils.planning.maddpg import MADDPGConfig, train
+from laeutils.planning.maddpg import MADDPGConfig
 from laeutils.planning.rewards import REWARD_RECONSTRUCTORS, make_env
 from laeutils.planning.runs import PLANNERS
+from laeutils.planning.trainer import train
 from laeutils.world import dataset as D
 
 

@@ -30,8 +30,9 @@ from laeutils import io, runtime
 from laeutils import params as P
 from laeutils.paths import project_root
 from laeutils.planning.env import CartographyVecEnv
-from laeutils.planning.maddpg import MADDPGConfig, Trainer
+from laeutils.planning.maddpg import MADDPGConfig
 from laeutils.planning.planners import RandomMoves
+from laeutils.planning.trainer import Trainer
 from laeutils.reconstruction import recmae_fit
 from laeutils.reconstruction.learned import Normaliser
 from laeutils.reconstruction.recmae import RecMAE

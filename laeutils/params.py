@@ -227,12 +227,6 @@ SCHEMA: dict[str, dict[str, Spec]] = {
                                 "'static' (learn from E_t^Static - E_t) or 'none' (30 - E_t)"),
         "position_inputs": Spec("bool", allowed="true or false (UAV coordinates into the actors and critics)"),
         "reward_normalise": Spec("bool", allowed="true or false (learning rewards / their warm-up std)"),
-        "critic": Spec("str", lambda v: v in ("mlp", "glimpse"),
-                       "'mlp' (networks.Critic) or 'glimpse' (plus a full-resolution window at the post-move cell)"),
-        "glimpse_radius": Spec("int", _pos, "an integer >= 1 (cells: the glimpse window is (2r + 1)² cells)"),
-        "actor_glimpse": Spec("bool", allowed="true or false (the actor also sees a full-resolution window around its UAV)"),
-        "counterfactual_moves": Spec("int", _nonneg, "an integer >= 0 (moves one UAV per episode also tries each step; "
-                                                      "at most (2·max_move + 1)²)"),
         "checkpoint_every": Spec("int", _pos, "an integer >= 1 (training iterations between resume checkpoints)"),
     },
     "ablations": {  # notebook 10: MADP vs static spacing and UAV count (runs: planner_runs entries, see run_episodes)
@@ -338,19 +332,15 @@ def check_values(section: str, values: dict) -> None:
             _fail(f"{section}.{key}", v, spec.allowed)
 
 
-def check_planner_training(values: dict, max_move: int | None = None) -> None:
+def check_planner_training(values: dict) -> None:
     """The cross-key rules of `planner_training`, shared by the parameter files (validate) and MADDPGConfig built
     directly: a warm-up threshold the replay buffer can reach (it never holds more than buffer_size
-    transitions, so a larger threshold would leave the actor or critics untrained, silently), and, given the
-    environment's max_move, no more counterfactual moves than there are moves."""
+    transitions, so a larger threshold would leave the actor or critics untrained, silently)."""
     for key in ("learning_starts", "actor_starts"):
         if values[key] > values["buffer_size"]:
             _fail(f"planner_training.{key}", values[key],
                   f"at most planner_training.buffer_size = {values['buffer_size']} transitions (the replay buffer never "
                   "holds more, so the updates would never start)")
-    if max_move is not None and values["counterfactual_moves"] > (2 * max_move + 1) ** 2:
-        _fail("planner_training.counterfactual_moves", values["counterfactual_moves"],
-              f"at most (2·max_move + 1)² = {(2 * max_move + 1) ** 2} moves (planning.max_move = {max_move})")
 
 
 def validate(params: dict) -> dict:
@@ -428,7 +418,7 @@ def _check_cross(p: dict) -> None:
             if v is not None and v > p["dataset"]["test_episodes"]:
                 _fail(f"{sec}.{key}", v, f"at most dataset.test_episodes = {p['dataset']['test_episodes']}")
     pt_ = p["planner_training"]
-    check_planner_training(pt_, max_move=pl["max_move"])
+    check_planner_training(pt_)
     if h % pt_["pool"] or w % pt_["pool"]:
         _fail("planner_training.pool", pt_["pool"], f"a factor dividing the {h} x {w} grid")
     n_tokens = (t // pt) * (h // ph) * (w // pw)

@@ -6,7 +6,8 @@ import pytest
 import torch
 
 from laeutils.planning import diagnostics as G
-from laeutils.planning.maddpg import MADDPGConfig, Trainer, pretanh_excess
+from laeutils.planning.maddpg import MADDPGConfig, pretanh_excess
+from laeutils.planning.trainer import Trainer
 from tests.test_madp import _cartography_env
 
 

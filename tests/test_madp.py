@@ -7,8 +7,9 @@ import pytest
 import torch
 
 from laeutils.planning.diffusion import DiffusionHead, linear_beta_schedule
-from laeutils.planning.maddpg import MADDPG, MADDPGConfig, coords_of, schedules, train
+from laeutils.planning.maddpg import MADDPG, MADDPGConfig, schedules
 from laeutils.planning.networks import pool
+from laeutils.planning.trainer import coords_of, train
 
 
 def test_reverse_update_equals_eq_denoise_update_by_hand():
@@ -256,7 +257,7 @@ def _cartography_env(n_uavs=2):
 
 
 def test_the_compact_buffer_returns_exactly_what_was_added():
-    from laeutils.planning.maddpg import ReplayBuffer
+    from laeutils.planning.replay import ReplayBuffer
 
     env = _cartography_env(n_uavs=3)
     rng = np.random.default_rng(0)
@@ -287,7 +288,7 @@ def _small_cfg(**kw):
 
 @pytest.mark.parametrize("head", ["diffusion", "deterministic"])
 def test_an_interrupted_run_resumes_bit_identically(tmp_path, head):
-    from laeutils.planning.maddpg import Trainer
+    from laeutils.planning.trainer import Trainer
 
     cfg = _small_cfg(actor_head=head)
     straight = Trainer(_cartography_env(), np.arange(3), cfg).train(progress=False)
@@ -306,7 +307,7 @@ def test_an_interrupted_run_resumes_bit_identically(tmp_path, head):
 
 
 def test_a_resume_checkpoint_of_other_settings_or_corrupt_is_refused(tmp_path):
-    from laeutils.planning.maddpg import Trainer
+    from laeutils.planning.trainer import Trainer
     from laeutils.reconstruction.training import CheckpointError
 
     ckpt = tmp_path / "resume.pt"
@@ -328,7 +329,7 @@ def test_curve_rows_have_every_column_even_before_the_first_update():
 
 
 def test_a_resume_checkpoint_of_another_reward_is_refused_or_restarted(tmp_path):
-    from laeutils.planning.maddpg import Trainer
+    from laeutils.planning.trainer import Trainer
     from laeutils.reconstruction.training import CheckpointError
 
     ckpt, old, new = tmp_path / "resume.pt", {"reward_identity": {"sha": "a"}}, {"reward_identity": {"sha": "b"}}

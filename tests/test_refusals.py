@@ -156,15 +156,18 @@ def test_the_environment_refuses_nan_maps_and_a_nan_reward_offset():
     assert _env(_maps(), n_uavs=np.int64(1)).n_uavs == 1, "a numpy integer is an integer"
 
 
-# --- 7. counterfactual_moves bounded by the moves there are, in validation -----------------------------------------
-def test_more_counterfactual_moves_than_moves_are_refused_by_validate(params):
-    from laeutils.params import validate
+# --- 7. a policy trained with an experiment that left the package (issue 42 item 2) -----------------------------------
+def test_a_saved_config_with_a_removed_experiment_on_is_refused_and_with_it_off_reads_as_today():
+    from dataclasses import asdict
 
-    m = params["planning"]["max_move"]
-    params["planner_training"]["counterfactual_moves"] = (2 * m + 1) ** 2 + 1
-    bound = (2 * m + 1) ** 2
-    with pytest.raises(ParamError, match=rf"'planner_training.counterfactual_moves'.*at most \(2·max_move \+ 1\)² = {bound}"):
-        validate(params)
+    from laeutils.planning.maddpg import MADDPGConfig
+    from laeutils.planning.trainer import REMOVED_FIELDS, saved_config
+    from laeutils.reconstruction.training import CheckpointError
+
+    today = asdict(MADDPGConfig())
+    assert saved_config({**today, **REMOVED_FIELDS}) == today  # the shipped policies were saved with these, off
+    with pytest.raises(CheckpointError, match=r"\{'counterfactual_moves': 4\}.*studies/critic_ranking"):
+        saved_config({**today, **REMOVED_FIELDS, "counterfactual_moves": 4})
 
 
 # --- 8. a file the manifest lists but that is missing -----------------------------------------------------------------

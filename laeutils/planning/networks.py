@@ -91,11 +91,10 @@ class Actor(nn.Module):
     order; 0 = none), given beside the encoder's features because pooling blurs positions."""
 
     def __init__(self, encoder: nn.Module, n_agents: int, action_dim: int, head: str, hidden: int, steps: int = 6,
-                 coord_dim: int = 0, local: nn.Module | None = None):
+                 coord_dim: int = 0):
         super().__init__()
         self.encoder, self.n_agents, self.head_kind, self.coord_dim = encoder, n_agents, head, coord_dim
-        self.local = local  # features of a full-resolution window around the UAV (glimpse.GlimpseFeatures), or None
-        feat = encoder.dim + n_agents + coord_dim + (local.dim if local is not None else 0)
+        feat = encoder.dim + n_agents + coord_dim
         if head == "deterministic":  # the tanh is applied in forward, so the pre-tanh value can be read
             self.head = nn.Sequential(nn.Linear(feat, hidden), nn.ReLU(), nn.Linear(hidden, action_dim))
         elif head == "diffusion":
@@ -103,23 +102,17 @@ class Actor(nn.Module):
         else:
             raise ValueError(f"actor head {head!r} must be one of {list(ACTOR_HEADS)}")
 
-    def features(self, o: torch.Tensor, agent_id: torch.Tensor, coords: torch.Tensor | None = None,
-                 window: torch.Tensor | None = None) -> torch.Tensor:
+    def features(self, o: torch.Tensor, agent_id: torch.Tensor, coords: torch.Tensor | None = None) -> torch.Tensor:
+        """o [B, K, C, h, w], agent_id [B, M], coords [B, coord_dim] -> the head's input [B, D + M + coord_dim]."""
         parts = [self.encoder(o), agent_id]
         if self.coord_dim:
             parts.append(coords)
-        if self.local is not None:
-            if window is None:
-                raise ValueError("this actor sees a window around its UAV (actor_glimpse): pass it")
-            parts.append(self.local(window))
         return torch.cat(parts, dim=1)
 
     def pretanh(self, o: torch.Tensor, agent_id: torch.Tensor, coords: torch.Tensor | None = None,
-                differentiable: bool = True, generator: torch.Generator | None = None,
-                window: torch.Tensor | None = None) -> torch.Tensor:
-        """o [B, K, C, h, w], agent_id [B, M] one-hot, coords [B, coord_dim], window [B, C_f, G, G] (an actor with
-        a local view) -> the action before its tanh [B, A]."""
-        h = self.features(o, agent_id, coords, window)
+                differentiable: bool = True, generator: torch.Generator | None = None) -> torch.Tensor:
+        """o [B, K, C, h, w], agent_id [B, M] one-hot, coords [B, coord_dim] -> the action before its tanh [B, A]."""
+        h = self.features(o, agent_id, coords)
         if self.head_kind == "deterministic":
             return self.head(h)
         return self.head.sample_pretanh(h, differentiable=differentiable, generator=generator)

@@ -29,10 +29,11 @@ from laeutils.paths import input_dir, rel, seed_from_pipeline
 from laeutils.planning.cache import cache_for, file_digest
 from laeutils.planning.diagnostics import curve_rows  # noqa: F401 (notebook 07)
 from laeutils.planning.evaluation import KEPT, cached
-from laeutils.planning.maddpg import MADDPG, LearnedPlanner, MADDPGConfig, Trainer, load_verified, saved_config
+from laeutils.planning.maddpg import MADDPG, MADDPGConfig
 from laeutils.planning.planners import evaluate_planner
 from laeutils.planning.rewards import CHECKPOINTS, make_env
-from laeutils.reconstruction.training import save_checkpoint
+from laeutils.planning.trainer import LearnedPlanner, Trainer, load_verified, saved_config
+from laeutils.reconstruction.training import CheckpointError, save_checkpoint
 from laeutils.world import dataset as D
 
 PLANNERS = {  # slug: (the paper's name, state encoder, actor head)
@@ -86,8 +87,7 @@ def _load_policy_state(path: Path) -> dict:
 
 def _planner_from(state: dict) -> LearnedPlanner:
     cfg, sh = MADDPGConfig(**saved_config(state["config"])), state["shapes"]
-    agent = MADDPG(cfg, tuple(sh["obs"]), tuple(sh["state"]), sh["n_agents"],
-                   grid=tuple(sh["grid"]) if sh.get("grid") else None, max_move=sh.get("max_move"))
+    agent = MADDPG(cfg, tuple(sh["obs"]), tuple(sh["state"]), sh["n_agents"])
     agent.actor.load_state_dict(state["actor"])
     agent.critic.load_state_dict(state["critic"])
     return LearnedPlanner(agent, PLANNERS[state["run"]["planner"]][0], state["run"]["planner"])
@@ -100,8 +100,12 @@ def load_policy(path: Path) -> LearnedPlanner:
 
 def policy_mismatch(state: dict, run: dict, cfg: MADDPGConfig, reward: dict) -> str | None:
     """Why a saved policy is not the finished training of `run` with `cfg` against `reward`, or None if it is."""
+    try:
+        saved = saved_config(state["config"])
+    except CheckpointError as e:  # trained with an experiment the package no longer has
+        return str(e)
     diffs = (shipped.differing(state["run"], dict(run), "run")
-             + shipped.differing(saved_config(state["config"]), asdict(cfg), "config")
+             + shipped.differing(saved, asdict(cfg), "config")
              + shipped.differing(state.get("reward_identity") or {}, reward, "reward"))
     if not diffs and not state.get("finished"):
         diffs = [f"its training stopped at episode {state.get('episodes_done')} of {cfg.episodes}"]

@@ -1,12 +1,17 @@
 """Recompute a sample of the re-keyed shipped results from scratch and compare them with the shipped values.
 
-    .venv/bin/python studies/rekey_code_digest/check.py [--jobs JOB ...]   (after `make repro`, in a clone)
+    .venv/bin/python -m studies.rekey_code_digest.check [--sample first|policies] [--out NAME]
+                                                         (after `make repro`, in a clone or a checkout)
 
 Moves data/'s result caches aside (restored afterwards), runs the sample's pool jobs with no shipped result read
 (LAE_SHIPPED=0; the checkpoints they need are data/'s), then compares every result they wrote with the shipped
 file of the same name: the same name means the re-keyed key is the one the code computes now, and
 the values must agree within verify's tolerance for deterministic quantities (1e-4 relative). Writes
-results/benchmarks/rekey_check.json (the CPU it ran on included).
+results/benchmarks/<NAME>.json (the CPU it ran on included).
+
+Samples: `first` (issue 42 item 1's re-keying: every kind of result), `policies` (the re-keying after the critic
+experiments left the package, which changed the closure of the policies' results only: a policy of each planner,
+and two ablation runs, evaluated again).
 """
 from __future__ import annotations
 
@@ -24,8 +29,11 @@ from laeutils.params import load
 from laeutils.paths import project_root
 from laeutils.planning import jobs as J
 
-SAMPLE = (("ablation", 16, 4, "stage1", "random"), ("ablation", 16, 4, "stage1", "static"),
-          ("ablation", None, 4, "stage1", "greedy"), ("planning", "quadrants", "tps"), ("planner", "madp-stage1-s0"))
+SAMPLES = {"first": (("ablation", 16, 4, "stage1", "random"), ("ablation", 16, 4, "stage1", "static"),
+                     ("ablation", None, 4, "stage1", "greedy"), ("planning", "quadrants", "tps"),
+                     ("planner", "madp-stage1-s0")),
+           "policies": (("planner", "madp-stage1-s1"), ("planner", "cnn_attention-stage1-s0"), ("planner", "cnn-stage1-s2"),
+                        ("planner", "madp-u2-s0"), ("planner", "madp-nostatic-s1"))}
 CACHES = ("planning", "planning_settings", "ablations")  # and planners/<run>/evaluation
 REL = 1e-4
 
@@ -56,7 +64,9 @@ def differences(a, b) -> list[str]:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.parse_args(argv)
+    ap.add_argument("--sample", choices=sorted(SAMPLES), default="first")
+    ap.add_argument("--out", default="rekey_check", help="results/benchmarks/<OUT>.json")
+    a = ap.parse_args(argv)
     root = project_root()
     params = load()
     runtime.configure(1, seed=0)
@@ -70,7 +80,7 @@ def main(argv=None) -> None:
     os.environ[shipped.SWITCH] = "0"
     rows, compared, missing, bad = [], 0, [], {}
     try:
-        for job in SAMPLE:
+        for job in SAMPLES[a.sample]:
             t0 = time.perf_counter()
             J.run(params, job, data, aside / "results")
             rows.append({"job": list(job), "s": round(time.perf_counter() - t0, 1)})
@@ -91,9 +101,10 @@ def main(argv=None) -> None:
                 (aside / c.relative_to(data)).rename(c)
         shutil.rmtree(aside, ignore_errors=True)
     out = {"what": "a sample of the re-keyed shipped results recomputed from scratch (LAE_SHIPPED=0) and compared",
+           "sample": a.sample,
            "cpu": cpu_record(), "jobs": rows, "compared": compared, "rel_tolerance": REL,
            "not_shipped_under_this_name": missing, "differing": bad}
-    save_json(root / "results" / "benchmarks" / "rekey_check.json", out)
+    save_json(root / "results" / "benchmarks" / f"{a.out}.json", out)
     print(f"{compared} results compared, {len(bad)} differ, {len(missing)} not shipped under the name computed now")
     raise SystemExit(1 if bad or missing else 0)
 

@@ -1,13 +1,12 @@
-"""Re-key the shipped cached results for the code digest on syntax trees (issue 42 item 1) and for every maps
-fingerprint named by its shape (issue 41 item 1). Run once, at the commit that changed both; kept as the record of
-how the shipped files were renamed (docs note: studies/rekey_code_digest/README.md).
+"""Re-key the shipped cached results after a change of their code that computes the same results (docs note:
+studies/rekey_code_digest/README.md, which lists each re-keying and how a sample was recomputed to check it).
 
-    .venv/bin/python studies/rekey_code_digest/rekey.py --old-ref REF [--dry-run]
+    .venv/bin/python -m studies.rekey_code_digest.rekey --old-ref REF [--old-rule bytes|ast] [--dry-run]
 
 A shipped result (checkpoints/**/*.json) stores the code digest of the closure that computed it. For each of the
-four (result kind, stage module) pairs, this computes the digest the old rule (file bytes) gave at --old-ref, the
-commit whose code computed the shipped set, and the one the new rule (laeutils.deps.code_of) gives for the
-working tree. A result whose stored digest is the old one gets the new one and the file name the current
+four (result kind, stage module) pairs, this computes the digest the closure had at --old-ref, the commit whose
+code computed the shipped set (under --old-rule: `bytes`, the file bytes, the rule before issue 42 item 1; `ast`,
+laeutils.deps.code_of, today's), and the one the working tree has now. A result whose stored digest is the old one gets the new one and the file name the current
 Cache.key gives its spec; a result with any other digest is left as it is and listed (it was stale already).
 The manifest entries of the renamed files follow; nothing else is touched.
 
@@ -32,8 +31,11 @@ from laeutils.planning import cache as C
 STAGE_MODULES = ("laeutils.planning.evaluation", "laeutils.planning.ablations")
 
 
-def old_digest(what: str, stage_module: str, tree: Path) -> str:
-    """cache.source_digest as it was computed at --old-ref: the closure's files' bytes, then the stage module's."""
+def old_digest(what: str, stage_module: str, tree: Path, rule: str) -> str:
+    """cache.source_digest of the tree at --old-ref: under rule "ast" today's (syntax trees), under "bytes" the
+    closure's files' bytes, then the stage module's."""
+    if rule == "ast":
+        return C.source_digest(what, stage_module, tree)
     modules = C.YARDSTICK_CODE + (C.POLICY_CODE if what == "policy" else ())
     inner = hashlib.sha256()
     for rel_path in (p for p in deps.closure([f"import {m}" for m in modules], tree) if p not in C.NOT_COMPUTING):
@@ -55,13 +57,15 @@ def checkout(ref: str, root: Path, into: Path) -> Path:
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--old-ref", required=True, help="the commit whose code computed the shipped results")
+    ap.add_argument("--old-rule", choices=("bytes", "ast"), default="ast",
+                    help="how the digest was computed at --old-ref (bytes: before issue 42 item 1)")
     ap.add_argument("--dry-run", action="store_true", help="list what would be renamed, write nothing")
     a = ap.parse_args(argv)
     root = project_root()
     ship = root / shipped.FOLDER
     with tempfile.TemporaryDirectory() as tmp:
         tree = checkout(a.old_ref, root, Path(tmp))
-        mapping = {old_digest(w, m, tree): C.source_digest(w, m) for w in ("policy", "other") for m in STAGE_MODULES}
+        mapping = {old_digest(w, m, tree, a.old_rule): C.source_digest(w, m) for w in ("policy", "other") for m in STAGE_MODULES}
     manifest = load_json(ship / shipped.MANIFEST)
     renamed, stale = 0, []
     for f in sorted(ship.glob("**/*.json")):
