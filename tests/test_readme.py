@@ -142,8 +142,9 @@ def _numbers(obj, key=""):
 
 
 def _backed() -> set[str]:
-    """The decimal strings a document may quote: every number of results/ and checkpoints/ (JSON, and the text of
-    Markdown, CSV and TXT files), of the paper's numbers and of the profiles, at 0-4 decimals (and as a percentage)."""
+    """The decimal strings a document may quote: every number of results/, checkpoints/ and the studies' results
+    (JSON, and the text of Markdown, CSV and TXT files), of the paper's numbers and of the profiles, at 0-4
+    decimals (and as a percentage)."""
     out = set()
 
     def add(v):
@@ -152,10 +153,11 @@ def _backed() -> set[str]:
             if abs(v) <= 1:
                 out.add(f"{100 * abs(v):.{d}f}")
 
-    for f in [*ROOT.glob("results/**/*.json"), *ROOT.glob("checkpoints/**/*.json")]:
+    for f in [*ROOT.glob("results/**/*.json"), *ROOT.glob("checkpoints/**/*.json"), *ROOT.glob("studies/*/results/*.json")]:
         for v in _numbers(json.loads(f.read_text())):
             add(v)
-    for f in [*ROOT.glob("results/**/*.md"), *ROOT.glob("results/**/*.csv"), *ROOT.glob("results/**/*.txt")]:
+    for f in [*ROOT.glob("results/**/*.md"), *ROOT.glob("results/**/*.csv"), *ROOT.glob("results/**/*.txt"),
+              *ROOT.glob("studies/*/results/*.md")]:
         out.update(re.findall(r"\d+\.\d+", f.read_text()))
     for name in ("docs/paper_reported.yaml", "profiles.yaml"):
         for v in _numbers(yaml.safe_load((ROOT / name).read_text())):
@@ -168,10 +170,10 @@ def test_every_number_in_the_readme_and_docs_is_backed_by_a_results_file():
     the paper's numbers or the profiles hold, at the precision it is printed with: prose cannot invent a number,
     and a number a rerun removed from results/ fails here until the prose follows."""
     backed, unbacked = _backed(), {}
-    for doc in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+    for doc in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md")), *sorted(ROOT.glob("studies/**/README.md"))]:
         text = re.sub(r"`[^`]*`", "", doc.read_text())  # commands, paths and parameter names
         text = re.sub(r"arXiv \d+\.\d+", "", text)
         for number in re.findall(r"(?<![\w.])\d+\.\d+(?![\w.])", text):
             if number not in backed:
-                unbacked.setdefault(doc.name, []).append(number)
+                unbacked.setdefault(doc.relative_to(ROOT).as_posix(), []).append(number)
     assert not unbacked, f"numbers no results file backs: {unbacked}"

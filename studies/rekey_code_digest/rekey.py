@@ -6,8 +6,9 @@ studies/rekey_code_digest/README.md, which lists each re-keying and how a sample
 A shipped result (checkpoints/**/*.json) stores the code digest of the closure that computed it. For each of the
 four (result kind, stage module) pairs, this computes the digest the closure had at --old-ref, the commit whose
 code computed the shipped set (under --old-rule: `bytes`, the file bytes, the rule before issue 42 item 1; `ast`,
-laeutils.deps.code_of, today's), and the one the working tree has now. A result whose stored digest is the old one gets the new one and the file name the current
-Cache.key gives its spec; a result with any other digest is left as it is and listed (it was stale already).
+laeutils.deps.code_of, today's), and the one the working tree has now. A result whose stored digest is the old
+one gets the new one and the file name the current Cache.key gives its spec; a result with any other digest is
+left as it is and listed (it was stale already).
 The manifest entries of the renamed files follow; nothing else is touched.
 
 The edits between --old-ref and the working tree to files of these closures must compute the same results
