@@ -1,15 +1,16 @@
 # The pipeline, one stage per notebook. Each stage runs its notebook with papermill (parameters from
-# params.yaml, out_dir=results, data_dir=data), writes the executed copy, figures, tables and metrics to
-# results/ (committed, cache: false) and its data and checkpoints to data/ (DVC-cached, git-ignored).
-# Every stage depends on exactly the laeutils files its notebook imports, directly or transitively
-# (`python -m laeutils.deps notebooks/NN_*.ipynb`; tests/test_pipeline.py checks it), so `dvc repro`
-# reruns exactly the stages whose notebook, code, parameters or inputs changed; `dvc dag` draws the flow.
+# params.yaml, out_dir=results, data_dir=data; through laeutils.notebook, which stores the executed copy without
+# papermill's timestamps, so a rerun that changes no result changes no notebook), writes the executed copy,
+# figures, tables and metrics to results/ (committed, cache: false) and its data and checkpoints to data/
+# (DVC-cached, git-ignored). Every stage depends on exactly the laeutils files its notebook and laeutils.notebook
+# import, directly or transitively (`python -m laeutils.deps notebooks/NN_*.ipynb laeutils/notebook.py`;
+# tests/test_pipeline.py checks it), so `dvc repro` reruns exactly the stages whose notebook, code, parameters or inputs changed; `dvc dag` draws the flow.
 # Progress: papermill's cell bar, and each notebook's own bars ("RecMAE epochs", "Kriging: slots") in
 # the terminal (LAE_PROGRESS=text writes them to the kernel's stderr, and the kernel laeutils-pipeline, installed by
 # `make env` (laeutils/kernel.py), does not copy its stderr into the executed notebook).
 vars:
   - nb: >-
-      mkdir -p results/notebooks && LAE_PROGRESS=text papermill --progress-bar --log-level WARNING -k laeutils-pipeline
+      mkdir -p results/notebooks && LAE_PROGRESS=text python -m laeutils.notebook --progress-bar --log-level WARNING -k laeutils-pipeline
       -p out_dir results -p data_dir data
 
 stages:
@@ -20,11 +21,13 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/plots.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/show.py
+      - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/world/__init__.py
@@ -56,12 +59,14 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/plots.py
       - laeutils/progress.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/show.py
+      - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/world/__init__.py
@@ -97,6 +102,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/plots.py
@@ -111,6 +117,7 @@ stages:
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/show.py
+      - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -158,6 +165,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/plots.py
@@ -178,6 +186,7 @@ stages:
       - laeutils/reporting/paper.py
       - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
+      - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -238,6 +247,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/planning/__init__.py
@@ -256,6 +266,7 @@ stages:
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/show.py
+      - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -304,6 +315,7 @@ stages:
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/planning/__init__.py
@@ -328,6 +340,7 @@ stages:
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/show.py
+      - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -378,6 +391,7 @@ stages:
         - laeutils/deps.py
         - laeutils/device.py
         - laeutils/io.py
+        - laeutils/notebook.py
         - laeutils/params.py
         - laeutils/paths.py
         - laeutils/planning/__init__.py
@@ -389,8 +403,8 @@ stages:
         - laeutils/planning/maddpg.py
         - laeutils/planning/networks.py
         - laeutils/planning/planners.py
-        - laeutils/planning/rewards.py
         - laeutils/planning/replay.py
+        - laeutils/planning/rewards.py
         - laeutils/planning/runs.py
         - laeutils/planning/sensors.py
         - laeutils/planning/trainer.py
@@ -408,6 +422,7 @@ stages:
         - laeutils/reconstruction/training.py
         - laeutils/reporting/__init__.py
         - laeutils/reporting/show.py
+        - laeutils/reporting/takeaways.py
         - laeutils/reporting/text.py
         - laeutils/runtime.py
         - laeutils/shipped.py
@@ -464,6 +479,7 @@ stages:
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/planning/__init__.py
@@ -475,8 +491,8 @@ stages:
       - laeutils/planning/maddpg.py
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py
-      - laeutils/planning/rewards.py
       - laeutils/planning/replay.py
+      - laeutils/planning/rewards.py
       - laeutils/planning/runs.py
       - laeutils/planning/sensors.py
       - laeutils/planning/trainer.py
@@ -497,6 +513,7 @@ stages:
       - laeutils/reporting/paper.py
       - laeutils/reporting/planning.py
       - laeutils/reporting/show.py
+      - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -540,6 +557,7 @@ stages:
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/planning/__init__.py
@@ -554,8 +572,8 @@ stages:
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py
       - laeutils/planning/protocol.py
-      - laeutils/planning/rewards.py
       - laeutils/planning/replay.py
+      - laeutils/planning/rewards.py
       - laeutils/planning/runs.py
       - laeutils/planning/sensors.py
       - laeutils/planning/trainer.py
@@ -580,6 +598,7 @@ stages:
       - laeutils/reporting/paper.py
       - laeutils/reporting/planning.py
       - laeutils/reporting/show.py
+      - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -624,6 +643,7 @@ stages:
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/planning/__init__.py
@@ -636,8 +656,8 @@ stages:
       - laeutils/planning/maddpg.py
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py
-      - laeutils/planning/rewards.py
       - laeutils/planning/replay.py
+      - laeutils/planning/rewards.py
       - laeutils/planning/runs.py
       - laeutils/planning/sensors.py
       - laeutils/planning/trainer.py
@@ -658,6 +678,7 @@ stages:
       - laeutils/reporting/paper.py
       - laeutils/reporting/planning.py
       - laeutils/reporting/show.py
+      - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -705,6 +726,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/plots.py
@@ -723,6 +745,7 @@ stages:
       - laeutils/reporting/paper.py
       - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
+      - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py
@@ -763,6 +786,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/plots.py
@@ -785,6 +809,7 @@ stages:
       - laeutils/reporting/paper.py
       - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
+      - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
       - laeutils/shipped.py

@@ -143,19 +143,21 @@ def finish(stage: Stage, name: str, training_s: float = 0.0, training_this_run_s
         out["training_threads"] = training_threads
     if cache is not None:
         out.update(cache_reused_s=round(reused, 1), cache_reused_untimed=cache.reused_untimed)
-    save_json(Path(stage.results) / folder / f"{name}.json", out)
-    return StageRecord(out)
+    path = Path(stage.results) / folder / f"{name}.json"
+    save_json(path, out)
+    from laeutils.paths import rel
+
+    return StageRecord(out, timing_file=rel(path))
 
 
 class StageRecord(dict):
-    """What runtime.finish wrote to the stage's timing file. The notebook's last cell shows it as one line
-    (`01_channel_model: 3 s on 2 threads, cpu profile; from scratch 3 s`), not as a dict."""
+    """What runtime.finish wrote to the stage's timing file. The notebook's last cell shows it as one line without
+    its times, which differ from run to run (`01_channel_model: done, cpu profile, 2 threads; wall time in
+    results/timings/01_channel_model.json`), not as a dict."""
 
     def __str__(self) -> str:
-        from laeutils.reporting.text import minutes
-
-        return (f"{self['stage']}: {minutes(self['wall_s'])} on {self['threads']} threads, {self['profile']} profile; "
-                f"from scratch {minutes(self['from_scratch_s'])}")
+        return (f"{self['stage']}: done, {self['profile']} profile, {self['threads']} threads; wall time in "
+                f"{self.get('timing_file', 'results/timings/' + self['stage'] + '.json')}")
 
     def _repr_pretty_(self, printer, cycle) -> None:
         printer.text(str(self))

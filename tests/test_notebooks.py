@@ -9,6 +9,7 @@ import json
 import math
 from pathlib import Path
 
+import nbformat
 import papermill as pm
 import pytest
 
@@ -152,3 +153,60 @@ def test_the_committed_executed_notebooks_show_tables_not_reprs_and_no_stderr():
     bad = {p.relative_to(root).as_posix(): raw_outputs(p, stderr=True) for p in sorted(root.rglob("*.ipynb"))
            if p.name not in NOT_YET_RERUN}
     assert not {k: v for k, v in bad.items() if v}, {k: v[:2] for k, v in bad.items() if v}
+
+
+# --- executed copies without run-to-run noise (issue 43 item 7) ------------------------------------------------------
+def _volatile(nb: dict) -> list[str]:
+    from laeutils.notebook import INJECTED_ID, VOLATILE
+
+    found = [f"notebook {k}" for k in VOLATILE if k in nb["metadata"].get("papermill", {})]
+    for i, c in enumerate(nb["cells"]):
+        found += [f"cell {i} {k}" for k in VOLATILE if k in c["metadata"].get("papermill", {})]
+        found += [f"cell {i} execution"] if "execution" in c["metadata"] else []
+        found += [f"cell {i} id {c['id']}"] if INJECTED_ID in c["metadata"].get("tags", []) and c["id"] != INJECTED_ID else []
+    return found
+
+
+def test_strip_volatile_drops_the_run_times_and_keeps_everything_else():
+    from laeutils.notebook import strip_volatile
+
+    nb = {"metadata": {"papermill": {"duration": 3.2, "start_time": "t0", "end_time": "t1", "parameters": {"a": 1},
+                                     "version": "2.6.0"}, "kernelspec": {"name": "k"}},
+          "cells": [{"id": "ab12cd34", "cell_type": "code", "outputs": [{"text": "x"}],
+                     "metadata": {"tags": ["injected-parameters"], "execution": {"iopub.status.busy": "t"},
+                                  "papermill": {"duration": 0.1, "start_time": "t", "end_time": "t", "status": "completed",
+                                                "exception": False}}},
+                    {"id": "c01", "cell_type": "markdown", "metadata": {"papermill": {"status": "completed"}}}]}
+    out = strip_volatile(nb)
+    assert out["metadata"] == {"papermill": {"parameters": {"a": 1}, "version": "2.6.0"}, "kernelspec": {"name": "k"}}
+    assert out["cells"][0] == {"id": "injected-parameters", "cell_type": "code", "outputs": [{"text": "x"}],
+                               "metadata": {"tags": ["injected-parameters"],
+                                            "papermill": {"status": "completed", "exception": False}}}
+    assert out["cells"][1]["id"] == "c01" and not _volatile(out)
+
+
+def test_the_notebook_runner_is_papermill_and_writes_a_copy_that_a_rerun_leaves_unchanged(tmp_path):
+    import subprocess
+    import sys
+
+    nb = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell("x = 1", metadata={"tags": ["parameters"]}),
+                                         nbformat.v4.new_code_cell("print(x + 1)")])
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    src = tmp_path / "in.ipynb"
+    nbformat.write(nb, src)
+    copies = []
+    for i in range(2):
+        out = tmp_path / f"out{i}.ipynb"
+        subprocess.run([sys.executable, "-m", "laeutils.notebook", "--log-level", "WARNING", "-k", "python3",
+                        "-p", "x", "41", str(src), str(out)], check=True, capture_output=True, timeout=300)
+        copies.append(out.read_text().replace(out.name, "OUT"))
+    executed = json.loads(copies[0])
+    assert "".join(executed["cells"][2]["outputs"][0]["text"]) == "42\n", "the parameter reached the notebook"
+    assert executed["metadata"]["papermill"]["parameters"] == {"x": 41} and not _volatile(executed)
+    assert copies[0] == copies[1], "two runs of the same notebook differ"
+
+
+def test_the_committed_executed_notebooks_carry_no_run_times():
+    root = Path(__file__).parent.parent / "results" / "notebooks"
+    bad = {p.relative_to(root).as_posix(): _volatile(json.loads(p.read_text())) for p in sorted(root.rglob("*.ipynb"))}
+    assert not {k: v for k, v in bad.items() if v}, {k: v[:3] for k, v in bad.items() if v}

@@ -57,8 +57,8 @@ def test_every_notebook_has_a_stage_that_runs_it():
 def test_stage_depends_on_every_module_its_notebook_imports(name):
     stage = STAGES[name]
     nb = _notebook(stage)
-    if nb is not None:
-        sources = notebook_sources(nb)
+    if nb is not None:  # the notebook's code, and what runs it (laeutils.notebook: papermill, then the clean copy)
+        sources = notebook_sources(nb) + ["import laeutils.notebook"]
     else:  # a python -m stage
         module = re.search(r"python -m (\S+)", stage["cmd"]).group(1)
         sources = [f"import {module}"]
@@ -169,3 +169,17 @@ def test_the_science_returns_data_and_leaves_the_words_to_reporting(package):
                    [a.name for n in ast.walk(ast.parse(src)) if isinstance(n, ast.Import) for a in n.names]
         assert not [m for m in imported if m.startswith("laeutils.reporting")], f"{f.name} imports reporting"
         assert '"does not hold"' not in src and '"---|"' not in src, f"{f.name} writes report text"
+
+
+def test_the_package_imports_no_study():
+    """Issue 42 item 2: studies/ sits beside the pipeline, so that no stage depends on an investigation; a study
+    imports laeutils, never the reverse."""
+    import ast
+
+    offenders = []
+    for f in sorted((ROOT / "laeutils").rglob("*.py")):
+        for node in ast.walk(ast.parse(f.read_text())):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
+                [node.module or ""] if isinstance(node, ast.ImportFrom) else []
+            offenders += [f"{f.relative_to(ROOT)}: {n}" for n in names if n.split(".")[0] in ("studies", "benchmarks")]
+    assert not offenders, offenders

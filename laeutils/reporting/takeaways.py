@@ -1,0 +1,215 @@
+""""What this shows": the closing cell of each notebook, a few sentences written from the results it has just
+written (its metrics and tables under `results/`), so that the prose cannot drift from the numbers.
+
+    what_this_shows("04_baselines", results)    -> Markdown (a bulleted list)
+
+One function per notebook, registered in TAKEAWAYS by the notebook's stage name; notebook 07 (one per
+training run) passes its run: `what_this_shows("07_planner_training", results, run="madp-stage1-s0")`.
+MSEs in dB² (Eq. mse), cumulative MSEs Σ_t E_t in dB² (Eq. objective), powers in dBm.
+"""
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Callable
+
+from laeutils.io import load_json
+from laeutils.paths import results_input
+from laeutils.reporting.text import num
+
+NAMES = {"recmae": "RecMAE", "recmae_tps": "RecMAE-TPS (ours)", "ae": "AE", "kriging": "Kriging", "tps": "TPS",
+         "idw": "IDW", "nearest": "Nearest", "recmae_stage1": "RecMAE (Table II model)",
+         "recmae_tuned": "RecMAE (planning fine-tuned)", "madp": "MADP", "cnn_attention": "MADDPG-CNN-Attention",
+         "cnn": "MADDPG-CNN", "random": "Random", "lawnmower": "Lawnmower", "greedy": "Greedy",
+         "static": "Static UAVs", "oracle": "the one-step oracle", "open_loop": "the open-loop yardstick",
+         "floor": "the placement floor"}
+
+
+def _rho_keys(d: dict) -> list[str]:
+    """The `rho_<percent>` keys of a metrics entry, densest first (10 / 5 / 3 %)."""
+    return sorted((k for k in d if k.startswith("rho_")), key=lambda k: -int(k.split("_")[1]))
+
+
+def _pct(key: str) -> str:
+    return f"{key.split('_')[1]} %"
+
+
+def channel_model(results: Path) -> list[str]:
+    with open(results / "tables" / "01_channel_constants.csv", newline="", encoding="utf-8") as f:
+        c = {r["quantity"]: float(r["value"]) for r in csv.DictReader(f)}
+    p_los = ", ".join(f"{num(v, '.3f')} at {q.split('= ')[1]}" for q, v in c.items() if q.startswith("P_LOS"))
+    return [f"The LOS probability falls with the ground distance: {p_los}.",
+            f"The free-space loss at the reference distance is {num(c['PL_d0 (dB)'], '.1f')} dB; no pixel of a map "
+            f"with 5 UEs can exceed {num(c['strongest possible received power, 5 UEs (dBm)'], '.1f')} dBm, the "
+            "bound the dataset and the reconstructors are checked against."]
+
+
+def dataset(results: Path) -> list[str]:
+    d = load_json(results / "metrics" / "dataset.json")
+    out = [f"{split}: {s['samples']} samples (slots), received power {num(s['min_dbm'], '.1f')} to "
+           f"{num(s['max_dbm'], '.1f')} dBm, mean {num(s['mean_dbm'], '.1f')} dBm, std {num(s['std_db'], '.1f')} dB."
+           for split, s in d.items()]
+    tr, te = d["train"], d["test"]
+    close = abs(tr["mean_dbm"] - te["mean_dbm"]) < 1.0 and abs(tr["std_db"] - te["std_db"]) < 0.5
+    out.append(f"The test split's mean power is {num(abs(tr['mean_dbm'] - te['mean_dbm']), '.2f')} dB and its std "
+               f"{num(abs(tr['std_db'] - te['std_db']), '.2f')} dB from the training split's: "
+               + ("new draws of the same crossroad, not a shifted distribution." if close else "the splits differ."))
+    return out
+
+
+def recmae_training(results: Path) -> list[str]:
+    m = load_json(results / "metrics" / "recmae.json")
+    arch = m["model"]
+    mse = ", ".join(f"{num(m[k]['mse_db2'], '.3f')} at ρ = {_pct(k)}" for k in _rho_keys(m))
+    out = [f"RecMAE (D {arch['embed_dim']}, {arch['encoder_layers']} + {arch['decoder_layers']} layers, "
+           f"{num(m['params_m'], '.2f')} M parameters, {arch['epochs']} epochs) reconstructs the test slots with an MSE "
+           f"of {mse} dB² (Algorithm 1's inference patch ratio {m['r_patch_inference']})."]
+    if m["best_r_patch_inference"] != m["r_patch_inference"]:
+        out.append(f"Its error is lower with inference patch ratio {m['best_r_patch_inference']}; Table II keeps the "
+                   "paper's Algorithm 1 and reports the other setting beside it.")
+    return out
+
+
+def baselines(results: Path) -> list[str]:
+    r = load_json(results / "metrics" / "reconstruction.json")
+    out = []
+    for k in _rho_keys(r["recmae"]):
+        ranked = sorted((v[k]["mse_db2"], NAMES.get(m, m)) for m, v in r.items() if m != "genie" and k in v)
+        place = [n for _, n in ranked].index("RecMAE") + 1
+        out.append(f"ρ = {_pct(k)}: " + " < ".join(f"{n} {num(v, '.3f')}" for v, n in ranked[:place])
+                   + f" dB²: the paper's RecMAE ranks {place} of {len(ranked)} (genie-aided Kriging left out).")
+    beats = [k for k in _rho_keys(r["recmae"]) if r["recmae"][k]["mse_db2"] < r["kriging"][k]["mse_db2"]]
+    out.append(f"The paper's RecMAE beats Kriging at {len(beats)} of {len(_rho_keys(r['recmae']))} sensing ratios here: "
+               "Table II's ranking does not reproduce at this budget (`results/paper_comparison.md` has each claim).")
+    return out
+
+
+def planning_reconstructor(results: Path) -> list[str]:
+    e = load_json(results / "metrics" / "planning_reconstructor.json")["environment"]
+    ranked = sorted((v["mse_db2"], NAMES.get(k, k)) for k, v in e.items())
+    return ["On the planning environment's sensing layout (static sensors and UAV footprints, "
+            f"{num(100 * next(iter(e.values()))['sensed_fraction'], '.1f')} % of the cells sensed), the reconstructors' MSE: "
+            + ", ".join(f"{n} {num(v, '.2f')}" for v, n in ranked) + " dB².",
+            "A planner's reward is the error of one of these reconstructions (`planning.reward_reconstructor`); "
+            "notebook 06 compares the planners under the Table II model's (`stage1`, the paper's protocol) and TPS's."]
+
+
+def planning(results: Path) -> list[str]:
+    h = load_json(results / "metrics" / "planning_heuristics.json")
+    out = []
+    for reward, rows in h["quadrants"].items():
+        ranked = sorted((v["cumulative_mse_db2"], NAMES.get(k, k)) for k, v in rows.items())
+        out.append(f"Under the `{reward}` reward: " + ", ".join(f"{n} {num(v, '.2f')}" for v, n in ranked) + " dB².")
+    for reward, f in h.get("floor", {}).items():
+        out.append(f"The placement floor (`{reward}`, footprints placed against the truth each slot) is "
+                   f"{num(f['cumulative_mse_db2'], '.2f')} dB²: no planner here can go below it (up to its search).")
+    return out
+
+
+def planner_training(results: Path, run: str) -> list[str]:
+    m = load_json(results / "planners" / run / "metrics.json")
+    tr, test = m["training"], m["test"]
+    out = [f"{m['run']['planner_name']} ({run}) trained for {tr['episodes']} episodes; on the test episodes its cumulative "
+           "MSE is " + ", ".join(f"{num(v['cumulative_mse_db2'], '.2f')} dB² under `{k}`" for k, v in test.items()) + "."]
+    rows = load_json(results_input(results, "metrics/planning_heuristics.json")).get("quadrants", {})  # notebook 06's
+    reward = m["run"]["reward"]
+    if reward in rows and reward in test and (m["run"]["n_uavs"], m["run"]["static_spacing"]) == (4, 16):
+        mine = test[reward]["cumulative_mse_db2"]
+        below = [NAMES[k] for k, v in rows[reward].items() if mine < v["cumulative_mse_db2"]]
+        out.append(f"In the main setting that is below {', '.join(below) if below else 'none of the heuristics'} "
+                   "(notebook 06's numbers).")
+    return out
+
+
+def planning_comparison(results: Path) -> list[str]:
+    p = load_json(results / "metrics" / "planning.json")["stage1"]
+    learned = [k for k in ("madp", "cnn_attention", "cnn") if k in p]
+    order = sorted(learned + ["random"], key=lambda k: p[k]["cumulative_mse_db2"])
+    holds = order == ["madp", "cnn_attention", "cnn", "random"]
+    out = ["Means over the training seeds (`stage1` reward): " + " < ".join(
+        f"{NAMES[k]} {num(p[k]['cumulative_mse_db2'], '.2f')}" for k in order) + " dB²; the paper's order "
+        f"MADP < CNN-Attention < CNN < Random {'holds' if holds else 'does not hold'}."]
+    if "madp" in p and "oracle" in p:
+        out.append(f"MADP takes {num(100 * p['madp']['room_captured'], '.0f')} % of the room from Random to the placement "
+                   f"floor; the one-step oracle, which sees the truth, {num(100 * p['oracle']['room_captured'], '.0f')} %.")
+    return out
+
+
+def planning_settings(results: Path, reported: dict) -> list[str]:
+    """reported: the paper's numbers (docs/paper_reported.yaml), for its Random / MADP ratio."""
+    s = load_json(results / "studies" / "metrics" / "planning_settings.json")
+    out, ratios = [], []
+    for name, by_reward in s.items():
+        r = by_reward.get("stage1")
+        if r and "oracle_share" in r:
+            rnd, floor = r["random"]["cumulative_mse_db2"], r["floor"]["cumulative_mse_db2"]
+            ratios.append(rnd / floor)
+            out.append(f"`{name}`: Random {num(rnd, '.1f')}, the placement floor {num(floor, '.1f')} dB²; the one-step "
+                       f"oracle takes {num(100 * r['oracle_share'], '.0f')} % of that room.")
+    paper = reported["fig_ex2_1_cumulative_mse"]
+    need = paper["Random"] / paper["MADP"]
+    out.append(f"Random is at most {num(max(ratios), '.1f')} times the placement floor in these settings; the paper's "
+               f"Random is {num(need, '.1f')} times its MADP, so " + ("no setting leaves that room."
+                                                                    if max(ratios) < need else "some setting leaves that room."))
+    return out
+
+
+def ablations(results: Path) -> list[str]:
+    a = load_json(results / "metrics" / "ablations.json")
+    out = []
+    for sweep, what in (("spacing", "static spacing"), ("uavs", "UAVs")):
+        pts = [(k, v["stage1"]) for k, v in a[sweep].items() if "stage1" in v and v["stage1"].get("madp") is not None]
+        out.append(f"MADP against {what}: " + ", ".join(f"{k}: {num(v['madp'], '.1f')}" for k, v in pts)
+                   + " dB² (Random " + ", ".join(num(v["random"], ".1f") for _, v in pts) + ").")
+    out.append(f"First {a['test_episodes']} test episodes, {a['episodes']} training episodes per run; "
+               "`results/comparison/ablations.md` checks the paper's ratios.")
+    return out
+
+
+def recmae_scaling(results: Path) -> list[str]:
+    s = load_json(results / "studies" / "metrics" / "recmae_scaling.json")
+    out, widths = [], {}
+    for key, f in s["fits"].items():  # d<width>_rho_<percent>
+        width, rho = key.split("_rho_")
+        widths.setdefault(width[1:], []).append((int(rho), f))
+    for width, fits in widths.items():
+        fits.sort(key=lambda x: -x[0])
+        reach = " / ".join("never" if f.get("epochs_to_Kriging") is None else num(f["epochs_to_Kriging"], ".0f")
+                           for _, f in fits)
+        out.append(f"D {width}: the power law through the study's budgets reaches Kriging at {reach} epochs "
+                   f"(ρ = {' / '.join(str(r) for r, _ in fits)} %).")
+    long = sorted(((int(k.split("_rho_")[1]), v) for k, v in s.get("long_run", {}).items() if v["finished"]),
+                  key=lambda x: -x[0])
+    if long:
+        e = long[0][1]["epochs"]
+        below = sum(v["below_Kriging"] for _, v in long)
+        out.append(f"The long run, {e} epochs: " + ", ".join(
+            f"{num(v['measured_db2'], '.3f')} against Kriging's {num(v['Kriging_db2'], '.3f')} at ρ = {r} %" for r, v in long)
+            + f" dB²: below Kriging at {below} of {len(long)} sensing ratios.")
+        reach = " / ".join("never" if v.get("refit_epochs_to_Kriging") is None else num(v["refit_epochs_to_Kriging"], ".0f")
+                           for _, v in long)
+        out.append(f"Refitted with it, the power law reaches Kriging at {reach} epochs (an extrapolation beyond {e}).")
+    return out
+
+
+def training_seeds(results: Path) -> list[str]:
+    c = load_json(results / "studies" / "metrics" / "training_seeds.json")["claims"]
+    out = [f"{x['variant']} against {x['baseline']} at ρ = {num(100 * x['rho'], '.0f')} %: {num(x['variant_db2'], '.3f')} "
+           f"vs {num(x['baseline_db2'], '.3f')} dB², {'holds' if x['holds'] else 'does not hold'}"
+           + (f" by {num(x['margin_in_std'], '.0f')} training-seed stds" if x["holds"] else "") + "." for x in c]
+    return out
+
+
+TAKEAWAYS: dict[str, Callable[..., list[str]]] = {
+    "01_channel_model": channel_model, "02_dataset": dataset, "03_recmae_training": recmae_training,
+    "04_baselines": baselines, "05_planning_reconstructor": planning_reconstructor, "06_planning": planning,
+    "07_planner_training": planner_training, "08_planning_comparison": planning_comparison,
+    "09_planning_settings": planning_settings, "10_ablations": ablations, "11_recmae_scaling": recmae_scaling,
+    "12_training_seeds": training_seeds}
+
+
+def what_this_shows(stage: str, results: str | Path, **kwargs) -> str:
+    """The closing Markdown of notebook `stage`, from the results under `results` it has written."""
+    if stage not in TAKEAWAYS:
+        raise ValueError(f"stage={stage!r} has no takeaways: expected one of {sorted(TAKEAWAYS)}")
+    return "\n".join(f"- {line}" for line in TAKEAWAYS[stage](Path(results), **kwargs))

@@ -1,0 +1,61 @@
+"""The closing "What this shows" of each notebook (laeutils.reporting.takeaways): written from results files,
+checked here on hand-made ones whose conclusions are worked out by hand."""
+import json
+from pathlib import Path
+
+import pytest
+
+from laeutils.reporting.takeaways import TAKEAWAYS, what_this_shows
+
+NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("[0-9][0-9]_*.ipynb"))
+
+
+def _write(root: Path, sub: str, obj) -> None:
+    (root / sub).parent.mkdir(parents=True, exist_ok=True)
+    (root / sub).write_text(json.dumps(obj))
+
+
+def test_every_notebook_closes_with_what_it_shows():
+    for nb in NOTEBOOKS:
+        cells = json.loads(nb.read_text())["cells"]
+        code = [c for c in cells if c["cell_type"] == "code"]
+        shows = "".join(code[-2]["source"])
+        stage = "07_planner_training" if nb.stem.startswith("07") else nb.stem
+        assert f'what_this_shows("{stage}"' in shows, f"{nb.name}: its cell before stage.finish is not its takeaways"
+        assert stage in TAKEAWAYS
+
+
+def test_the_table_ii_takeaway_ranks_the_methods_and_counts_where_recmae_beats_kriging(tmp_path):
+    def m(v):
+        return {"mse_db2": v}
+    _write(tmp_path, "metrics/reconstruction.json", {
+        "recmae": {"rho_10": m(0.5), "rho_3": m(2.0)}, "kriging": {"rho_10": m(0.6), "rho_3": m(1.5)},
+        "tps": {"rho_10": m(0.4), "rho_3": m(1.0)}, "genie": {"rho_10": m(0.01), "rho_3": m(0.01)}})
+    text = what_this_shows("04_baselines", tmp_path).splitlines()
+    assert text[0] == "- ρ = 10 %: TPS 0.400 < RecMAE 0.500 dB²: the paper's RecMAE ranks 2 of 3 (genie-aided Kriging left out)."
+    assert text[1].startswith("- ρ = 3 %: TPS 1.000 < Kriging 1.500 < RecMAE 2.000 dB²: the paper's RecMAE ranks 3 of 3")
+    assert "beats Kriging at 1 of 2 sensing ratios" in text[2]
+
+
+@pytest.mark.parametrize("means, holds", [((10, 20, 30, 40), "holds"), ((10, 30, 20, 40), "does not hold")])
+def test_the_planning_takeaway_says_whether_the_papers_order_holds(tmp_path, means, holds):
+    keys = ("madp", "cnn_attention", "cnn", "random")
+    _write(tmp_path, "metrics/planning.json", {"stage1": {k: {"cumulative_mse_db2": v, "room_captured": 0.25}
+                                                          for k, v in zip(keys, means)}})
+    text = what_this_shows("08_planning_comparison", tmp_path)
+    assert f"the paper's order MADP < CNN-Attention < CNN < Random {holds}." in text
+    assert "MADP takes" not in text, "no oracle in the file: no room sentence"
+
+
+def test_the_settings_takeaway_compares_the_room_with_the_papers_ratio(tmp_path):
+    row = {"random": {"cumulative_mse_db2": 150.0}, "floor": {"cumulative_mse_db2": 50.0}, "oracle_share": 0.5}
+    _write(tmp_path, "studies/metrics/planning_settings.json", {"main": {"stage1": row}})
+    reported = {"fig_ex2_1_cumulative_mse": {"Random": 361.55, "MADP": 50.0}}
+    text = what_this_shows("09_planning_settings", tmp_path, reported=reported)
+    assert "Random is at most 3.0 times the placement floor" in text and "its MADP, so no setting leaves that room" in text
+    assert "7.2 times" in text  # 361.55 / 50
+
+
+def test_an_unknown_stage_is_refused():
+    with pytest.raises(ValueError, match="stage='13_x' has no takeaways"):
+        what_this_shows("13_x", ".")
