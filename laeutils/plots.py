@@ -4,6 +4,8 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
+from laeutils import names
+
 DBM_CMAP = "viridis"
 ERR_CMAP = "magma"
 INLINE_DPI = 60  # figures shown in the notebooks (saved files use io.save_figure's dpi): keeps executed notebooks small
@@ -144,13 +146,13 @@ def slots_comparison(truth, recons: dict, mask, area_m: float, title: str = "", 
                                     fontsize=8, color="k", bbox={"facecolor": "w", "alpha": 0.8, "pad": 1, "lw": 0})
     labels = ["truth + sensors"] + [x for n in recons for x in (n, f"|error| {n}")]
     for i, lab in enumerate(labels):
-        axes[i, 0].set_ylabel(lab, fontsize=7)
+        axes[i, 0].set_ylabel(lab, fontsize=8)
     for ax in axes.flat:
         ax.set_xticks([0, area_m / 2, area_m])
         ax.set_yticks([0, area_m / 2, area_m])
-        ax.tick_params(labelsize=5, length=2)
+        ax.tick_params(labelsize=7, length=2)
     for ax in axes[-1]:
-        ax.set_xlabel("x (m)", fontsize=6)
+        ax.set_xlabel("x (m)", fontsize=8)
     # interleaved rows: the dBm scale goes to the right, the error scale below, so they never overlap
     fig.colorbar(im, ax=axes, location="right", shrink=0.4, label="received power (dBm)")
     if recons:
@@ -204,16 +206,19 @@ def per_slot_errors(runs: dict, kinds, planners, n_slots: int):
     """E_t per slot (mean over episodes and repeats) per planner, one panel per reward reconstructor,
     on one y-axis from 0, so small differences look small. runs[(kind, planner)] = evaluate_planner's dict
     (a planner missing under a reconstructor is left out of that panel)."""
-    fig, axes = plt.subplots(1, len(kinds), figsize=(4.6 * len(kinds), 3.4), squeeze=False, sharey=True,
+    fig, axes = plt.subplots(1, len(kinds), figsize=(4.6 * len(kinds), 3.8), squeeze=False, sharey=True,
                              constrained_layout=True)
+    handles = {}
     for ax, kind in zip(axes.flat, kinds):
         for planner in (p for p in planners if (kind, p) in runs):
             err = runs[(kind, planner)]["per_slot_mse"].mean(axis=(0, 1))
-            ax.plot(np.arange(1, n_slots + 1), err, "o-", ms=3, label=planner)
+            (line,) = ax.plot(np.arange(1, n_slots + 1), err, "o-", ms=3, label=planner,
+                              color=names.COLOURS.get(names.planner_slug(planner)))
+            handles.setdefault(planner, line)
         ax.set(xlabel="slot", title=f"reward reconstructor: {kind}", ylim=(0, None))
         ax.set_xticks(np.arange(1, n_slots + 1))
     axes[0, 0].set_ylabel("reconstruction error $E_t$ (dB²)")
-    axes[0, -1].legend(fontsize=7)
+    fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncol=min(len(handles), 4), fontsize=7)
     return fig
 
 
@@ -231,7 +236,9 @@ def planner_curves(curves: dict, explore_fraction: float, lr_decay_from: float, 
         k = np.ones(min(window, y.shape[1])) / min(window, y.shape[1])
         y = np.array([np.convolve(v, k, mode="valid") for v in y])
         x = x[len(x) - y.shape[1]:]
-        (line,) = ax.plot(x, y.mean(axis=0), lw=1.2, label=f"{label} ({len(seeds)} seed{'s' * (len(seeds) > 1)})")
+        spread = f"mean of {len(seeds)} seeds, band min–max" if len(seeds) > 1 else "1 seed"
+        (line,) = ax.plot(x, y.mean(axis=0), lw=1.2, label=f"{label} ({spread})",
+                          color=names.COLOURS.get(names.planner_slug(label)))
         if len(seeds) > 1:
             ax.fill_between(x, y.min(axis=0), y.max(axis=0), color=line.get_color(), alpha=0.2, lw=0)
     ymin, ymax = ax.get_ylim()

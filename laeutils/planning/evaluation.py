@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from laeutils.names import PLANNERS
 from laeutils.params import run_episodes
 from laeutils.planning.cache import maps_fingerprint, spec_for
 from laeutils.planning.planners import GreedyInformative, Lawnmower, RandomMoves, StaticOnly, evaluate_planner
@@ -185,8 +186,7 @@ def comparison_rows(learned: dict, heur: dict, start: str, kinds) -> list[dict]:
             row[f"{kind}_room"] = room_share(heur[start][kind]["random"]["cumulative_mse_db2"], mean,
                                                 heur["floor"][kind]["cumulative_mse_db2"])
         rows.append(row)
-    names = {"random": "Random", "lawnmower": "Lawnmower", "greedy": "Greedy informative", "static": "Static UAVs",
-             "oracle": "One-step oracle (ground truth)", "open_loop": "Open loop (best fixed moves, training split)"}
+    names = {s: PLANNERS[s] for s in ("random", "lawnmower", "greedy", "static", "oracle", "open_loop")}
     for slug, label in names.items():
         if slug in YARDSTICKS and not any(slug in heur[start][kind] for kind in kinds):
             continue  # a yardstick this run did not compute (open_loop_episodes 0)

@@ -95,7 +95,7 @@ class GreedyInformative(Planner):
     the footprints of the last K slots, and the footprints the UAVs before it just chose), so UAVs
     spread out and do not pick the same cell. Ties go to the smallest move."""
 
-    name = "Greedy (farthest from sensed)"
+    name = "Greedy"  # farthest from sensed (laeutils.names)
     slug = "greedy"
 
     def act(self, env, obs, rng):

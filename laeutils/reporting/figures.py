@@ -8,9 +8,10 @@ import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter, ScalarFormatter
 
+from laeutils import names
 from laeutils.plots import planner_curves
 
-_KIND_COLOUR = {"learned": "C0", "heuristic": "C1", "yardstick": "0.5"}
+_KIND_MARKER = {"learned": "o", "heuristic": "s", "yardstick": "D"}  # colour: the planner's (laeutils.names)
 
 
 def _row_kind(row: dict) -> str:
@@ -34,12 +35,14 @@ def fig_ex2_1(curves: dict, rows: list[dict], kinds, explore_fraction: float, lr
     axes[0].set_title("(a) training, stage1 reward (training split)", fontsize=9)
     labels = [r["planner"] for r in rows]
     y = np.arange(len(rows))[::-1]
-    colours = [_KIND_COLOUR[_row_kind(r)] for r in rows]
+    colours = [names.COLOURS.get(names.planner_slug(r["planner"]), "0.5") for r in rows]
+    markers = [_KIND_MARKER[_row_kind(r)] for r in rows]
     for ax, kind, letter in zip(axes[1:], kinds, "bcdef"):
         v = np.array([np.nan if r[f"{kind}_db2"] is None else r[f"{kind}_db2"] for r in rows], float)
         e = np.array([0.0 if r[f"{kind}_std"] is None else r[f"{kind}_std"] for r in rows], float)
         ax.hlines(y, np.nan_to_num(v - e, nan=0.0), np.nan_to_num(v + e, nan=0.0), colors=colours, lw=1.5)
-        ax.scatter(v, y, c=colours, s=28, zorder=3)
+        for vi, yi, c, m in zip(v, y, colours, markers):
+            ax.scatter([vi], [yi], c=[c], marker=m, s=28, zorder=3)
         lo, hi = np.nanmin(v - e), np.nanmax(v + e)
         pad = 0.06 * (hi - lo if hi > lo else max(hi, 1.0))
         for yi, vi, ei in zip(y, v, e):
@@ -49,18 +52,22 @@ def fig_ex2_1(curves: dict, rows: list[dict], kinds, explore_fraction: float, lr
             py = [yi for yi, r in zip(y, rows) if r["planner"].split(" (trained")[0] in paper and "tuned)" not in r["planner"]]
             pv = [paper[r["planner"].split(" (trained")[0]] for r in rows
                   if r["planner"].split(" (trained")[0] in paper and "tuned)" not in r["planner"]]
-            ax.plot(pv, py, "rx", ms=6, label="the paper")
+            ax.plot(pv, py, ls="none", color=names.PAPER_MARK[0], marker=names.PAPER_MARK[1], ms=7, mew=2,
+                    label="the paper")
             lo, hi = min(lo, min(pv, default=lo)), max(hi, max(pv, default=hi))
-        ax.set_xlim(lo - pad, hi + 3 * pad)
+            pad = 0.06 * (hi - lo if hi > lo else max(hi, 1.0))  # so that the paper's crosses sit inside the axes
+        ax.set_xlim(lo - 2 * pad, hi + 3 * pad)
         ax.set_yticks(y, labels if kind == kinds[0] else [""] * len(y), fontsize=7)
         ax.set_xlabel("cumulative MSE over the slots (dB²),\ntest episodes (axis fitted to the data, not from 0)",
                       fontsize=8)
         ax.set_title(f"({letter}) test, reward reconstructor: {kind}", fontsize=9)
         ax.grid(alpha=0.3, axis="x")
-    handles = [Line2D([], [], color=c, marker="o", ls="-", label=k) for k, c in _KIND_COLOUR.items()]
+    handles = [Line2D([], [], color="0.4", marker=m, ls="-", label=k) for k, m in _KIND_MARKER.items()]
     if paper:
-        handles.append(Line2D([], [], color="r", marker="x", ls="none", label="the paper"))
-    axes[1].legend(handles=handles, fontsize=7, loc="lower right", title="planner kind", title_fontsize=7)
+        handles.append(Line2D([], [], color=names.PAPER_MARK[0], marker=names.PAPER_MARK[1], ls="none", mew=2,
+                              label="the paper"))
+    axes[1].legend(handles=handles, fontsize=7, loc="lower right", title="marker: kind; colour: planner (as in (a))\n"
+                   "whiskers: ± std over seeds", title_fontsize=6)
     return fig
 
 
@@ -73,10 +80,9 @@ def _seed_label(rows: list[dict]) -> str:
     return f"MADP (mean ± std over {n} seeds)"
 
 
-_MARK = {"madp": ("C0", "o", "MADP"), "random": ("C1", "s", "Random"),
-         "greedy": ("C2", "^", "Greedy"), "static": ("C4", "v", "Static UAVs"),
-         "oracle": ("0.35", "D", "One-step oracle (ground truth)"),
-         "floor": ("k", "_", "Placement floor (ground truth; the best its search found, not a bound)")}
+_MARK = {s: (names.COLOURS[s], m, names.PLANNERS[s]) for s, m in
+         (("madp", "o"), ("random", "s"), ("greedy", "^"), ("static", "v"), ("oracle", "D"))}
+_MARK["floor"] = (names.COLOURS["floor"], "_", names.PLANNERS["floor"] + "; the best its search found, not a bound")
 
 
 def fig_ablation(rows: list[dict], sweep: str, curves: dict, kinds, explore_fraction: float, lr_decay_from: float,
@@ -100,8 +106,8 @@ def fig_ablation(rows: list[dict], sweep: str, curves: dict, kinds, explore_frac
                         capsize=2, label=_seed_label(rs) if slug == "madp" else label)
         if paper and kind == "stage1":
             pv = [paper.get(r["value"]) for r in rs]
-            ax.plot([xi for xi, v in zip(x, pv) if v is not None], [v for v in pv if v is not None], "rx", ms=8, mew=2,
-                    label="MADP in the paper")
+            ax.plot([xi for xi, v in zip(x, pv) if v is not None], [v for v in pv if v is not None], ls="none",
+                    color=names.PAPER_MARK[0], marker=names.PAPER_MARK[1], ms=8, mew=2, label="MADP in the paper")
         ax.set_yscale("log")
         _span_at_least(ax, 2.0)
         ax.yaxis.set_major_formatter(ScalarFormatter())
@@ -142,7 +148,7 @@ def fig_planning_settings(rows: list[dict], kinds):
             color, marker, label = _MARK[slug]
             top.plot(x, [r[f"{slug}_db2"] for r in rs], ls="none", color=color, marker=marker,
                      ms=5 if slug != "floor" else 14, label=label)
-        for k, (slug, color) in enumerate((("greedy", "C2"), ("oracle", "0.35"))):
+        for k, (slug, color) in enumerate((s, names.COLOURS[s]) for s in ("greedy", "oracle")):
             bottom.bar(x + (k - 0.5) * 0.38, [r[f"{slug}_share"] or 0.0 for r in rs], width=0.38, color=color,
                        label=_MARK[slug][2])
         labels = [f"{r['value']}{'*' if r['main'] else ''}" for r in rs]
@@ -201,7 +207,8 @@ def fig_recmae_scaling(rows: list[dict], laws: dict, extrapolate_to: int, refere
             grid = np.geomspace(fit_from or 1, extrapolate_to, 80)
             ax.plot(grid, refit[(long_width, rho)](grid), ":", color="black", lw=1.2, label="fit with the long run")
         if paper and rho in paper:
-            ax.plot([extrapolate_to], [paper[rho]], "x", color="red", ms=8, mew=2, label="paper's RecMAE")
+            ax.plot([extrapolate_to], [paper[rho]], names.PAPER_MARK[1], color=names.PAPER_MARK[0], ms=8, mew=2,
+                    label="paper's RecMAE")
         ax.set(xscale="log", yscale="log", xlabel="training epochs", title=f"ρ = {rho:.0%}")
     axes[0][0].set_ylabel("test MSE (dB²)")
     handles, labels = axes[0][-1].get_legend_handles_labels()

@@ -2,13 +2,13 @@
 ablations, Figs. ex2_2 / ex2_3 (10). Each function reads the rows and results the science modules return."""
 from __future__ import annotations
 
+from laeutils.names import PLANNERS
 from laeutils.planning.evaluation import YARDSTICKS, mean_std
 from laeutils.planning.yardsticks import MIN_ROOM, room_share
 from laeutils.reporting.paper import paper_fig_ex2_1
 from laeutils.reporting.text import md_table, num, room_text, verdict
 
-NAMES = {"madp": "MADP", "random": "Random", "greedy": "Greedy", "static": "Static UAVs",
-         "oracle": "One-step oracle (ground truth)", "floor": "Placement floor (ground truth)"}
+NAMES = {s: PLANNERS[s] for s in ("madp", "random", "greedy", "static", "oracle", "floor")}
 
 
 def planning_claims(learned: dict, heur: dict, start: str, reported: dict, kind: str = "stage1") -> list[str]:

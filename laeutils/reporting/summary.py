@@ -18,19 +18,17 @@ import fnmatch
 import json
 from pathlib import Path
 
+from laeutils import names
 from laeutils import params as P
 from laeutils.io import atomic_write_text, load_json
 from laeutils.paths import project_root, rel
 from laeutils.reporting.text import minutes, num
 
 START, END = "<!-- summary:start -->", "<!-- summary:end -->"
-RECON = (("recmae", "RecMAE"), ("recmae_tps", "RecMAE-TPS (ours, beyond the paper)"), ("ae", "AE"), ("kriging", "Kriging"),
-         ("tps", "TPS"), ("genie", "Genie (reference)"))
-PLANNERS = (("madp", "MADP"), ("cnn_attention", "MADDPG-CNN-Attention"), ("cnn", "MADDPG-CNN"),
-            ("madp_tuned", "MADP trained on the tuned reward"), ("random", "Random"), ("lawnmower", "Lawnmower"),
-            ("greedy", "Greedy"), ("static", "Static UAVs"), ("oracle", "One-step oracle (ground truth)"),
-            ("open_loop", "Open loop (best fixed moves, training split)"),
-            ("floor", "Placement floor (ground truth)"))
+RECON = tuple((s, names.RECONSTRUCTORS[s]) for s in ("recmae", "recmae_tps", "ae", "kriging", "tps", "genie"))
+PLANNERS = tuple((s, names.PLANNERS[s]) for s in ("madp", "cnn_attention", "cnn")) + (
+    ("madp_tuned", "MADP trained on the tuned reward"),) + tuple(
+    (s, names.PLANNERS[s]) for s in ("random", "lawnmower", "greedy", "static", "oracle", "open_loop", "floor"))
 STAGES = (("01_channel_model", "channel_model"), ("02_dataset", "dataset"), ("03_recmae_training", "recmae"),
           ("04_baselines", "baselines"), ("05_planning_reconstructor", "planning_reconstructor"), ("06_planning", "planning"),
           ("07_planner_*", "train_planner (all runs)"), ("08_planning_comparison", "planning_comparison"),

@@ -14,15 +14,11 @@ from pathlib import Path
 from typing import Callable
 
 from laeutils.io import load_json
+from laeutils.names import PLANNERS, RECONSTRUCTORS
 from laeutils.paths import results_input
 from laeutils.reporting.text import num
 
-NAMES = {"recmae": "RecMAE", "recmae_tps": "RecMAE-TPS (ours)", "ae": "AE", "kriging": "Kriging", "tps": "TPS",
-         "idw": "IDW", "nearest": "Nearest", "recmae_stage1": "RecMAE (Table II model)",
-         "recmae_tuned": "RecMAE (planning fine-tuned)", "madp": "MADP", "cnn_attention": "MADDPG-CNN-Attention",
-         "cnn": "MADDPG-CNN", "random": "Random", "lawnmower": "Lawnmower", "greedy": "Greedy",
-         "static": "Static UAVs", "oracle": "the one-step oracle", "open_loop": "the open-loop yardstick",
-         "floor": "the placement floor"}
+NAMES = {**RECONSTRUCTORS, **PLANNERS}  # laeutils.names: one name per method everywhere
 
 
 def _rho_keys(d: dict) -> list[str]:
