@@ -21,6 +21,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -59,6 +60,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -102,6 +104,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -165,6 +168,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -247,6 +251,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -315,6 +320,7 @@ stages:
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -391,6 +397,7 @@ stages:
         - laeutils/deps.py
         - laeutils/device.py
         - laeutils/io.py
+        - laeutils/names.py
         - laeutils/notebook.py
         - laeutils/params.py
         - laeutils/paths.py
@@ -479,6 +486,7 @@ stages:
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -557,6 +565,7 @@ stages:
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -643,6 +652,7 @@ stages:
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -726,6 +736,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -786,6 +797,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
       - laeutils/paths.py
@@ -846,6 +858,7 @@ stages:
     deps:
       - laeutils/__init__.py
       - laeutils/io.py
+      - laeutils/names.py
       - laeutils/params.py
       - laeutils/paths.py
       - laeutils/reporting/__init__.py
