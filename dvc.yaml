@@ -270,6 +270,8 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/paper.py
+      - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
@@ -428,6 +430,8 @@ stages:
         - laeutils/reconstruction/recmae_fit.py
         - laeutils/reconstruction/training.py
         - laeutils/reporting/__init__.py
+        - laeutils/reporting/paper.py
+        - laeutils/reporting/planning.py
         - laeutils/reporting/show.py
         - laeutils/reporting/takeaways.py
         - laeutils/reporting/text.py

@@ -2,6 +2,8 @@
 ablations, Figs. ex2_2 / ex2_3 (10). Each function reads the rows and results the science modules return."""
 from __future__ import annotations
 
+import numpy as np
+
 from laeutils.names import PLANNERS
 from laeutils.planning.evaluation import YARDSTICKS, mean_std
 from laeutils.planning.yardsticks import MIN_ROOM, room_share
@@ -9,6 +11,23 @@ from laeutils.reporting.paper import paper_fig_ex2_1
 from laeutils.reporting.text import md_table, num, room_text, verdict
 
 NAMES = {s: PLANNERS[s] for s in ("madp", "random", "greedy", "static", "oracle", "floor")}
+
+
+def run_metrics(run: str, name: str, spec: dict, trained: dict, evals: dict) -> dict:
+    """Notebook 07's results/planners/<run>/metrics.json: the run (its planner_runs entry), its training (from
+    runs.train_run's dict: episodes, train_s, threads and the log's speeds and last returns) and its test
+    evaluation under each reward reconstructor (runs.evaluate_saved's dict)."""
+    log = trained["log"]
+    return {
+        "run": {"name": run, "planner_name": name, **spec},
+        "training": {"episodes": trained["episodes"], "train_s": trained["train_s"],
+                     "s_per_episode": trained["train_s"] / trained["episodes"], "threads": trained["threads"],
+                     "slot_steps_per_s": float(np.mean([r["charts/slot_steps_per_s"] for r in log])),
+                     "updates_per_s": float(np.mean([r["charts/updates_per_s"] for r in log])),
+                     "final_return": float(np.mean([r["charts/episodic_return"] for r in log[-5:]]))},
+        "test": {kind: {"cumulative_mse_db2": res["cumulative_mse_mean"], "std_over_repeats": res["cumulative_mse_std"],
+                        "per_slot_mse_db2": res["per_slot_mse"].mean(axis=(0, 1)).tolist()} for kind, res in evals.items()},
+    }
 
 
 def planning_claims(learned: dict, heur: dict, start: str, reported: dict, kind: str = "stage1") -> list[str]:

@@ -2,10 +2,48 @@
 training-seed study (12). Each function reads the rows the science modules return and writes text."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
+from laeutils import io
 from laeutils.reporting.paper import reduction
 from laeutils.reporting.text import md_table, verdict
+
+METRIC_KEYS = ("mse_db2", "mse_db2_std", "mse_unobserved_db2", "rmse_db", "nmse", "above_p_max_frac", "time_s")
+
+
+def write_table_ii(summary: list[dict], methods: list, results: Path) -> str:
+    """Table II's files from E.summarise's rows (one per method and ρ; sorted in place by `methods`' order, densest
+    ρ first): tables/table_II_reconstruction (every column), tables/table_II (the paper's columns, also LaTeX),
+    tables/table_II_mse_by_rho (one column per method, for `dvc plots`) and metrics/reconstruction.json (by
+    method slug and `rho_<percent>`). methods: the reconstructors, with `name` and `slug`. -> Table II as Markdown."""
+    order = [m.name for m in methods]
+    slug = {m.name: m.slug for m in methods}
+    summary.sort(key=lambda r: (order.index(r["method"]), -r["rho"]))
+    table = [{"method": r["method"], "rho": f"{r['rho']:.0%}", "MSE (dB²)": f"{r['mse_db2']:.3f} ± {r['mse_db2_std']:.3f}",
+              "time (s)": f"{r['time_s']:.2f} ± {r['time_s_std']:.2f}",
+              "cells above P_max": f"{r['above_p_max_frac']:.2%}"} for r in summary]
+    io.save_table(summary, results / "tables" / "table_II_reconstruction", floatfmt=".4f")
+    io.save_table(table, results / "tables" / "table_II", latex=True)
+    metrics = {}
+    for r in summary:
+        metrics.setdefault(slug[r["method"]], {})[f"rho_{round(100 * r['rho'])}"] = {k: r[k] for k in METRIC_KEYS}
+    io.save_json(results / "metrics" / "reconstruction.json", metrics)
+    wide = [{"rho": rho, **{slug[m]: next(r["mse_db2"] for r in summary if r["method"] == m and r["rho"] == rho)
+                            for m in order}} for rho in sorted({r["rho"] for r in summary})]
+    io.save_table(wide, results / "tables" / "table_II_mse_by_rho", floatfmt=".4f")
+    return (results / "tables" / "table_II.md").read_text()
+
+
+def planning_reconstructor_metrics(rows: list[dict]) -> dict:
+    """Notebook 05's metrics/planning_reconstructor.json: {layout: {reconstructor key: its numbers}} from rows
+    with "masks" (the layout), "key" and evaluate_on_masks' numbers."""
+    metrics = {}
+    for r in rows:
+        metrics.setdefault(r["masks"], {})[r["key"]] = {k: r[k] for k in ("mse_db2", "mse_unobserved_db2", "nmse",
+                                                                          "above_p_max_frac", "sensed_fraction", "time_s")}
+    return metrics
 
 
 def table2_comparison(summary: list[dict], reported: dict, methods=("RecMAE", "AE", "Kriging")) -> tuple[list[dict], list[str]]:

@@ -30,6 +30,11 @@ def _pct(key: str) -> str:
     return f"{key.split('_')[1]} %"
 
 
+def _share(v) -> str:
+    """A share of the room from Random to the floor, or why there is none (None: too little room to divide)."""
+    return "no share (too little room)" if v is None else f"{num(100 * v, '.0f')} %"
+
+
 def channel_model(results: Path) -> list[str]:
     with open(results / "tables" / "01_channel_constants.csv", newline="", encoding="utf-8") as f:
         c = {r["quantity"]: float(r["value"]) for r in csv.DictReader(f)}
@@ -126,8 +131,8 @@ def planning_comparison(results: Path) -> list[str]:
         f"{NAMES[k]} {num(p[k]['cumulative_mse_db2'], '.2f')}" for k in order) + " dB²; the paper's order "
         f"MADP < CNN-Attention < CNN < Random {'holds' if holds else 'does not hold'}."]
     if "madp" in p and "oracle" in p:
-        out.append(f"MADP takes {num(100 * p['madp']['room_captured'], '.0f')} % of the room from Random to the placement "
-                   f"floor; the one-step oracle, which sees the truth, {num(100 * p['oracle']['room_captured'], '.0f')} %.")
+        out.append(f"MADP takes {_share(p['madp'].get('room_captured'))} of the room from Random to the placement "
+                   f"floor; the one-step oracle, which sees the truth, {_share(p['oracle'].get('room_captured'))}.")
     return out
 
 
@@ -139,14 +144,15 @@ def planning_settings(results: Path, reported: dict) -> list[str]:
         r = by_reward.get("stage1")
         if r and "oracle_share" in r:
             rnd, floor = r["random"]["cumulative_mse_db2"], r["floor"]["cumulative_mse_db2"]
-            ratios.append(rnd / floor)
+            ratios += [rnd / floor] if floor > 0 else []
             out.append(f"`{name}`: Random {num(rnd, '.1f')}, the placement floor {num(floor, '.1f')} dB²; the one-step "
-                       f"oracle takes {num(100 * r['oracle_share'], '.0f')} % of that room.")
+                       f"oracle takes {_share(r['oracle_share'])} of that room.")
     paper = reported["fig_ex2_1_cumulative_mse"]
     need = paper["Random"] / paper["MADP"]
-    out.append(f"Random is at most {num(max(ratios), '.1f')} times the placement floor in these settings; the paper's "
-               f"Random is {num(need, '.1f')} times its MADP, so " + ("no setting leaves that room."
-                                                                    if max(ratios) < need else "some setting leaves that room."))
+    if ratios:
+        out.append(f"Random is at most {num(max(ratios), '.1f')} times the placement floor in these settings; the "
+                   f"paper's Random is {num(need, '.1f')} times its MADP, so "
+                   + ("no setting leaves that room." if max(ratios) < need else "some setting leaves that room."))
     return out
 
 
