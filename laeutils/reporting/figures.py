@@ -27,7 +27,7 @@ def fig_ex2_1(curves: dict, rows: list[dict], kinds, explore_fraction: float, lr
     per planner under each reward reconstructor, a dot with ± std over seeds as whiskers, coloured by kind (learned,
     heuristic, yardstick). The MSE axes fit the data and do not start at 0 (dots, not bars, so no length is read as
     a value). rows: report.comparison_rows; paper: {planner: dB²} drawn as crosses in the stage1 panel."""
-    fig, axes = plt.subplots(1, 1 + len(kinds), figsize=(5.6 + 4.2 * len(kinds), 4.8), constrained_layout=True,
+    fig, axes = plt.subplots(1, 1 + len(kinds), figsize=(5.6 + 4.6 * len(kinds), 5.6), constrained_layout=True,
                              gridspec_kw={"width_ratios": [1.4] + [1] * len(kinds)})
     planner_curves(curves, explore_fraction, lr_decay_from, episodes, ax=axes[0], key="charts_episodic_return")
     # below the axes, so that it hides neither the curves nor the phase labels at the bottom of the panel
@@ -66,8 +66,9 @@ def fig_ex2_1(curves: dict, rows: list[dict], kinds, explore_fraction: float, lr
     if paper:
         handles.append(Line2D([], [], color=names.PAPER_MARK[0], marker=names.PAPER_MARK[1], ls="none", mew=2,
                               label="the paper"))
-    axes[1].legend(handles=handles, fontsize=7, loc="lower right", title="marker: kind; colour: planner (as in (a))\n"
-                   "whiskers: ± std over seeds", title_fontsize=6)
+    # below the axes, as (a)'s: inside, it hid the yardsticks' dots at the bottom of the panel
+    axes[1].legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, frameon=False,
+                   title="marker: kind; colour: planner (as in (a));\nwhiskers: ± std over seeds", title_fontsize=7)
     return fig
 
 
