@@ -48,6 +48,9 @@ PATTERNS = ("recmae/checkpoint.pt", "ae/checkpoint.pt", "recmae_tps/checkpoint.p
             "planning/*.json", "planning_settings/*.json", "ablations/*.json",  # notebooks 06, 09, 10's cached results
             "planners/*/evaluation/*.json")  # each planner run's test evaluation (notebook 07)
 # (laeutils.planning.cache: read where their spec matches, not adopted into data/ by a training)
+# finished runs shipped without their optimiser state (a finished run never resumes, and nothing keys a result on
+# these files' bytes; the main reconstructors' sha256 keys the planning results and the policies, so they ship whole)
+LEAN = ("recmae_scaling/*.pt", "training_seeds/*.pt")
 # Relative tolerance for float settings. The normaliser of the dataset generated here (AVX2) differs from the
 # committed one's (AVX-512) by 1.2e-7 (mean, dBm) and 2.8e-7 (std, dB) relative; a normalised input moves by
 # under 1e-4 of a std within 1e-5, far below what training resolves.
@@ -204,9 +207,17 @@ def reason(diffs: list[str], shown: int = 3) -> str | None:
     return "; ".join(diffs[:shown]) + more if diffs else None
 
 
+def _lean_copy(src: Path, dst: Path) -> None:
+    """`src` (a finished training checkpoint) written to `dst` without its optimiser state, its digest recomputed."""
+    from laeutils.reconstruction.training import DIGEST_KEY, save_checkpoint
+
+    state = torch.load(src, map_location="cpu", weights_only=True)
+    save_checkpoint(dst, {k: v for k, v in state.items() if k not in ("optimizer", DIGEST_KEY)})
+
+
 def freeze(data: Path, root: Path | None = None, prune: bool = False) -> dict:
-    """Copy every finished checkpoint of `data` matching PATTERNS into checkpoints/ and write the manifest
-    {sub: {sha256, bytes}}. -> the manifest's files.
+    """Copy every finished checkpoint of `data` matching PATTERNS into checkpoints/ (those matching LEAN without
+    their optimiser state) and write the manifest {sub: {sha256, bytes}}. -> the manifest's files.
 
     Nothing shipped is lost to a wrong call: a missing `data` folder, or one holding nothing to ship, raises before
     anything is touched. The new files are first written to a staging folder beside checkpoints/, then moved in one
@@ -233,7 +244,10 @@ def freeze(data: Path, root: Path | None = None, prune: bool = False) -> dict:
     for src in todo:  # 1. the new set, beside the old
         dst = staging / src.relative_to(data)
         dst.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(src, dst)
+        if any(src.relative_to(data).match(p) for p in LEAN):
+            _lean_copy(src, dst)
+        else:
+            shutil.copyfile(src, dst)
     files = {}
     for src in todo:  # 2. moved in, each replace atomic
         sub = src.relative_to(data).as_posix()

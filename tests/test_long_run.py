@@ -55,12 +55,18 @@ def test_a_shipped_long_run_is_adopted_with_its_snapshots_without_training(param
         assert set(shipped.freeze(project / "data", project)) == {f"recmae_scaling/{p.name}" for p in paths}
     finally:
         shipped.PATTERNS = saved
-    before = {p.name: load_checkpoint(p)["sha256"] for p in paths}
+    def content(p):  # what a finished run is: its weights and history (it ships without its optimiser, shipped.LEAN)
+        state = load_checkpoint(p)
+        return {"model": {k: v.tolist() for k, v in state["model"].items()}, "history": state["history"],
+                "epoch": state["epoch"]}
+
+    before = {p.name: content(p) for p in paths}
     for p in paths:
         p.unlink()
     capsys.readouterr()
     again = S.train_long_run(params, maps, folder, d, 3, [1], progress=False)
-    assert {p.name: load_checkpoint(p)["sha256"] for p in again} == before
+    assert {p.name: content(p) for p in again} == before
+    assert "optimizer" not in load_checkpoint(again[-1])
     assert capsys.readouterr().out.count("adopted the shipped") == 2  # the snapshot and the finished run
     state = torch.load(project / "checkpoints" / "recmae_scaling" / again[0].name, weights_only=True)
     assert "not of 'd99_e3.pt' at 1" in S._snapshot_mismatch(state, "d99_e3.pt", 1, {})

@@ -184,3 +184,34 @@ def test_freeze_ships_the_planning_stages_cached_results_and_they_verify(project
     monkeypatch.setattr(shipped, "PATTERNS", ("planning_settings/*.json",))
     (sub,) = shipped.freeze(project / "data", project)
     assert sub.startswith("planning_settings/floor-tps-") and shipped.verified(project / shipped.FOLDER / sub)
+
+
+def test_a_lean_finished_run_ships_without_its_optimiser_and_is_adopted_without_training(project):
+    """Issue 44: the studies' finished runs (shipped.LEAN) ship without the optimiser state, which only a resume
+    needs; adopted in a fresh clone, the run is finished and trains no epoch, with the same weights and history."""
+    model, history, _ = _train(project / "data" / "recmae_scaling" / "d3_e3.pt", _cfg())
+    files = shipped.freeze(project / "data", project)
+    shipped_file = project / shipped.FOLDER / "recmae_scaling" / "d3_e3.pt"
+    state = torch.load(shipped_file, map_location="cpu", weights_only=True)
+    assert "optimizer" not in state and "optimizer" in torch.load(project / "data" / "recmae_scaling" / "d3_e3.pt",
+                                                                  weights_only=True)
+    assert files["recmae_scaling/d3_e3.pt"]["bytes"] == shipped_file.stat().st_size and shipped.verified(shipped_file)
+    again, history2, calls = _train(project / "scratch" / "data" / "recmae_scaling" / "d3_e3.pt", _cfg())
+    assert calls == 0 and history2 == history
+    assert all(torch.equal(a, b) for a, b in zip(model.state_dict().values(), again.state_dict().values()))
+
+
+def test_an_unfinished_checkpoint_without_its_optimiser_is_refused_by_name(tmp_path):
+    from laeutils.reconstruction.training import DIGEST_KEY, CheckpointError, load_checkpoint, save_checkpoint
+
+    ckpt, model = tmp_path / "c.pt", torch.nn.Linear(3, 1)
+    x = torch.randn(8, 3)
+
+    def loss_fn(m, idx, gen):
+        return m(x[idx]).pow(2).mean(), {}
+
+    fit(model, loss_fn, 8, _cfg(), ckpt, {"model": {"d": 3}}, progress=False, stop_after_epochs=2)  # interrupted
+    state = load_checkpoint(ckpt)
+    save_checkpoint(ckpt, {k: v for k, v in state.items() if k not in ("optimizer", DIGEST_KEY)})
+    with pytest.raises(CheckpointError, match=r"c.pt holds epoch 2 of 3 but no optimiser state"):
+        fit(model, loss_fn, 8, _cfg(), ckpt, {"model": {"d": 3}}, progress=False)

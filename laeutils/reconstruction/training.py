@@ -24,6 +24,7 @@ import torch
 from laeutils import device as D
 from laeutils import shipped
 from laeutils.io import atomic_open
+from laeutils.paths import rel
 from laeutils.progress import bar as progress_bar
 
 
@@ -194,8 +195,12 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
         state = None
     if state is not None:
         model.load_state_dict(state["model"])
-        opt.load_state_dict(state["optimizer"])
         start, history = state["epoch"], state["history"]
+        if "optimizer" in state:
+            opt.load_state_dict(state["optimizer"])
+        elif start < cfg.epochs:  # a finished run shipped without it (laeutils.shipped.LEAN) never resumes
+            raise CheckpointError(f"{rel(checkpoint)} holds epoch {start} of {cfg.epochs} but no optimiser state, so "
+                                  "its training cannot resume: delete it to train from scratch")
         if DIGEST_KEY not in state:  # a checkpoint from before digests: add one, the tensors are unchanged
             save_checkpoint(checkpoint, state)
     bar = progress_bar(range(start, cfg.epochs), desc=desc or f"{checkpoint.parent.name} epochs", disable=not progress,
