@@ -144,7 +144,7 @@ def test_table_ii_shows_as_a_table_in_the_executed_notebook(smoke):
 
 
 # executed copies not regenerated since the notebooks learned to show their results: each with why
-NOT_YET_RERUN = {"11_recmae_scaling.ipynb": "reruns when issue 44's 480-epoch run has finished (`make studies`)"}
+NOT_YET_RERUN: dict[str, str] = {}
 
 
 def test_the_committed_executed_notebooks_show_tables_not_reprs_and_no_stderr():

@@ -59,3 +59,17 @@ def test_the_settings_takeaway_compares_the_room_with_the_papers_ratio(tmp_path)
 def test_an_unknown_stage_is_refused():
     with pytest.raises(ValueError, match="stage='13_x' has no takeaways"):
         what_this_shows("13_x", ".")
+
+
+def test_the_long_run_takeaway_says_when_the_refit_crosses_before_the_run_that_did_not(tmp_path):
+    def point(rho, measured, kriging, reach):
+        return {f"e480_rho_{rho}": {"epochs": 480, "of_epochs": 480, "finished": True, "measured_db2": measured,
+                                    "Kriging_db2": kriging, "below_Kriging": measured < kriging,
+                                    "refit_epochs_to_Kriging": reach}}
+    _write(tmp_path, "studies/metrics/recmae_scaling.json", {
+        "extrapolate_to": 2000, "fits": {}, "long_run": {**point(10, 0.7, 0.4, 1000.0), **point(3, 1.4, 1.3, 300.0)}})
+    text = what_this_shows("11_recmae_scaling", tmp_path).splitlines()
+    assert text[0] == ("- The long run, 480 epochs: 0.700 against Kriging's 0.400 at ρ = 10 %, 1.400 against Kriging's "
+                       "1.300 at ρ = 3 % dB²: below Kriging at 0 of 2 sensing ratios.")
+    assert text[1] == ("- Refitted with it, the power law reaches Kriging at 1000 / 300 epochs; at ρ = 3 % that is before "
+                       "480 epochs, where the run itself is above Kriging: the refit is optimistic, the curve still bends.")

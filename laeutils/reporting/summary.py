@@ -163,6 +163,17 @@ def headline(results: str | Path, params: dict | None = None) -> str:
                               f"ρ = {r.split('_')[1]} %: {num(h['predicted_db2'], '.3f')} ({num(h['band_lo_db2'], '.3f')} – "
                               f"{num(h['band_hi_db2'], '.3f')}) vs {num(h['measured_db2'], '.3f')}"
                               for r, h in held.items()) + "."]
+        long = {k: v for k, v in (scal.get("long_run") or {}).items() if v.get("finished")}  # e<E>_rho_<percent>
+        if long:
+            e, to = next(iter(long.values()))["epochs"], scal["extrapolate_to"]
+            base = _get(rec, "model", "epochs") if rec else None
+            ratio = f" ({num(e / base, '.0f')} × Table II's {base})" if base else ""
+            lines += ["", f"The long run: Table II's recipe over {e} epochs{ratio}, measured against Kriging / TPS, "
+                          "and the power law refitted with it, dB²: " + "; ".join(
+                              f"ρ = {k.split('_rho_')[1]} %: {num(v['measured_db2'], '.3f')} vs {num(v['Kriging_db2'], '.3f')}"
+                              f" / {num(v['TPS_db2'], '.3f')}, refit at {to} epochs {num(v.get(f'refit_at_{to}_db2'), '.3f')}"
+                              for k, v in long.items()) + "; below Kriging at "
+                          f"{sum(v['below_Kriging'] for v in long.values())} of {len(long)} ρ."]
     if plan:
         kinds = [k for k in plan if k != "training"]
         lines += ["", f"Planners, cumulative MSE over the {ds['slots_per_episode']} slots (dB², {ds['test_episodes']} test "

@@ -190,7 +190,10 @@ def recmae_scaling(results: Path) -> list[str]:
             + f" dB²: below Kriging at {below} of {len(long)} sensing ratios.")
         reach = " / ".join("never" if v.get("refit_epochs_to_Kriging") is None else num(v["refit_epochs_to_Kriging"], ".0f")
                            for _, v in long)
-        out.append(f"Refitted with it, the power law reaches Kriging at {reach} epochs (an extrapolation beyond {e}).")
+        early = [f"{r} %" for r, v in long if not v["below_Kriging"] and (v.get("refit_epochs_to_Kriging") or e + 1) <= e]
+        out.append(f"Refitted with it, the power law reaches Kriging at {reach} epochs"
+                   + (f"; at ρ = {', '.join(early)} that is before {e} epochs, where the run itself is above Kriging: "
+                      "the refit is optimistic, the curve still bends." if early else f", beyond the {e} measured."))
     return out
 
 
