@@ -27,7 +27,7 @@ from studies.rekey_code_digest.rekey import checkout
 SPEEDS = ("charts/slot_steps_per_s", "charts/updates_per_s")
 
 WORKER = r'''
-import dataclasses, hashlib, json, sys
+import dataclasses, json, sys
 from pathlib import Path
 sys.path.insert(0, sys.argv[1])
 import numpy as np, torch, yaml
@@ -36,6 +36,7 @@ assert Path(laeutils.__file__).resolve().is_relative_to(Path(sys.argv[1]).resolv
 from laeutils import runtime
 from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import config_for, run_params
+from laeutils.reconstruction.training import state_digest  # the checkpoints' own digest, in both trees
 from laeutils.world import dataset as D
 try:
     from laeutils.planning.trainer import Trainer
@@ -49,23 +50,8 @@ maps = np.asarray(D.load_split(Path("data/dataset"), "train", params).maps)[:32]
 env = make_env(run_params(params, run), maps, run["reward"], Path("data"))
 t = Trainer(env, np.arange(len(maps)), cfg).train(progress=False)
 sd = t.state_dict()
-def digest(obj):
-    h = hashlib.sha256()
-    def walk(o):
-        if isinstance(o, torch.Tensor):
-            h.update(o.detach().contiguous().numpy().tobytes())
-        elif isinstance(o, dict):
-            for k in sorted(o):
-                h.update(str(k).encode()); walk(o[k])
-        elif isinstance(o, (list, tuple)):
-            for v in o:
-                walk(v)
-        else:
-            h.update(repr(o).encode())
-    walk(obj)
-    return h.hexdigest()
-print(json.dumps({"log": t.log, "nets": {k: digest(v) for k, v in sd["nets"].items()},
-                  "buffer": digest(sd["buffer"]), "updates": sd["updates"]}))
+print(json.dumps({"log": t.log, "nets": {k: state_digest(v) for k, v in sd["nets"].items()},
+                  "buffer": state_digest(sd["buffer"]), "updates": sd["updates"]}))
 '''
 
 
