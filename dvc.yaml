@@ -119,6 +119,8 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/paper.py
+      - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
@@ -142,6 +144,8 @@ stages:
           persist: true   # keep the checkpoint between runs: an interrupted training resumes
       - results/notebooks/03_recmae_training.ipynb: {cache: false}
       - results/timings/03_recmae_training.json: {cache: false}
+      - results/timings/03_recmae_inference.csv: {cache: false}
+      - results/timings/03_recmae_inference.md: {cache: false}
       - results/tables/03_recmae_size_timing.csv: {cache: false}
       - results/tables/03_recmae_size_timing.md: {cache: false}
       - results/tables/03_recmae_training_curve.csv: {cache: false}
@@ -220,6 +224,8 @@ stages:
       - results/tables/04_ae_training_curve.md: {cache: false}
       - results/tables/04_kriging_check.csv: {cache: false}
       - results/tables/04_kriging_check.md: {cache: false}
+      - results/timings/04_kriging_check.csv: {cache: false}
+      - results/timings/04_kriging_check.md: {cache: false}
       - results/tables/04_recmae_tps_training_curve.csv: {cache: false}
       - results/tables/04_recmae_tps_training_curve.md: {cache: false}
       - results/tables/04_recmae_tps_inference_patch_mask.csv: {cache: false}
@@ -233,6 +239,8 @@ stages:
       - results/tables/table_II.csv: {cache: false}
       - results/tables/table_II.md: {cache: false}
       - results/tables/table_II.tex: {cache: false}
+      - results/timings/table_II_time.csv: {cache: false}
+      - results/timings/table_II_time.md: {cache: false}
       - results/figures/04_ae_training_curve.png: {cache: false}
       - results/figures/04_ae_training_curve.pdf: {cache: false}
       - results/figures/04_recmae_tps_training_curve.png: {cache: false}
@@ -908,7 +916,7 @@ plots:
       x_label: sensing ratio ρ
       y_label: test MSE (dB²)
       y:
-        results/tables/table_II_mse_by_rho.csv: [recmae, ae, kriging, tps, idw, nearest, genie]
+        results/tables/table_II_mse_by_rho.csv: [recmae, recmae_tps, ae, kriging, tps, idw, nearest, genie]
   - heuristics, cumulative MSE (dB²), stage1 reward:
       template: bar_horizontal
       x: stage1

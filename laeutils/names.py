@@ -11,13 +11,14 @@ from __future__ import annotations
 
 PLANNERS = {"madp": "MADP", "cnn_attention": "MADDPG-CNN-Attention", "cnn": "MADDPG-CNN",
             "random": "Random", "lawnmower": "Lawnmower", "greedy": "Greedy", "static": "Static UAVs",
-            "oracle": "One-step oracle (ground truth)", "open_loop": "Open loop (best fixed moves, training split)",
+            "oracle": "One-step oracle (ground truth)", "present_oracle": "Present-field oracle (ground truth)",
+            "open_loop": "Open loop (best fixed moves, training split)",
             "floor": "Placement floor (ground truth)"}
 RECONSTRUCTORS = {"recmae": "RecMAE", "recmae_tps": "RecMAE-TPS (ours)", "ae": "AE", "kriging": "Kriging",
                   "tps": "TPS", "idw": "IDW", "nearest": "Nearest", "genie": "Genie (reference)",
                   "recmae_stage1": "RecMAE (Table II model)", "recmae_tuned": "RecMAE (planning fine-tuned)"}
 COLOURS = {"madp": "C0", "cnn_attention": "C1", "cnn": "C2", "random": "C3", "greedy": "C4", "static": "C5",
-           "lawnmower": "C6", "oracle": "0.35", "open_loop": "C9", "floor": "k"}
+           "lawnmower": "C6", "oracle": "0.35", "present_oracle": "0.6", "open_loop": "C9", "floor": "k"}
 PAPER_MARK = ("C8", "x")  # olive crosses: no planner's colour
 
 

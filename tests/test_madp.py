@@ -183,6 +183,26 @@ def test_an_update_changes_actor_and_critic_and_moves_the_targets_by_tau():
     assert len(agent.critics) == 2 and agent.updates == 2
 
 
+def test_the_denoising_term_clones_what_bc_batch_returns():
+    """With η > 0 the actor loss adds the DDPM head's loss on bc_batch's (o, c, a): the replayed batch by default,
+    whatever a subclass returns otherwise (a teacher's moves, studies/teacher_distillation), of any batch size."""
+    seen = []
+
+    class Cloning(MADDPG):
+        def bc_batch(self, batch):
+            o, c, a = super().bc_batch(batch)
+            seen.append((o.shape[0], torch.equal(a, batch["a"])))
+            return o[:2], c[:2], torch.zeros_like(a[:2])  # clone "stay" on two states
+
+    cfg = MADDPGConfig(encoder="attention", actor_head="diffusion", diffusion_steps=2, pool=1, width=4, dim=16,
+                       hidden=16, seed=1, bc_weight=0.5)
+    agent = Cloning(cfg, (2, 5, 8, 8), (2, 4, 8, 8), 3)
+    agent.update(_batch())
+    assert seen == []  # the first update trains the critics only (policy_delay 2)
+    out = agent.update(_batch())
+    assert seen == [(6, True)] and "losses/bc_loss" in out and out["losses/bc_loss"] > 0
+
+
 def test_gradients_are_clipped_to_max_grad_norm():
     agent = _agent()
     agent.cfg = MADDPGConfig(**{**agent.cfg.__dict__, "max_grad_norm": 1e-3})

@@ -106,7 +106,7 @@ def test_notebook_06s_results_come_back_from_the_cache_as_computed(params, tmp_p
     again = Cache(tmp_path / "c")
     second = evaluation.evaluate_heuristics(*args, **kw, cache=again)
     floors2 = evaluation.placement_floors(params, maps, tmp_path, ["tps"], progress=False, cache=again)
-    assert (again.hits, again.misses) == (cache.misses, 0) and cache.misses == 7  # 4 heuristics, oracle, open loop, floor
+    assert (again.hits, again.misses) == (cache.misses, 0) and cache.misses == 8  # 4 heuristics, 2 oracles, open loop, floor
     uncached = evaluation.evaluate_heuristics(*args, **kw)
     for key, res in first.items():
         assert res["per_slot_mse"].shape == uncached[key]["per_slot_mse"].shape == (2 if key[2] == "random" else 1, 2, 3)

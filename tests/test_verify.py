@@ -88,3 +88,32 @@ def test_the_committed_planner_metrics_are_read_from_git():
 
     got = V.load_git("HEAD", "results/metrics", project_root())
     assert "reconstruction.json" in got and any(k.startswith("planners/") for k in got)
+
+
+def test_table_ii_keeps_its_times_apart_from_the_science(tmp_path):
+    """Table II's tables and metrics hold no measured time (they change from run to run); its time column, ours beside
+    the paper's, is results/timings/table_II_time (issue 43 item 7)."""
+    from types import SimpleNamespace
+
+    from laeutils.reporting.reconstruction import TIMING_KEYS, without_timings, write_table_ii
+
+    def row(method, rho, mse, t):
+        return {"method": method, "rho": rho, "n_seeds": 3, "mse_db2": mse, "mse_db2_std": 0.01, "mse_unobserved_db2": mse,
+                "rmse_db": mse ** 0.5, "nmse": 0.001, "above_p_max_frac": 0.0, "time_s": t, "time_s_std": 0.1,
+                "time_per_frame_ms": t / 3.2, "time_per_frame_ms_std": 0.0}
+
+    summary = [row("Kriging", 0.05, 0.7, 2.5), row("RecMAE", 0.1, 0.8, 0.9), row("Kriging", 0.1, 0.4, 10.0),
+               row("RecMAE", 0.05, 1.1, 0.8)]
+    methods = [SimpleNamespace(name="RecMAE", slug="recmae"), SimpleNamespace(name="Kriging", slug="kriging")]
+    reported = {"table_II_reconstruction": {"rho_0.10": {"Kriging": {"mse": 0.6, "time_s": 10400.0}}}}
+    table = write_table_ii(summary, methods, tmp_path, reported)
+    assert "time" not in table and "0.800 ± 0.010" in table
+    for name in ("table_II.csv", "table_II_reconstruction.csv"):
+        header = (tmp_path / "tables" / name).read_text().splitlines()[0]
+        assert not any(k in header.split(",") for k in TIMING_KEYS) and "time" not in header, (name, header)
+    metrics = json.loads((tmp_path / "metrics" / "reconstruction.json").read_text())
+    assert metrics["kriging"]["rho_10"]["mse_db2"] == 0.4 and "time_s" not in metrics["kriging"]["rho_10"]
+    times = (tmp_path / "timings" / "table_II_time.md").read_text()
+    assert "| Kriging | 10% | 10.00 ± 0.10 | 3.125 | 10400 |" in times  # 10 s / 3.2 per frame; the paper's time
+    assert "| RecMAE | 10% | 0.90 ± 0.10 | 0.281 |  |" in times          # the paper gives none here
+    assert without_timings([{"time_s": 1.0, "mse_db2": 2.0}]) == [{"mse_db2": 2.0}]

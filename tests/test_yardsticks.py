@@ -65,3 +65,38 @@ def test_the_open_loop_yardstick_flies_its_moves_in_every_episode():
     assert res["per_slot_mse"][0, :, 1].mean() <= static["per_slot_mse"][0, :, 1].mean() + 1e-9
     with pytest.raises(ValueError, match="do not fit"):
         evaluate_planner(OpenLoop(moves[:1]), env, [0], repeats=1, progress=False)
+
+
+def test_the_present_field_oracle_scores_the_slot_just_sensed():
+    """It is the one-step search on slot t's truth: where every slot repeats the same field the two oracles choose
+    the same moves; with the slots' fields swapped, the present-field oracle's choice is the next-slot oracle's on
+    the swapped maps (brute force: each candidate's error against slot t, not t + 1)."""
+    from laeutils.planning.yardsticks import PresentFieldOracle
+
+    maps = scenarios(e=2, n_t=3, size=16, seed=7)
+    still = np.repeat(maps[:, :1], 3, axis=1)  # the same field in every slot
+    env = make_env(maps=still)
+    rng = np.random.default_rng(0)
+    for oracle in (OneStepOracle(), PresentFieldOracle()):
+        env.reset([0, 1])
+        if oracle.slug == "oracle":
+            next_moves = oracle.act(env, None, rng)
+        else:
+            np.testing.assert_array_equal(oracle.act(env, None, rng), next_moves)
+    shifted = maps[:, [1, 1, 2]].copy()
+    shifted[:, 0] = maps[:, 1]  # slot 0 holds slot 1's field: present(shifted, t=0) = next(maps, t=0)
+    env_p, env_n = make_env(maps=shifted), make_env(maps=maps)
+    env_p.reset([0, 1]), env_n.reset([0, 1])
+    np.testing.assert_array_equal(PresentFieldOracle().act(env_p, None, rng), OneStepOracle().act(env_n, None, rng))
+    assert PresentFieldOracle.slug == "present_oracle" and PresentFieldOracle.field_offset == 0
+
+
+def test_the_oracle_split_divides_the_advantage_over_the_open_loop():
+    from laeutils.reporting.takeaways import oracle_split
+
+    yard = {"open_loop": {"cumulative_mse_db2": 130.0}, "oracle": {"cumulative_mse_db2": 110.0},
+            "present_oracle": {"cumulative_mse_db2": 115.0}}
+    text = oracle_split(yard)  # (130 − 115) / (130 − 110) = 75 %
+    assert "20.00 dB² below the open loop" in text and "15.00 dB² below it" in text and "75%" in text
+    assert oracle_split({"open_loop": {"cumulative_mse_db2": 1.0}}) is None
+    assert "no advantage" in oracle_split({**yard, "oracle": {"cumulative_mse_db2": 131.0}})

@@ -18,9 +18,17 @@ from laeutils.params import run_episodes
 from laeutils.planning.cache import maps_fingerprint, spec_for
 from laeutils.planning.planners import GreedyInformative, Lawnmower, RandomMoves, StaticOnly, evaluate_planner
 from laeutils.planning.rewards import make_env
-from laeutils.planning.yardsticks import OneStepOracle, OpenLoop, placement_floor, room_share, search_open_loop
+from laeutils.planning.yardsticks import (
+    OneStepOracle,
+    OpenLoop,
+    PresentFieldOracle,
+    placement_floor,
+    room_share,
+    search_open_loop,
+)
 
-YARDSTICKS = ("oracle", "open_loop")  # not heuristics a UAV could fly: the oracle sees the truth, the open loop is searched
+YARDSTICKS = ("oracle", "present_oracle", "open_loop")  # not heuristics a UAV could fly: the oracles see the truth,
+# the open loop is searched
 
 
 def with_planning(params: dict, **overrides) -> dict:
@@ -65,8 +73,9 @@ def cached(cache, params: dict, data, maps: np.ndarray, kind: str, what: str, co
 def evaluate_heuristics(params: dict, maps: np.ndarray, data, formations: dict, kinds, oracle_kinds,
                         progress: bool = True, train_maps: np.ndarray | None = None, cache=None) -> dict:
     """{(formation, reward, slug): evaluate_planner dict (its KEPT keys) and "name"} for the heuristics under every
-    reward in `kinds` and the one-step oracle under `oracle_kinds`, from each named start. Only Random draws random
-    numbers: the others (lawnmower, greedy, static, oracle) are deterministic and run once (std 0).
+    reward in `kinds` and the one-step oracle under `oracle_kinds`, from each named start (the present-field oracle
+    too from the first start). Only Random draws random numbers: the others (lawnmower, greedy, static, the
+    oracles) are deterministic and run once (std 0).
     train_maps: also the open-loop yardstick under `oracle_kinds` from the first start (its moves searched on the
     first planning.open_loop_episodes training episodes; 0 = none). cache: each result through it (`cached`)."""
     pl, out = params["planning"], {}
@@ -75,7 +84,8 @@ def evaluate_heuristics(params: dict, maps: np.ndarray, data, formations: dict, 
         for kind in kinds:
             p = with_planning(params, init_positions=spec, reward_reconstructor=kind)
             env = functools.cache(lambda p=p, kind=kind: make_env(p, maps, kind, data))  # only where computed
-            planners = heuristics() + ([OneStepOracle()] if kind in oracle_kinds else [])
+            planners = heuristics() + ([OneStepOracle()] + ([PresentFieldOracle()] if f == 0 else [])
+                                       if kind in oracle_kinds else [])
             for planner in planners:
                 repeats = pl["repeats"] if isinstance(planner, RandomMoves) else 1
 
@@ -186,7 +196,7 @@ def comparison_rows(learned: dict, heur: dict, start: str, kinds) -> list[dict]:
             row[f"{kind}_room"] = room_share(heur[start][kind]["random"]["cumulative_mse_db2"], mean,
                                                 heur["floor"][kind]["cumulative_mse_db2"])
         rows.append(row)
-    names = {s: PLANNERS[s] for s in ("random", "lawnmower", "greedy", "static", "oracle", "open_loop")}
+    names = {s: PLANNERS[s] for s in ("random", "lawnmower", "greedy", "static", "oracle", "present_oracle", "open_loop")}
     for slug, label in names.items():
         if slug in YARDSTICKS and not any(slug in heur[start][kind] for kind in kinds):
             continue  # a yardstick this run did not compute (open_loop_episodes 0)

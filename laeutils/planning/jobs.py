@@ -107,8 +107,10 @@ def cost(params: dict, job: tuple) -> float:
         return 12.0 * run_episodes(params, run) / 2000 * (0.5 + run["n_uavs"] / 8) + 1.5
     if kind == "floor":
         return 0.55 * n_test
-    if kind == "planning":
-        return (0.35 * n_test if job[2] in yardstick_rewards(params) else 0.02 * n_test) * params["planning"]["n_uavs"] / 4
+    if kind == "planning":  # the oracle under a yardstick reward, the present-field oracle too from the first start
+        first = job[1] == next(iter(planning_starts(params)))
+        per = (0.35 * (2 if first else 1) if job[2] in yardstick_rewards(params) else 0.02)
+        return per * n_test * params["planning"]["n_uavs"] / 4
     if kind == "ablation":
         slug, m = job[4], job[2]
         return {"floor": 0.55, "oracle": 0.28}.get(slug, 0.02) * n_ab * m / 4

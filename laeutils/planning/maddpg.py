@@ -203,6 +203,12 @@ class MADDPG:
             a = a + rng.normal(0.0, sigma, a.shape)
         return np.clip(a, -1.0, 1.0)
 
+    def bc_batch(self, batch: dict):
+        """What the denoising term of the actor loss clones: (o [B, M, K, C, h, w], c [B, M, 2] or None, actions
+        [B, M, A]). Here the replayed batch, as Diffusion-QL; a subclass may clone a teacher's moves instead
+        (studies/teacher_distillation)."""
+        return batch["o"], batch.get("c"), batch["a"]
+
     def critic_target(self, batch: dict) -> torch.Tensor:
         """y = r + γ (1 − done) min_j Q'_j(s', ã'), [B, M]; done = the n_T-th slot (no bootstrap)."""
         cfg = self.cfg
@@ -238,16 +244,16 @@ class MADDPG:
                "losses/qf_values": qs[0].mean().item(), "losses/critic_grad_norm": critic_norm}
         if not actor or self.updates % cfg.policy_delay:
             return out
-        b = batch["s"].shape[0]
         pre = self.pretanh(self.actor, batch["o"], batch.get("c"), differentiable=True)  # all T steps
         new = torch.tanh(pre)
         own = self.ids.bool()[None, :, :, None]  # joints[:, i]: agent i's action from the actor, the others' from the buffer
         joints = torch.where(own, new[:, None], batch["a"][:, None])
         q_pi = self.q_each(self.critic, batch["s"], joints, batch.get("c"))
         actor_loss = -q_pi.mean()
-        if cfg.actor_head == "diffusion" and cfg.bc_weight > 0:  # Diffusion-QL: −Q/|Q| + η L_d on replayed actions
-            feats = self.actor.features(batch["o"].flatten(0, 1), self.ids.repeat(b, 1), self.coords(batch.get("c"), b))
-            bc = self.actor.head.loss(feats, batch["a"].flatten(0, 1))
+        if cfg.actor_head == "diffusion" and cfg.bc_weight > 0:  # Diffusion-QL: −Q/|Q| + η L_d on cloned actions
+            o_bc, c_bc, a_bc = self.bc_batch(batch)
+            feats = self.actor.features(o_bc.flatten(0, 1), self.ids.repeat(len(o_bc), 1), self.coords(c_bc, len(o_bc)))
+            bc = self.actor.head.loss(feats, a_bc.flatten(0, 1))
             actor_loss = -q_pi.mean() / q_pi.abs().mean().detach().clamp_min(1e-6) + cfg.bc_weight * bc
             out["losses/bc_loss"] = bc.item()
         if cfg.pretanh_penalty > 0:

@@ -6,6 +6,9 @@ tell how much room the move limit leaves.
                        gives the lowest error against the truth of the next slot, given the choices of the
                        UAVs before it (the later ones stay put while it chooses). Myopic: a far-sighted
                        planner can beat it.
+    PresentFieldOracle the same search scored on the truth of the *present* slot (the one just sensed), not the
+                       next one's: what knowing the present field alone is worth. The gap to OneStepOracle is
+                       what knowing the future adds (issue 44).
     placement_floor    each slot, the footprints placed anywhere (no move limit): greedily on a candidate grid
                        that includes the start cells (UAV 1 at its best cell, then UAV 2 given UAV 1, ...),
                        kept only where it beats the start placement, then refined by coordinate descent
@@ -56,6 +59,8 @@ class OneStepOracle(Planner):
     name = "One-step oracle (ground truth)"
     slug = "oracle"
 
+    field_offset = 1  # the moves are scored on the truth of slot t + field_offset (t: the slot just sensed)
+
     def __init__(self, moves_per_axis: int | None = None):
         """moves_per_axis: candidate moves per axis spread evenly over ±max_move (cost ∝ its square);
         None, or at least 2·max_move + 1, tries every move."""
@@ -78,9 +83,18 @@ class OneStepOracle(Planner):
         def candidates(pos):  # [n, 2] -> [n, C, 2]
             return np.clip(pos[:, None] + moves[None], 0, [h - 1, w - 1])
 
-        truth = np.asarray(env.maps[env.episodes, env.t + 1], np.float64)
+        truth = np.asarray(env.maps[env.episodes, env.t + self.field_offset], np.float64)
         chosen = _greedy(env, env.positions, candidates, truth)
         return (chosen - env.positions) / m
+
+
+class PresentFieldOracle(OneStepOracle):
+    """OneStepOracle scored on the present slot's truth (the field the UAVs have just sensed in part): each UAV in
+    turn takes the move whose sensed map of slot t reconstructs slot t best. Needs the env's truth."""
+
+    name = "Present-field oracle (ground truth)"
+    slug = "present_oracle"
+    field_offset = 0
 
 
 class OpenLoop(Planner):

@@ -8,6 +8,7 @@ from laeutils.names import PLANNERS
 from laeutils.planning.evaluation import YARDSTICKS, mean_std
 from laeutils.planning.yardsticks import MIN_ROOM, room_share
 from laeutils.reporting.paper import paper_fig_ex2_1
+from laeutils.reporting.takeaways import oracle_split
 from laeutils.reporting.text import md_table, num, room_text, verdict
 
 NAMES = {s: PLANNERS[s] for s in ("madp", "random", "greedy", "static", "oracle", "floor")}
@@ -64,6 +65,9 @@ def planning_claims(learned: dict, heur: dict, start: str, reported: dict, kind:
         ol = heur[start][kind]["open_loop"]["cumulative_mse_db2"]
         lines.append(f"- (target, not the paper's) MADP below the open-loop yardstick ({ol:.2f} dB²: the best fixed moves, "
                      f"flown whatever the UAVs observe) — {verdict(m < ol)}: a policy below it uses what it observes.")
+        split = oracle_split(heur[start][kind])
+        if split:
+            lines.append(f"- (yardsticks, not the paper's) {split}")
     lines.append(f"- The paper's MADP {rep['MADP']:.2f} dB² is {'below' if rep['MADP'] < floor else 'above'} our placement "
                  f"floor ({floor:.2f} dB²), which bounds every planner in this environment from below (up to its search).")
     return lines

@@ -10,22 +10,45 @@ from laeutils import io
 from laeutils.reporting.paper import reduction
 from laeutils.reporting.text import md_table, verdict
 
-METRIC_KEYS = ("mse_db2", "mse_db2_std", "mse_unobserved_db2", "rmse_db", "nmse", "above_p_max_frac", "time_s")
+METRIC_KEYS = ("mse_db2", "mse_db2_std", "mse_unobserved_db2", "rmse_db", "nmse", "above_p_max_frac")
+# measured times: they differ from run to run and machine to machine, so they live in results/timings/, never
+# beside the science (issue 43 item 7)
+TIMING_KEYS = ("time_s", "time_s_std", "time_per_frame_ms", "time_per_frame_ms_std")
 
 
-def write_table_ii(summary: list[dict], methods: list, results: Path) -> str:
+def without_timings(rows: list[dict]) -> list[dict]:
+    """The rows without their measured times (TIMING_KEYS)."""
+    return [{k: v for k, v in r.items() if k not in TIMING_KEYS} for r in rows]
+
+
+def write_times(summary: list[dict], path_stem: Path, reported: dict | None = None) -> None:
+    """The inference times of E.summarise's rows (s for the whole test set, mean ± std over mask seeds; ms per
+    frame) as a table under results/timings/, with the paper's Table II time where `reported` has one."""
+    rep = (reported or {}).get("table_II_reconstruction", {})
+    rows = []
+    for r in summary:
+        paper = rep.get(f"rho_{r['rho']:.2f}", {}).get(r["method"], {}).get("time_s")
+        rows.append({"method": r["method"], "rho": f"{r['rho']:.0%}", "time (s)": f"{r['time_s']:.2f} ± {r['time_s_std']:.2f}",
+                     "per frame (ms)": f"{r['time_per_frame_ms']:.3f}",
+                     **({"the paper's time (s)": "" if paper is None else f"{paper:g}"} if reported else {})})
+    io.save_table(rows, path_stem)
+
+
+def write_table_ii(summary: list[dict], methods: list, results: Path, reported: dict | None = None) -> str:
     """Table II's files from E.summarise's rows (one per method and ρ; sorted in place by `methods`' order, densest
-    ρ first): tables/table_II_reconstruction (every column), tables/table_II (the paper's columns, also LaTeX),
-    tables/table_II_mse_by_rho (one column per method, for `dvc plots`) and metrics/reconstruction.json (by
-    method slug and `rho_<percent>`). methods: the reconstructors, with `name` and `slug`. -> Table II as Markdown."""
+    ρ first): tables/table_II_reconstruction (every column but the times), tables/table_II (the paper's columns
+    but its time, also LaTeX), tables/table_II_mse_by_rho (one column per method, for `dvc plots`),
+    metrics/reconstruction.json (by method slug and `rho_<percent>`) and timings/table_II_time (Table II's time
+    column, ours beside the paper's from `reported`). methods: the reconstructors, with `name` and `slug`.
+    -> Table II as Markdown."""
     order = [m.name for m in methods]
     slug = {m.name: m.slug for m in methods}
     summary.sort(key=lambda r: (order.index(r["method"]), -r["rho"]))
     table = [{"method": r["method"], "rho": f"{r['rho']:.0%}", "MSE (dB²)": f"{r['mse_db2']:.3f} ± {r['mse_db2_std']:.3f}",
-              "time (s)": f"{r['time_s']:.2f} ± {r['time_s_std']:.2f}",
               "cells above P_max": f"{r['above_p_max_frac']:.2%}"} for r in summary]
-    io.save_table(summary, results / "tables" / "table_II_reconstruction", floatfmt=".4f")
+    io.save_table(without_timings(summary), results / "tables" / "table_II_reconstruction", floatfmt=".4f")
     io.save_table(table, results / "tables" / "table_II", latex=True)
+    write_times(summary, results / "timings" / "table_II_time", reported)
     metrics = {}
     for r in summary:
         metrics.setdefault(slug[r["method"]], {})[f"rho_{round(100 * r['rho'])}"] = {k: r[k] for k in METRIC_KEYS}
@@ -42,12 +65,12 @@ def planning_reconstructor_metrics(rows: list[dict]) -> dict:
     metrics = {}
     for r in rows:
         metrics.setdefault(r["masks"], {})[r["key"]] = {k: r[k] for k in ("mse_db2", "mse_unobserved_db2", "nmse",
-                                                                          "above_p_max_frac", "sensed_fraction", "time_s")}
+                                                                          "above_p_max_frac", "sensed_fraction")}
     return metrics
 
 
 def table2_comparison(summary: list[dict], reported: dict, methods=("RecMAE", "AE", "Kriging")) -> tuple[list[dict], list[str]]:
-    """Rows (method, ρ, our MSE ± std, paper MSE, our time, paper time) and the claims checked, as text lines."""
+    """Rows (method, ρ, our MSE ± std, paper MSE) and the claims checked, as text lines (the times: write_times)."""
     ours = {(r["method"], round(r["rho"], 4)): r for r in summary}
     rep = reported["table_II_reconstruction"]
     rows, claims = [], []
@@ -60,8 +83,7 @@ def table2_comparison(summary: list[dict], reported: dict, methods=("RecMAE", "A
                 continue
             p = paper.get(m, {})
             rows.append({"method": m, "rho": rho, "mse_db2 (ours)": o["mse_db2"], "std (ours)": o["mse_db2_std"],
-                         "mse_db2 (paper)": p.get("mse", float("nan")), "time_s (ours)": o["time_s"],
-                         "time_s (paper)": p.get("time_s", float("nan"))})
+                         "mse_db2 (paper)": p.get("mse", float("nan"))})
     for rho in ratios:  # references (the genie) are not competitors
         best = min((r for r in summary if round(r["rho"], 4) == rho and not r["method"].startswith("Genie")),
                    key=lambda r: r["mse_db2"])
@@ -109,8 +131,13 @@ def variant_claims(summary: list[dict], name: str, rivals=("Kriging", "TPS"), tr
                      + f"; {reduction(v['mse_db2'], best['mse_db2']):+.1%} against {best['method']}).")
     if train_s:
         lines.append("- Training time on this machine: " + ", ".join(f"{m} {s / 60:.1f} min" for m, s in train_s.items())
-                     + "; inference includes the spline (Table II's time column).")
+                     + "; its inference includes the spline (`results/timings/table_II_time.md`).")
     return lines
+
+
+def _decade(x: float) -> str:
+    """The power of ten just above |x| ("1e-11" for 2.9e-12; "0" for 0): a bound that float noise does not move."""
+    return "0" if x == 0 else f"1e{int(np.ceil(np.log10(abs(x))))}"
 
 
 def render_table2(params: dict, rows: list[dict], claims: list[str], others: list[str], kriging_check: dict,
@@ -128,8 +155,9 @@ def render_table2(params: dict, rows: list[dict], claims: list[str], others: lis
         f"RecMAE here: D = {rm['embed_dim']}, L_e = {rm['encoder_layers']}, L_d = {rm['decoder_layers']}, "
         f"{rm['heads']} heads, {rm['epochs']} epochs (the paper: {settings['encoder_layers']} + "
         f"{settings['decoder_layers']} layers, {settings['heads']} heads, {settings['train_epochs']} epochs on GPUs). "
-        "MSE in dB² over all pixels, mean ± std over mask seeds; times are for the whole test set on "
-        f"{params['run']['threads']} CPU threads (the paper's on 3 RTX A6000 GPUs).",
+        "MSE in dB² over all pixels, mean ± std over mask seeds. Table II's time column, ours (the whole test set "
+        f"on {params['run']['threads']} CPU threads) beside the paper's (3 RTX A6000 GPUs), is "
+        "`results/timings/table_II_time.md`: measured times differ from run to run, so they stay out of this file.",
         "",
         *md_table(rows),
         "",
@@ -147,11 +175,10 @@ def render_table2(params: dict, rows: list[dict], claims: list[str], others: lis
           if variant else []),
         "## Kriging time",
         "",
-        f"Batched kriging took {kriging_check['batched_s']:.2f} s and pykrige (frame by frame, same variogram) "
-        f"{kriging_check['pykrige_s']:.1f} s on {kriging_check['slots']} slots at ρ = {kriging_check['rho']:.0%}: "
-        f"a {kriging_check['speed_up']:.0f}× speed-up, largest difference {kriging_check['max_abs_diff_db']:.1e} dB. "
-        f"Extrapolated, pykrige would need {kriging_check['pykrige_test_set_s (extrapolated)']:.0f} s for the test set "
-        f"(the paper reports {min(kr_times):.0f}–{max(kr_times):.0f} s).",
+        f"Batched kriging agrees with pykrige (frame by frame, same variogram) on {kriging_check['slots']} slots at "
+        f"ρ = {kriging_check['rho']:.0%} within {_decade(kriging_check['max_abs_diff_db'])} dB. Their times, and "
+        "pykrige's extrapolated to the test set, are `results/timings/04_kriging_check.md` (the paper reports "
+        f"{min(kr_times):.0f}–{max(kr_times):.0f} s for Kriging).",
         "",
     ]
     return "\n".join(lines)

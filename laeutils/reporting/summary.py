@@ -28,7 +28,8 @@ START, END = "<!-- summary:start -->", "<!-- summary:end -->"
 RECON = tuple((s, names.RECONSTRUCTORS[s]) for s in ("recmae", "recmae_tps", "ae", "kriging", "tps", "genie"))
 PLANNERS = tuple((s, names.PLANNERS[s]) for s in ("madp", "cnn_attention", "cnn")) + (
     ("madp_tuned", "MADP trained on the tuned reward"),) + tuple(
-    (s, names.PLANNERS[s]) for s in ("random", "lawnmower", "greedy", "static", "oracle", "open_loop", "floor"))
+    (s, names.PLANNERS[s]) for s in ("random", "lawnmower", "greedy", "static", "oracle", "present_oracle", "open_loop",
+                                     "floor"))
 STAGES = (("01_channel_model", "channel_model"), ("02_dataset", "dataset"), ("03_recmae_training", "recmae"),
           ("04_baselines", "baselines"), ("05_planning_reconstructor", "planning_reconstructor"), ("06_planning", "planning"),
           ("07_planner_*", "train_planner (all runs)"), ("08_planning_comparison", "planning_comparison"),
@@ -78,7 +79,8 @@ def _get(d: dict, *keys):
 
 
 HEADLINE_RECON = ("recmae", "recmae_tps", "ae", "kriging", "tps")
-HEADLINE_PLANNERS = ("madp", "cnn_attention", "cnn", "random", "static", "greedy", "open_loop", "oracle", "floor")
+HEADLINE_PLANNERS = ("madp", "cnn_attention", "cnn", "random", "static", "greedy", "open_loop", "present_oracle", "oracle",
+                     "floor")
 
 
 ABLATION_ROWS = (("madp", "MADP"), ("random", "Random"), ("greedy", "Greedy"), ("static", "Static UAVs"),

@@ -35,6 +35,20 @@ def _share(v) -> str:
     return "no share (too little room)" if v is None else f"{num(100 * v, '.0f')} %"
 
 
+def oracle_split(yard: dict) -> str | None:
+    """The one-step oracle's advantage over the open loop split by the present-field oracle, in words; None without
+    the three yardsticks. yard: {slug: {cumulative_mse_db2}} of one start and reward."""
+    if not {"open_loop", "oracle", "present_oracle"} <= set(yard):
+        return None
+    ol, orc, po = (yard[s]["cumulative_mse_db2"] for s in ("open_loop", "oracle", "present_oracle"))
+    if ol - orc <= 0:
+        return f"The one-step oracle ({orc:.2f} dB²) is not below the open loop ({ol:.2f} dB²): no advantage to split."
+    return (f"The one-step oracle is {ol - orc:.2f} dB² below the open loop ({orc:.2f} against {ol:.2f} dB²); the "
+            f"present-field oracle, which scores the moves on the truth of the slot just sensed instead of the next "
+            f"one, is {ol - po:.2f} dB² below it ({po:.2f} dB²): knowing the present field is "
+            f"{(ol - po) / (ol - orc):.0%} of the oracle's advantage, the future the rest.")
+
+
 def channel_model(results: Path) -> list[str]:
     with open(results / "tables" / "01_channel_constants.csv", newline="", encoding="utf-8") as f:
         c = {r["quantity"]: float(r["value"]) for r in csv.DictReader(f)}
@@ -133,7 +147,8 @@ def planning_comparison(results: Path) -> list[str]:
     if "madp" in p and "oracle" in p:
         out.append(f"MADP takes {_share(p['madp'].get('room_captured'))} of the room from Random to the placement "
                    f"floor; the one-step oracle, which sees the truth, {_share(p['oracle'].get('room_captured'))}.")
-    return out
+    split = oracle_split(p)
+    return out + ([split] if split else [])
 
 
 def planning_settings(results: Path, reported: dict) -> list[str]:
