@@ -733,11 +733,11 @@ stages:
       - results/figures/fig_ex2_3_uav_count.png: {cache: false}
       - results/figures/fig_ex2_3_uav_count.pdf: {cache: false}
       - results/comparison/ablations.md: {cache: false}
-    metrics:   # also a metrics file: the queued-seed test (tests/test_scaleout.py) reads it from `dvc exp show`
-      - results/metrics/ablations.json: {cache: false}
+      - results/metrics/ablations.json: {cache: false}   # not a DVC metrics file: `dvc metrics show` is the headline's
 
-  # The two studies write to results/studies/, which no main stage reads: `make repro` (dvc repro summary) skips
-  # them, `make studies` runs them (about 1 h each from scratch). A bare `dvc repro` runs them too.
+  # The three studies write to results/studies/, which no main stage reads: `make repro` (dvc repro summary) skips
+  # them, `make studies` runs them (minutes with the shipped results, hours from scratch). A bare `dvc repro` runs
+  # them too.
   recmae_scaling:   # beyond the paper: RecMAE's test MSE against training epochs, a power law per width and ρ (long; nothing depends on it)
     cmd: ${nb} notebooks/11_recmae_scaling.ipynb results/notebooks/11_recmae_scaling.ipynb
     deps:

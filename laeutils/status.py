@@ -3,6 +3,7 @@
     python -m laeutils.status           # "up to date", or which stages are stale and why, grouped
     python -m laeutils.status --full    # also every changed path (dvc status, as DVC prints it)
     python -m laeutils.status --headline   # then Table II and the planners (`make status`: at most 40 lines)
+    python -m laeutils.status --metrics [--diff REV]   # `dvc metrics show` (or diff) turned on its side (`make metrics`)
 
 A stage is *stale* when its code, notebook, parameters or inputs changed since dvc.lock recorded it, and
 *not built* when only its outputs are missing (a fresh clone has no data/: the project has no DVC remote).
@@ -70,6 +71,65 @@ def render(classes: dict[str, list[str]]) -> str:
 WIDTH = 120  # columns: every line `make status` prints fits a terminal of this width
 
 
+def flatten(d: dict, prefix: str = "") -> dict[str, object]:
+    """{"table_II": {"recmae": {"rho_10": x}}} -> {"table_II.recmae.rho_10": x}."""
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}.{k}" if prefix else str(k)
+        out.update(flatten(v, key) if isinstance(v, dict) else {key: v})
+    return out
+
+
+def _order(key: str):
+    """Sort keys as a reader reads them: ρ 10 / 5 / 3 % (densest first), numbers by value, the rest by name."""
+    return [(0, -int(p[4:]), "") if p.startswith("rho_") and p[4:].isdigit() else (1, int(p), "") if p.isdigit()
+            else (2, 0, p) for p in key.split(".")]
+
+
+def metrics_view(values: dict, old: dict | None = None, width: int = WIDTH) -> str:
+    """One metric per line (`dvc metrics show` prints one row per file: ~30 columns): key and value (dB² or
+    cumulative dB²), and with `old` (a revision's values) the old value and the change."""
+    flat = flatten(values)
+    prev = flatten(old) if old is not None else None
+    key_w = min(max(map(len, flat), default=0), width - 40)
+    cell = lambda v: f"{v:.4g}" if isinstance(v, float) else str(v)  # noqa: E731
+    lines = [f"{'metric':<{key_w}}  {'value':>10}" + (f"  {'was':>10}  {'change':>10}" if prev is not None else "")]
+    for k in sorted(flat, key=_order):
+        line = f"{k[:key_w]:<{key_w}}  {cell(flat[k]):>10}"
+        if prev is not None:
+            was = prev.get(k)
+            change = flat[k] - was if isinstance(flat[k], (int, float)) and isinstance(was, (int, float)) else None
+            line += f"  {cell(was) if was is not None else '—':>10}  {(f'{change:+.3g}' if change else '0') if change is not None else '—':>10}"
+        lines.append(line)
+    return "\n".join(lines)
+
+
+def dvc_metrics(rev: str | None = None) -> tuple[dict, dict | None]:
+    """(values, or None) of the DVC metrics files (results/headline.json) as `dvc metrics show` reads them, and
+    the values committed at git revision `rev` (the file is committed: `cache: false`)."""
+    def merged(data: dict) -> dict:
+        out = {}
+        for entry in data.values():
+            out.update(entry.get("data", {}))
+        return out
+
+    shown = json.loads(_dvc("metrics", "show", "--json"))
+    now = merged(shown.get("", shown.get("workspace", {})).get("data", {}))
+    if rev is None:
+        return now, None
+    then = subprocess.run(["git", "show", f"{rev}:results/headline.json"], capture_output=True, text=True)
+    if then.returncode != 0:
+        raise SystemExit(f"--diff {rev}: git has no results/headline.json at {rev!r} ({then.stderr.strip()})")
+    return now, json.loads(then.stdout)
+
+
+def _dvc(*args: str) -> str:
+    res = subprocess.run([sys.executable, "-m", "dvc", *args], capture_output=True, text=True)
+    if res.returncode != 0:
+        raise SystemExit(res.stderr.strip() or f"dvc {' '.join(args)} failed")
+    return res.stdout[res.stdout.find("{"):]
+
+
 def dvc_json(stdout: str) -> dict:
     """The JSON object of `dvc status --json`'s stdout, after any lines that precede it (a warning, a hint);
     text that holds no such object raises ValueError quoting its start."""
@@ -86,7 +146,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m laeutils.status", description=__doc__.splitlines()[0])
     ap.add_argument("--full", action="store_true", help="also print `dvc status` itself")
     ap.add_argument("--headline", action="store_true", help="then Table II and the planners (results/summary.md has all)")
+    ap.add_argument("--metrics", action="store_true", help="only the DVC metrics, one per line (`make metrics`)")
+    ap.add_argument("--diff", metavar="REV", help="with --metrics: beside their values at git revision REV")
     a = ap.parse_args(argv)
+    if a.diff and not a.metrics:
+        ap.error("--diff REV goes with --metrics")
+    if a.metrics:
+        print(metrics_view(*dvc_metrics(a.diff)))
+        return 0
     res = subprocess.run([sys.executable, "-m", "dvc", "status", "--json"], capture_output=True, text=True)
     if res.returncode != 0:
         print(res.stderr.strip() or "dvc status failed", file=sys.stderr)

@@ -1,5 +1,5 @@
 """Scale-out (issue 11): more seeds as queued DVC experiments, run by `dvc queue start -j 2` and collected with
-`dvc exp show` / `dvc exp apply`, on the DVC-built copy of the project in the smoke profile (fixture
+`dvc exp show` / `dvc exp apply` (and the experiment's own commit, git show), on the DVC-built copy of the project in the smoke profile (fixture
 `smoke_dvc`). Slow: the smoke pipeline under DVC, then two experiments, both in the background from the start
 of the session (tests/conftest.py)."""
 import json
@@ -32,7 +32,8 @@ def test_queued_seeds_run_two_at_a_time_and_are_collected(smoke_dvc, smoke_dvc_e
     shown = json.loads(sh("dvc exp show --json", repo))
     exps = {x["name"]: x["revs"][0]["data"] for rev in shown for x in (rev.get("experiments") or [])}
     assert {"madp-u1-s1", "madp-sp4-s1"} <= set(exps), list(exps)
-    abl = exps["madp-sp4-s1"]["metrics"]["results/metrics/ablations.json"]["data"]
+    rev = next(x["revs"][0]["rev"] for rev in shown for x in (rev.get("experiments") or []) if x["name"] == "madp-sp4-s1")
+    abl = json.loads(sh(f"git show {rev}:results/metrics/ablations.json", repo))  # the experiment's commit holds it
     assert abl["spacing"]["4"]["stage1"]["seeds"] == 2  # the queued seed joined its configuration
     sh("dvc exp apply madp-u1-s1", repo)
     params = (repo / "params.yaml").read_text()
