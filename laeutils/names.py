@@ -2,7 +2,7 @@
 
     PLANNERS[slug]        "MADP", "Greedy", ...: the learned planners, the heuristics and the yardsticks
     RECONSTRUCTORS[slug]  "RecMAE", "RecMAE-TPS (ours)", "Kriging", ...
-    COLOURS[slug]         the matplotlib colour of a planner, the same in every figure
+    COLOURS[slug]         the matplotlib colour of a planner, the same in every figure (colour_of(name): by its name)
     PAPER_MARK            how the paper's own numbers are drawn (colour, marker)
 
 Slugs are the ones of `planner_runs`, the pool's jobs and the metrics files.
@@ -20,6 +20,11 @@ RECONSTRUCTORS = {"recmae": "RecMAE", "recmae_tps": "RecMAE-TPS (ours)", "ae": "
 COLOURS = {"madp": "C0", "cnn_attention": "C1", "cnn": "C2", "random": "C3", "greedy": "C4", "static": "C5",
            "lawnmower": "C6", "oracle": "0.35", "present_oracle": "0.6", "open_loop": "C9", "floor": "k"}
 PAPER_MARK = ("C8", "x")  # olive crosses: no planner's colour
+
+
+def colour_of(name: str, default: str | None = None) -> str | None:
+    """The colour of a planner's display name (a learned row's "MADP (trained on stage1)" included), else default."""
+    return COLOURS.get(planner_slug(name), default)
 
 
 def planner_slug(name: str) -> str | None:

@@ -213,7 +213,7 @@ def per_slot_errors(runs: dict, kinds, planners, n_slots: int):
         for planner in (p for p in planners if (kind, p) in runs):
             err = runs[(kind, planner)]["per_slot_mse"].mean(axis=(0, 1))
             (line,) = ax.plot(np.arange(1, n_slots + 1), err, "o-", ms=3, label=planner,
-                              color=names.COLOURS.get(names.planner_slug(planner)))
+                              color=names.colour_of(planner))
             handles.setdefault(planner, line)
         ax.set(xlabel="slot", title=f"reward reconstructor: {kind}", ylim=(0, None))
         ax.set_xticks(np.arange(1, n_slots + 1))
@@ -238,7 +238,7 @@ def planner_curves(curves: dict, explore_fraction: float, lr_decay_from: float, 
         x = x[len(x) - y.shape[1]:]
         spread = f"mean of {len(seeds)} seeds, band min–max" if len(seeds) > 1 else "1 seed"
         (line,) = ax.plot(x, y.mean(axis=0), lw=1.2, label=f"{label} ({spread})",
-                          color=names.COLOURS.get(names.planner_slug(label)))
+                          color=names.colour_of(label))
         if len(seeds) > 1:
             ax.fill_between(x, y.min(axis=0), y.max(axis=0), color=line.get_color(), alpha=0.2, lw=0)
     ymin, ymax = ax.get_ylim()

@@ -47,3 +47,12 @@ def test_the_trajectory_panel_shows_slots_spread_from_the_first_to_the_last():
     assert shown_slots(5) == [0, 1, 3, 4]  # linspace(0, 4, 4) = 0, 1.33, 2.67, 4
     with pytest.raises(ValueError, match="n_slots=0"):
         shown_slots(0)
+
+
+def test_a_planner_has_one_colour_by_slug_or_by_name():
+    from laeutils import names
+
+    assert names.colour_of("MADP") == names.COLOURS["madp"] == names.colour_of("MADP (trained on stage1)")
+    assert names.colour_of("Present-field oracle (ground truth)") == names.COLOURS["present_oracle"]
+    assert names.colour_of("no such planner") is None and names.colour_of("no such planner", "0.5") == "0.5"
+    assert len(set(names.COLOURS.values())) == len(names.COLOURS)  # a colour means one planner

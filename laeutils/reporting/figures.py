@@ -35,7 +35,7 @@ def fig_ex2_1(curves: dict, rows: list[dict], kinds, explore_fraction: float, lr
     axes[0].set_title("(a) training, stage1 reward (training split)", fontsize=9)
     labels = [r["planner"] for r in rows]
     y = np.arange(len(rows))[::-1]
-    colours = [names.COLOURS.get(names.planner_slug(r["planner"]), "0.5") for r in rows]
+    colours = [names.colour_of(r["planner"], "0.5") for r in rows]
     markers = [_KIND_MARKER[_row_kind(r)] for r in rows]
     for ax, kind, letter in zip(axes[1:], kinds, "bcdef"):
         v = np.array([np.nan if r[f"{kind}_db2"] is None else r[f"{kind}_db2"] for r in rows], float)
