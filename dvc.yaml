@@ -879,6 +879,7 @@ stages:
       - results/timings       # every stage's wall time (one file per stage and per training run)
       - results/metrics
       - results/comparison    # reconstruction.md (notebook 04), planning.md (notebook 08)
+      - studies/teacher_distillation/results/distil.json   # the distillation study's verdict (a committed result)
     params:   # the profile's facts the summary states (test slots, UAVs, spacing)
       - dataset.test_episodes
       - dataset.slots_per_episode

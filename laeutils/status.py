@@ -99,7 +99,8 @@ def metrics_view(values: dict, old: dict | None = None, width: int = WIDTH) -> s
         if prev is not None:
             was = prev.get(k)
             change = flat[k] - was if isinstance(flat[k], (int, float)) and isinstance(was, (int, float)) else None
-            line += f"  {cell(was) if was is not None else '—':>10}  {(f'{change:+.3g}' if change else '0') if change is not None else '—':>10}"
+            delta = "—" if change is None else f"{change:+.3g}" if change else "0"
+            line += f"  {cell(was) if was is not None else '—':>10}  {delta:>10}"
         lines.append(line)
     return "\n".join(lines)
 

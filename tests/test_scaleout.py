@@ -1,5 +1,6 @@
 """Scale-out (issue 11): more seeds as queued DVC experiments, run by `dvc queue start -j 2` and collected with
-`dvc exp show` / `dvc exp apply` (and the experiment's own commit, git show), on the DVC-built copy of the project in the smoke profile (fixture
+`dvc exp show` / `dvc exp apply` (and the experiment's own commit, git show), on the DVC-built copy of the project
+in the smoke profile (fixture
 `smoke_dvc`). Slow: the smoke pipeline under DVC, then two experiments, both in the background from the start
 of the session (tests/conftest.py)."""
 import json

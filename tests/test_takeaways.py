@@ -73,3 +73,30 @@ def test_the_long_run_takeaway_says_when_the_refit_crosses_before_the_run_that_d
                        "1.300 at ρ = 3 % dB²: below Kriging at 0 of 2 sensing ratios.")
     assert text[1] == ("- Refitted with it, the power law reaches Kriging at 1000 / 300 epochs; at ρ = 3 % that is before "
                        "480 epochs, where the run itself is above Kriging: the refit is optimistic, the curve still bends.")
+
+
+def test_the_two_verdicts_are_decided_from_the_numbers(tmp_path):
+    """paper_comparison.md opens with Table II's claim and the observation question, decided from hand-made results:
+    RecMAE above Kriging at one ρ -> does not hold; a policy 10 dB² below the open loop with std 2 -> holds (10 > 4)."""
+    import json
+
+    from laeutils.reporting.summary import decisions
+
+    (tmp_path / "metrics").mkdir()
+    rec = {"recmae": {"rho_10": {"mse_db2": 0.5}, "rho_5": {"mse_db2": 0.9}},
+           "kriging": {"rho_10": {"mse_db2": 0.6}, "rho_5": {"mse_db2": 0.8}}}
+    plan = {"stage1": {"madp": {"cumulative_mse_db2": 134.0, "std": 3.0},
+                       "open_loop": {"cumulative_mse_db2": 135.0, "std": 0.0}}}
+    (tmp_path / "metrics" / "reconstruction.json").write_text(json.dumps(rec))
+    (tmp_path / "metrics" / "planning.json").write_text(json.dumps(plan))
+    study = tmp_path / "distil.json"
+    study.write_text(json.dumps({"yardsticks": {"present_oracle": {"cumulative_mse_db2": 120.0}},
+                                 "seeds": {"0": {"distilled_db2": 123.0, "finetuned_db2": 140.0},
+                                           "1": {"distilled_db2": 125.0, "finetuned_db2": 130.0},
+                                           "2": {"distilled_db2": 127.0, "finetuned_db2": 135.0}}}))
+    text = decisions(tmp_path, study)
+    assert "does not hold at the profile's budget (0.500 vs 0.600, 0.900 vs 0.800 dB²)" in text
+    assert "MADP 134.00 ± 3.00 dB² — does not hold" in text  # 1 dB² below, 2 std = 6
+    assert "(DAgger): 125.00 ± 2.00 dB² over 3 seeds — holds" in text  # 10 > 2 · 2
+    assert "(BC + Q): 135.00 ± 5.00 dB² over 3 seeds — does not hold" in text
+    assert "reaches 120.00 dB²" in text and "At " not in text  # no long run in these results

@@ -251,8 +251,69 @@ def render(results: str | Path, params: dict | None = None) -> str:
             "its claims hold: `results/paper_comparison.md`.\n\n" + headline(results, params))
 
 
-def paper_comparison(results: str | Path) -> str:
-    """results/paper_comparison.md: the parts the notebooks write (results/comparison/<part>.md), in order."""
+DISTILLATION = Path("studies") / "teacher_distillation" / "results" / "distil.json"  # the study's result (a file read,
+# not an import: nothing in laeutils imports a study), an input of the summary stage beside the metrics
+
+
+def _mean_std(v) -> tuple[float, float]:
+    m = sum(v) / len(v)
+    return m, (sum((x - m) ** 2 for x in v) / (len(v) - 1)) ** 0.5 if len(v) > 1 else 0.0
+
+
+def decisions(results: str | Path, distillation: str | Path | None = None) -> str:
+    """The two headline claims decided from the numbers: Table II's RecMAE against Kriging (at the profile's budget
+    and at the long run's), and a planner that uses what the UAVs observe against the best fixed move sequence
+    (MADP, and the distilled policies of studies/teacher_distillation when `distillation` holds its result)."""
+    results = Path(results)
+    m = _jsons(results, "metrics")
+    lines = ["# Two verdicts, decided", "",
+             "Generated from `results/metrics/`, `results/studies/metrics/` (`make studies`) and the distillation "
+             "study's result. The first is Table II's claim; the second asks whether a learned planner's gain can come "
+             "from what the UAVs observe at all (ours: the paper compares MADP with other learners and Random only). "
+             "The sections after this one check every claim of the paper, one by one.", ""]
+    rec, kr = _get(m, "reconstruction", "recmae") or {}, _get(m, "reconstruction", "kriging") or {}
+    rhos = [r for r in ("rho_10", "rho_5", "rho_3") if r in rec and r in kr]
+    if rhos:
+        below = [r for r in rhos if rec[r]["mse_db2"] < kr[r]["mse_db2"]]
+        lines.append("- **RecMAE has the lowest MSE of Table II** (below Kriging at ρ = 10 / 5 / 3 %): "
+                     + ("holds" if len(below) == len(rhos) else "does not hold") + " at the profile's budget ("
+                     + ", ".join(f"{num(rec[r]['mse_db2'], '.3f')} vs {num(kr[r]['mse_db2'], '.3f')}" for r in rhos)
+                     + " dB²).")
+    scaling = load_json(results / STUDIES / "metrics" / "recmae_scaling.json") \
+        if (results / STUDIES / "metrics" / "recmae_scaling.json").is_file() else {}
+    long = {k.split("_rho_")[1]: v for k, v in scaling.get("long_run", {}).items()
+            if v.get("finished") and v["epochs"] == v.get("of_epochs")}
+    if long:
+        e = next(iter(long.values()))["epochs"]
+        n = sum(v["below_Kriging"] for v in long.values())
+        lines.append(f"  At {e} epochs (notebook 11's long run) it is below Kriging at {n} of {len(long)} sensing ratios ("
+                     + ", ".join(f"{num(v['measured_db2'], '.3f')} vs {num(v['Kriging_db2'], '.3f')}" for v in long.values())
+                     + " dB²): " + ("the ranking changes with the compute." if n else "more compute does not change it."))
+    plan = _get(m, "planning", "stage1") or {}
+    if "madp" in plan and "open_loop" in plan:
+        ol, md, sd = plan["open_loop"]["cumulative_mse_db2"], plan["madp"]["cumulative_mse_db2"], plan["madp"]["std"]
+        lines.append(f"- **(ours) A planner that uses what the UAVs observe beats the best fixed move sequence** (the open "
+                     f"loop, {num(ol, '.2f')} dB²; by more than 2 std over seeds): MADP {num(md, '.2f')} ± {num(sd, '.2f')} "
+                     f"dB² — {'holds' if ol - md > 2 * sd else 'does not hold'}.")
+        d = load_json(Path(distillation)) if distillation and Path(distillation).is_file() else None
+        if d:
+            for key, label in (("distilled_db2", "MADP distilled from the present-field oracle (DAgger)"),
+                               ("finetuned_db2", "the same, fine-tuned by MADP's RL (BC + Q)")):
+                v = [s[key] for s in d["seeds"].values() if key in s]
+                if v:
+                    mean, std = _mean_std(v)
+                    lines.append(f"  {label}: {num(mean, '.2f')} ± {num(std, '.2f')} dB² over {len(v)} seeds — "
+                                 f"{'holds' if ol - mean > 2 * std else 'does not hold'}.")
+            po = d["yardsticks"].get("present_oracle", {}).get("cumulative_mse_db2")
+            if po is not None:
+                lines.append(f"  The teacher, which sees the present slot's truth, reaches {num(po, '.2f')} dB² "
+                             "(`studies/teacher_distillation/README.md`).")
+    return "\n".join(lines)
+
+
+def paper_comparison(results: str | Path, distillation: str | Path | None = None) -> str:
+    """results/paper_comparison.md: the headline claims decided (`decisions`), then the parts the notebooks write
+    (results/comparison/<part>.md), in order."""
     results = Path(results)
     parts = [next((f for f in (results / "comparison" / f"{p}.md", results / STUDIES / "comparison" / f"{p}.md")
                    if f.is_file()), results / "comparison" / f"{p}.md") for p in PARTS]
@@ -260,7 +321,7 @@ def paper_comparison(results: str | Path) -> str:
     missing = [f.name for f in parts if not f.is_file()]
     head = ("<!-- Joined by `python -m laeutils.reporting.summary` from results/comparison/*.md; do not edit by hand. -->\n\n")
     tail = f"\n\n(Missing parts: {', '.join(missing)}: run the pipeline.)" if missing else ""
-    return head + "\n\n".join(texts) + tail + "\n"
+    return head + decisions(results, distillation) + "\n\n" + "\n\n".join(texts) + tail + "\n"
 
 
 def compact(results: str | Path, width: int = 120, params: dict | None = None) -> str:
@@ -345,7 +406,7 @@ def main(argv=None) -> None:
         return
     atomic_write_text(results / "summary.md", render(results))
     atomic_write_text(results / "headline.json", json.dumps(headline_metrics(results), indent=1, sort_keys=True) + "\n")
-    atomic_write_text(results / "paper_comparison.md", paper_comparison(results))
+    atomic_write_text(results / "paper_comparison.md", paper_comparison(results, root / DISTILLATION))
     print(f"wrote {rel(results / 'summary.md')} and {rel(results / 'paper_comparison.md')}")
     if args.readme:
         path = root / "README.md"
