@@ -481,7 +481,7 @@ stages:
             cache: false
             x: episodes
             y: diagnostics_saturated_share
-            title: share of saturated actions (|a| > 0.99) while training
+            title: ${key}, share of saturated actions (|a| > 0.99) while training
             y_label: share of the noiseless actions
 
   planning_comparison:   # every run of train_planner beside the heuristics: Fig. ex2_1, Fig. ex2, the planning claims
@@ -925,13 +925,6 @@ plots:
       y_label: planner
       y:
         results/tables/06_planning_cumulative_mse.csv: planner
-  - heuristics, cumulative MSE (dB²), tuned reward:
-      template: bar_horizontal
-      x: tuned
-      x_label: cumulative MSE (dB²)
-      y_label: planner
-      y:
-        results/tables/06_planning_cumulative_mse.csv: planner
   - heuristics, cumulative MSE (dB²), tps reward:
       template: bar_horizontal
       x: tps
@@ -952,7 +945,7 @@ plots:
       y_label: E_t, MSE of the slot (dB²)
       y:
         results/tables/06_planning_per_slot_wide.csv: [stage1/random, stage1/lawnmower, stage1/greedy, stage1/static,
-          stage1/oracle, tuned/random, tuned/greedy, tuned/oracle, tps/random, tps/greedy]
+          stage1/oracle, stage1/present_oracle, stage1/open_loop, tps/random, tps/greedy]   # the cpu profile's columns
   - results/figures/fig_ex1_reconstruction.png
   - results/figures/03_recmae_training_curve.png
   - results/figures/06_planning_per_slot_mse.png
