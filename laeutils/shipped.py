@@ -207,11 +207,14 @@ def reason(diffs: list[str], shown: int = 3) -> str | None:
     return "; ".join(diffs[:shown]) + more if diffs else None
 
 
-def _lean_copy(src: Path, dst: Path) -> None:
-    """`src` (a finished training checkpoint) written to `dst` without its optimiser state, its digest recomputed."""
+def _is_lean(sub: Path) -> bool:
+    return any(sub.match(p) for p in LEAN)
+
+
+def _lean_copy(state: dict, dst: Path) -> None:
+    """A finished training checkpoint's `state` written to `dst` without its optimiser state, its digest recomputed."""
     from laeutils.reconstruction.training import DIGEST_KEY, save_checkpoint
 
-    state = torch.load(src, map_location="cpu", weights_only=True)
     save_checkpoint(dst, {k: v for k, v in state.items() if k not in ("optimizer", DIGEST_KEY)})
 
 
@@ -231,8 +234,8 @@ def freeze(data: Path, root: Path | None = None, prune: bool = False) -> dict:
     for pattern in PATTERNS:
         for src in sorted(data.glob(pattern)):
             state = load_json(src) if src.suffix == ".json" else torch.load(src, map_location="cpu", weights_only=True)
-            if finished(state):
-                todo.append(src)
+            if finished(state):  # a lean file's state is kept for its copy (read once)
+                todo.append((src, state if _is_lean(src.relative_to(data)) else None))
             else:
                 print(f"{rel(src)} is not finished: not shipped")
     if not todo:
@@ -241,15 +244,15 @@ def freeze(data: Path, root: Path | None = None, prune: bool = False) -> dict:
     old = _manifest(root)
     staging = root / f".{FOLDER}.staging"
     shutil.rmtree(staging, ignore_errors=True)
-    for src in todo:  # 1. the new set, beside the old
+    for src, state in todo:  # 1. the new set, beside the old
         dst = staging / src.relative_to(data)
         dst.parent.mkdir(parents=True, exist_ok=True)
-        if any(src.relative_to(data).match(p) for p in LEAN):
-            _lean_copy(src, dst)
+        if state is not None:
+            _lean_copy(state, dst)
         else:
             shutil.copyfile(src, dst)
     files = {}
-    for src in todo:  # 2. moved in, each replace atomic
+    for src, _ in todo:  # 2. moved in, each replace atomic
         sub = src.relative_to(data).as_posix()
         dst = ship / sub
         dst.parent.mkdir(parents=True, exist_ok=True)
