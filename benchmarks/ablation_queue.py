@@ -19,6 +19,8 @@ import subprocess
 import sys
 import time
 
+from harness import save
+
 from laeutils import io
 from laeutils import params as P
 from laeutils.paths import project_root
@@ -63,7 +65,7 @@ def main() -> None:
                            "how": f"dvc exp run --queue (seed {args.seed}) + dvc queue start -j {args.jobs}, "
                                   "LAE_THREADS per worker; includes each experiment's checkout and downstream stages"}
         out["speedup"] = out["sequential"]["wall_s"] / out["parallel"]["wall_s"]
-    io.save_json(root / "results" / "benchmarks" / "ablation_queue.json", out)
+    save("ablation_queue.json", out)
     print(out)
 
 

@@ -14,9 +14,10 @@ import time
 
 import numpy as np
 import torch
+from harness import save
 
-from laeutils import io, runtime
 from laeutils import params as P
+from laeutils import runtime
 from laeutils.paths import project_root
 from laeutils.planning.planners import RandomMoves
 from laeutils.planning.rewards import REWARD_RECONSTRUCTORS, make_env
@@ -52,7 +53,7 @@ def main(argv=None):
            "torch_threads": torch.get_num_threads(), "unbatched_slot_steps_per_s": float(unbatched),
            "batched_slot_steps_per_s": float(batched), "batch": n, "speed_up": float(batched / unbatched)}
     name = "env.json" if args.reconstructor == pl["reward_reconstructor"] else f"env_{args.reconstructor}.json"
-    io.save_json(root / "results" / "benchmarks" / name, out)
+    save(name, out)
     print(json.dumps(out, indent=2))
 
 

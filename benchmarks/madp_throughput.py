@@ -15,9 +15,10 @@ import time
 
 import numpy as np
 import torch
+from harness import save
 
-from laeutils import io, runtime
 from laeutils import params as P
+from laeutils import runtime
 from laeutils.paths import project_root
 from laeutils.planning.maddpg import MADDPGConfig
 from laeutils.planning.rewards import REWARD_RECONSTRUCTORS, make_env
@@ -52,7 +53,7 @@ def main(argv=None):
                      "updates": updates, "seconds_per_episode": secs / episodes,
                      "paper_2000_episodes_h (extrapolated)": secs / episodes * 2000 / 3600}
         print(name, json.dumps(out[name]))
-    io.save_json(root / "results" / "benchmarks" / "madp.json", out)
+    save("madp.json", out)
     print(json.dumps(out, indent=2))
 
 

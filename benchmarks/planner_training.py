@@ -12,8 +12,8 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from harness import save
 
-from laeutils import io
 from laeutils import params as P
 from laeutils.paths import project_root
 from laeutils.planning.runs import collect
@@ -36,7 +36,7 @@ def main() -> None:
                     "updates_per_s": float(np.mean([x["updates_per_s"] for x in t])),
                     "s_per_episode": spe, "train_min_mean": float(np.mean([x["train_s"] for x in t])) / 60,
                     "paper_2000_episodes_min (extrapolated)": spe * 2000 / 60}
-    io.save_json(root / "results" / "benchmarks" / "planner_training.json", out)
+    save("planner_training.json", out)
     print(json.dumps(out, indent=2))
 
 

@@ -25,6 +25,7 @@ import time
 
 import numpy as np
 import torch
+from harness import save
 
 from laeutils import io, runtime
 from laeutils import params as P
@@ -119,7 +120,7 @@ def main(argv=None):
             buf = sysio.StringIO()
             pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(20)
             stats = buf.getvalue()
-    io.save_json(root / "results" / "benchmarks" / "planning_speed.json", out)
+    save("planning_speed.json", out)
     prof_path = root / "results" / "benchmarks" / "planning_profile.txt"
     lines = [ln.replace(str(root) + "/", "") for ln in stats.splitlines() if ln.strip()]
     io.atomic_write_text(prof_path, "# cProfile of one MADP training iteration (benchmarks/planning_speed.py), "

@@ -17,9 +17,10 @@ import time
 
 import numpy as np
 import torch
+from harness import save
 
-from laeutils import io, runtime
 from laeutils import params as P
+from laeutils import runtime
 from laeutils.paths import project_root
 from laeutils.reconstruction.ae import AEReconstructor
 from laeutils.reconstruction.api import cell_centres_xy
@@ -104,7 +105,7 @@ def main(argv=None):
         _, t = timed(rec, obs, mask, repeats=2)
         out[name] = {"slots": n, "frames": n * slots.shape[1], "seconds": t, "frames_per_s": n * slots.shape[1] / t,
                      "batch_size": bs}
-    io.save_json(root / "results" / "benchmarks" / "reconstruction.json", out)
+    save("reconstruction.json", out)
     print(json.dumps(out, indent=2))
 
 

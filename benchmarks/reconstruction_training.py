@@ -26,13 +26,13 @@ import contextlib
 import copy
 import json
 import math
-import platform
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
+from harness import machine
 
 from laeutils import io, runtime
 from laeutils import params as P
@@ -188,8 +188,7 @@ def main(argv=None):
     if keep and not path.exists():
         raise SystemExit(f"{rel(path)} does not exist: run without --accuracy-only / --verdict-only first")
     out = json.loads(path.read_text()) if keep else {
-        "machine": {"cpu": platform.processor() or platform.machine(), "torch": torch.__version__,
-                    "threads": runtime.threads_for(params)}, "profile": params["profile"], "steps": a.steps,
+        "machine": {**machine(), "threads": runtime.threads_for(params)}, "profile": params["profile"], "steps": a.steps,
         "speed": [], "accuracy": []}
     if not a.verdict_only:
         runtime.configure(runtime.threads_for(params), seed=0)

@@ -17,7 +17,8 @@ import subprocess
 import sys
 import time
 
-from laeutils import io
+from harness import save
+
 from laeutils.paths import project_root
 
 JOB = """
@@ -76,7 +77,7 @@ def main(argv=None):
         out["cases"][name] = {"alone_s_per_step": alone, "beside_neighbour_s_per_step": beside,
                               "slowdown": beside / alone}
         print(name, out["cases"][name], flush=True)
-    io.save_json(project_root() / "results" / "benchmarks" / "thread_neighbour.json", out)
+    save("thread_neighbour.json", out)
     print(json.dumps(out, indent=2))
 
 
