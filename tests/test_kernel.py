@@ -42,3 +42,27 @@ def test_the_pipeline_kernel_keeps_progress_bars_out_of_the_notebook(tmp_path, m
 
 def test_the_kernelspec_turns_the_capture_off():
     assert "--IPKernelApp.capture_fd_output=False" in kernel.spec()["argv"]
+
+
+def test_a_stage_log_is_one_bar_per_line_without_kernel_warnings(tmp_path):
+    """A DVC notebook stage's command (dvc.yaml's `nb`, here on notebook 02 in the smoke profile): after splitting
+    on carriage returns and newlines no line is over 200 characters (no bar glued to another), and the kernel
+    prints no "[IPKernelApp]" line (the TCP warning, a KeyboardInterrupt at shutdown)."""
+    import re
+    import subprocess
+
+    import yaml
+
+    root = Path(__file__).parent.parent
+    nb_cmd = yaml.safe_load((root / "dvc.yaml").read_text())["vars"][0]["nb"]
+    assert "laeutils.notebook" in nb_cmd and "-k laeutils-pipeline" in nb_cmd
+    env = {**__import__("os").environ, "LAE_PROGRESS": "text"}
+    cmd = [sys.executable, "-m", "laeutils.notebook", "--progress-bar", "--log-level", "WARNING", "-k", "laeutils-pipeline",
+           "-p", "out_dir", str(tmp_path / "results"), "-p", "data_dir", str(tmp_path / "data"), "-p", "profile", "smoke",
+           str(root / "notebooks" / "02_dataset.ipynb"), str(tmp_path / "02.ipynb")]
+    res = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True, timeout=600)
+    assert res.returncode == 0, res.stderr[-2000:]
+    lines = re.split(r"[\r\n]", res.stdout + res.stderr)
+    assert max(map(len, lines)) <= 200, max(lines, key=len)[:300]
+    assert not [ln for ln in lines if "IPKernelApp" in ln or "without encryption" in ln]
+    assert any("dataset: train episodes" in ln for ln in lines)  # the bars are there, one per line
