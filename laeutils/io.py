@@ -85,6 +85,31 @@ def save_json(path: str | Path, obj) -> None:
     atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, default=_json_default, allow_nan=False) + "\n")
 
 
+METRIC_DIGITS = 6  # significant digits of a metrics file: the tightest tolerance `laeutils.verify` applies is 1e-4
+# relative, and float32 sums differ between CPU families from about the 7th digit, which a metric should not show
+
+
+def significant(obj, digits: int = METRIC_DIGITS):
+    """obj with every float rounded to `digits` significant digits (ints, bools, strings and None as they are)."""
+    if isinstance(obj, dict):
+        return {k: significant(v, digits) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [significant(v, digits) for v in obj]
+    if isinstance(obj, float) and math.isfinite(obj) and obj != 0.0:
+        return float(f"{obj:.{digits}g}")
+    if isinstance(obj, np.floating):
+        return significant(float(obj), digits)
+    if isinstance(obj, np.ndarray):
+        return significant(obj.tolist(), digits)
+    return obj
+
+
+def save_metrics(path: str | Path, obj, digits: int = METRIC_DIGITS) -> None:
+    """A metrics file (results/metrics/, results/planners/<run>/metrics.json, the studies'): save_json with every
+    float at `digits` significant digits, so that a rebuild on another CPU leaves the file as it was."""
+    save_json(path, significant(obj, digits))
+
+
 class UnreadableFileError(ValueError):
     """A file to be read is not what it should be: not JSON, truncated, or holding a NaN or ±inf."""
 

@@ -43,3 +43,23 @@ def test_table_writers(tmp_path):
     assert [p.suffix for p in paths] == [".csv", ".md", ".tex"]
     assert (tmp_path / "t.csv").read_text().splitlines() == ["method,mse_db2", "A,0.5", "B,1.25"]
     assert "| B | 1.250 |" in (tmp_path / "t.md").read_text()
+
+
+def test_metrics_are_written_at_six_significant_digits(tmp_path):
+    """save_metrics rounds every float to 6 significant digits (worked out by hand), leaves ints, bools, strings and
+    None alone, and still refuses a NaN; a value that differs in the 8th digit (another CPU's float32 sums) is
+    written the same."""
+    import numpy as np
+
+    from laeutils.io import NonFiniteResultError, save_metrics, significant
+
+    obj = {"madp": 134.37246421530386, "rho_3": [1.5615238831838374, 0.000123456789], "seeds": 3, "ok": True,
+           "name": "x", "none": None, "f32": np.float32(0.36531552), "zero": 0.0, "arr": np.array([2.0 / 3.0])}
+    got = significant(obj)
+    assert got == {"madp": 134.372, "rho_3": [1.56152, 0.000123457], "seeds": 3, "ok": True, "name": "x", "none": None,
+                   "f32": 0.365316, "zero": 0.0, "arr": [0.666667]}
+    save_metrics(tmp_path / "a.json", {"v": 134.37246421530386})
+    save_metrics(tmp_path / "b.json", {"v": 134.37246430000001})
+    assert (tmp_path / "a.json").read_text() == (tmp_path / "b.json").read_text()
+    with pytest.raises(NonFiniteResultError):
+        save_metrics(tmp_path / "c.json", {"v": float("nan")})

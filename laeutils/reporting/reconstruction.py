@@ -52,7 +52,7 @@ def write_table_ii(summary: list[dict], methods: list, results: Path, reported: 
     metrics = {}
     for r in summary:
         metrics.setdefault(slug[r["method"]], {})[f"rho_{round(100 * r['rho'])}"] = {k: r[k] for k in METRIC_KEYS}
-    io.save_json(results / "metrics" / "reconstruction.json", metrics)
+    io.save_metrics(results / "metrics" / "reconstruction.json", metrics)
     wide = [{"rho": rho, **{slug[m]: next(r["mse_db2"] for r in summary if r["method"] == m and r["rho"] == rho)
                             for m in order}} for rho in sorted({r["rho"] for r in summary})]
     io.save_table(wide, results / "tables" / "table_II_mse_by_rho", floatfmt=".4f")

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from laeutils import names
 from laeutils import params as P
-from laeutils.io import atomic_write_text, load_json
+from laeutils.io import atomic_write_text, load_json, significant
 from laeutils.paths import project_root, rel
 from laeutils.reporting.text import minutes, num
 
@@ -405,7 +405,8 @@ def main(argv=None) -> None:
         print(headline(results))
         return
     atomic_write_text(results / "summary.md", render(results))
-    atomic_write_text(results / "headline.json", json.dumps(headline_metrics(results), indent=1, sort_keys=True) + "\n")
+    atomic_write_text(results / "headline.json",
+                      json.dumps(significant(headline_metrics(results)), indent=1, sort_keys=True) + "\n")
     atomic_write_text(results / "paper_comparison.md", paper_comparison(results, root / DISTILLATION))
     print(f"wrote {rel(results / 'summary.md')} and {rel(results / 'paper_comparison.md')}")
     if args.readme:
