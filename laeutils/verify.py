@@ -85,8 +85,9 @@ def compare(committed: dict[str, dict], regenerated: dict[str, dict]) -> list[di
         for key, a in old.items():
             name = f"{fname}:{key}"
             rel, abs_, why = rule_for(name)
-            if new is None or key not in new:
-                rows.append({"metric": name, "committed": a, "regenerated": "missing", "tolerance": "", "ok": False})
+            if new is None or key not in new:  # a timing that left the file is no result lost (issue 43 item 7)
+                rows.append({"metric": name, "committed": a, "regenerated": "missing",
+                             "tolerance": "not compared" if rel is None else "", "ok": rel is None and new is not None})
                 continue
             b = new[key]
             if rel is None:
@@ -99,8 +100,9 @@ def compare(committed: dict[str, dict], regenerated: dict[str, dict]) -> list[di
                 ok, tol = a == b, "equal"
             rows.append({"metric": name, "committed": a, "regenerated": b, "tolerance": tol, "ok": bool(ok)})
         for key in sorted(set(new or {}) - set(old)):
-            rows.append({"metric": f"{fname}:{key}", "committed": "missing", "regenerated": new[key], "tolerance": "",
-                         "ok": False})
+            untimed = rule_for(f"{fname}:{key}")[0] is None
+            rows.append({"metric": f"{fname}:{key}", "committed": "missing", "regenerated": new[key],
+                         "tolerance": "not compared" if untimed else "", "ok": untimed})
     for fname in sorted(set(regenerated) - set(committed)):
         rows.append({"metric": fname, "committed": "missing", "regenerated": "(new file)", "tolerance": "", "ok": False})
     return rows

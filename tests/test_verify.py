@@ -27,6 +27,19 @@ def test_compare_by_hand():
     assert not rows["recmae.json:rho_10/mse_db2"]["ok"] and rows["dataset.json:train/samples"]["regenerated"] == "missing"
 
 
+def test_a_timing_that_leaves_or_joins_a_file_is_no_mismatch_a_result_is():
+    """Timings are never compared, so one that left a metrics file (issue 43 item 7) or joined it passes; a result
+    missing on either side fails, and so does a whole file missing."""
+    committed = {"recmae.json": {"rho_10": {"mse_db2": 1.0, "time_s": 2.0}}}
+    regenerated = {"recmae.json": {"rho_10": {"mse_db2": 1.0, "time_per_frame_ms": 0.3, "nmse": 0.01}}}
+    rows = {r["metric"]: r for r in V.compare(committed, regenerated)}
+    assert rows["recmae.json:rho_10/time_s"]["ok"] and rows["recmae.json:rho_10/time_s"]["tolerance"] == "not compared"
+    assert rows["recmae.json:rho_10/time_per_frame_ms"]["ok"]
+    assert not rows["recmae.json:rho_10/nmse"]["ok"]  # a new result: not in the committed file
+    rows = {r["metric"]: r for r in V.compare(committed, {})}
+    assert not rows["recmae.json:rho_10/time_s"]["ok"] and not rows["recmae.json:rho_10/mse_db2"]["ok"]
+
+
 def test_render_fits_100_columns():
     rows = V.compare({"reconstruction.json": {"genie": {"rho_10": {"mse_unobserved_db2": 0.123456789}}}},
                      {"reconstruction.json": {"genie": {"rho_10": {"mse_unobserved_db2": 0.123456789}}}})
