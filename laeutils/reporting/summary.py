@@ -312,9 +312,10 @@ def decisions(results: str | Path, distillation: str | Path | None = None) -> st
 
 
 def paper_comparison(results: str | Path, distillation: str | Path | None = None) -> str:
-    """results/paper_comparison.md: the headline claims decided (`decisions`), then the parts the notebooks write
-    (results/comparison/<part>.md), in order."""
+    """results/paper_comparison.md: the two verdicts (`decisions`; distillation: the study's result file, the
+    project's by default), then the parts the notebooks write (results/comparison/<part>.md), in order."""
     results = Path(results)
+    distillation = project_root() / DISTILLATION if distillation is None else distillation
     parts = [next((f for f in (results / "comparison" / f"{p}.md", results / STUDIES / "comparison" / f"{p}.md")
                    if f.is_file()), results / "comparison" / f"{p}.md") for p in PARTS]
     texts = [f.read_text().rstrip("\n") for f in parts if f.is_file()]
@@ -407,7 +408,7 @@ def main(argv=None) -> None:
     atomic_write_text(results / "summary.md", render(results))
     atomic_write_text(results / "headline.json",
                       json.dumps(significant(headline_metrics(results)), indent=1, sort_keys=True) + "\n")
-    atomic_write_text(results / "paper_comparison.md", paper_comparison(results, root / DISTILLATION))
+    atomic_write_text(results / "paper_comparison.md", paper_comparison(results))
     print(f"wrote {rel(results / 'summary.md')} and {rel(results / 'paper_comparison.md')}")
     if args.readme:
         path = root / "README.md"
