@@ -92,9 +92,8 @@ def test_headline_metrics_leave_out_what_is_missing(tmp_path):
 def test_the_headline_is_the_only_metrics_file_dvc_shows():
     stages = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
     declared = [m for s in stages.values() for m in (s.get("do", s).get("metrics") or [])]
-    # besides the headline, only ablations.json: tests/test_scaleout.py reads a queued seed's from `dvc exp show`
-    assert sorted(next(iter(m)) if isinstance(m, dict) else m for m in declared) == \
-        ["results/headline.json", "results/metrics/ablations.json"]
+    # the headline alone (tests/test_scaleout.py reads a queued seed's ablations.json from the experiment's commit)
+    assert sorted(next(iter(m)) if isinstance(m, dict) else m for m in declared) == ["results/headline.json"]
 
 
 def test_summary_ablation_tables_show_madp_with_its_seed_std_and_only_the_evaluated_yardsticks(tmp_path):
