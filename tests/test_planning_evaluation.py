@@ -116,3 +116,19 @@ def test_notebook_06s_results_come_back_from_the_cache_as_computed(params, tmp_p
     assert second[("quadrants", "tps", "open_loop")]["moves"].shape == (2, 1, 2)
     np.testing.assert_array_equal(floors2["tps"]["per_slot_mse"], floors["tps"]["per_slot_mse"])
     assert evaluation.heuristic_rows(second, floors2) == evaluation.heuristic_rows(first, floors)
+
+
+def test_the_present_field_oracle_and_the_open_loop_come_from_the_main_start_only(params, tmp_path):
+    """The pool evaluates one start per job: its job for a second start computes neither the present-field oracle
+    nor the open loop (no stage reads them there), the main start's job both."""
+    import numpy as np
+
+    rng = np.random.default_rng(1)
+    maps = (-80 + 5 * rng.standard_normal((1, 3, params["dataset"]["frames_per_slot"], 64, 64))).astype(np.float32)
+    params["planning"].update(repeats=1, n_uavs=1, open_loop_episodes=1)
+    kw = dict(oracle_kinds=["tps"], progress=False, train_maps=maps)
+    second = evaluation.evaluate_heuristics(params, maps, tmp_path, {"centre": "centre"}, ["tps"], **kw,
+                                            main_start="quadrants")
+    assert {s for _, _, s in second} == {"random", "lawnmower", "greedy", "static", "oracle"}
+    main = evaluation.evaluate_heuristics(params, maps, tmp_path, {"quadrants": "quadrants"}, ["tps"], **kw)
+    assert {s for _, _, s in main} == {"random", "lawnmower", "greedy", "static", "oracle", "present_oracle", "open_loop"}

@@ -71,20 +71,24 @@ def cached(cache, params: dict, data, maps: np.ndarray, kind: str, what: str, co
 
 
 def evaluate_heuristics(params: dict, maps: np.ndarray, data, formations: dict, kinds, oracle_kinds,
-                        progress: bool = True, train_maps: np.ndarray | None = None, cache=None) -> dict:
+                        progress: bool = True, train_maps: np.ndarray | None = None, cache=None,
+                        main_start: str | None = None) -> dict:
     """{(formation, reward, slug): evaluate_planner dict (its KEPT keys) and "name"} for the heuristics under every
-    reward in `kinds` and the one-step oracle under `oracle_kinds`, from each named start (the present-field oracle
-    too from the first start). Only Random draws random numbers: the others (lawnmower, greedy, static, the
-    oracles) are deterministic and run once (std 0).
-    train_maps: also the open-loop yardstick under `oracle_kinds` from the first start (its moves searched on the
+    reward in `kinds` and the one-step oracle under `oracle_kinds`, from each named start, and from the main start
+    (`main_start`, by default the first of `formations`: the pool evaluates one start per job) also the
+    present-field oracle. Only Random draws random numbers: the others (lawnmower, greedy, static, the oracles)
+    are deterministic and run once (std 0).
+    train_maps: also the open-loop yardstick under `oracle_kinds` from the main start (its moves searched on the
     first planning.open_loop_episodes training episodes; 0 = none). cache: each result through it (`cached`)."""
     pl, out = params["planning"], {}
+    main_start = next(iter(formations)) if main_start is None else main_start
     episodes = np.arange(len(maps))
-    for f, (setting, spec) in enumerate(formations.items()):
+    for setting, spec in formations.items():
+        main = setting == main_start
         for kind in kinds:
             p = with_planning(params, init_positions=spec, reward_reconstructor=kind)
             env = functools.cache(lambda p=p, kind=kind: make_env(p, maps, kind, data))  # only where computed
-            planners = heuristics() + ([OneStepOracle()] + ([PresentFieldOracle()] if f == 0 else [])
+            planners = heuristics() + ([OneStepOracle()] + ([PresentFieldOracle()] if main else [])
                                        if kind in oracle_kinds else [])
             for planner in planners:
                 repeats = pl["repeats"] if isinstance(planner, RandomMoves) else 1
@@ -95,7 +99,7 @@ def evaluate_heuristics(params: dict, maps: np.ndarray, data, formations: dict, 
 
                 out[(setting, kind, planner.slug)] = {**cached(cache, p, data, maps, kind, planner.slug, compute,
                                                                repeats=repeats, seed=pl["seed"]), "name": planner.name}
-            if train_maps is not None and f == 0 and kind in oracle_kinds and pl["open_loop_episodes"] > 0:
+            if train_maps is not None and main and kind in oracle_kinds and pl["open_loop_episodes"] > 0:
                 search = np.arange(min(pl["open_loop_episodes"], len(train_maps)))
 
                 def compute(p=p, kind=kind, env=env, search=search):

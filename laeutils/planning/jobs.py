@@ -204,7 +204,8 @@ def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = Fa
             train = np.asarray(D.load_split(input_dir(data, "dataset"), "train", params).maps) if first else None
             evaluation.evaluate_heuristics(params, maps, data, {start: starts[start]}, [reward],
                                            oracle_kinds=[k for k in yardstick_rewards(params) if k == reward],
-                                           progress=progress, train_maps=train, cache=cache)
+                                           progress=progress, train_maps=train, cache=cache,
+                                           main_start=next(iter(starts)))
         return {"job": job, **_tally(cache)}
     if kind == "ablation":
         from laeutils.planning import ablations
