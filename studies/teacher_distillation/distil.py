@@ -282,8 +282,10 @@ def main(argv=None):
     out["yardsticks"] = yard
     parts0 = [cached_npz(cache / f"labels_round0_part{k}.npz", None) for k in range(len(chunks))]
     round0 = {key: np.concatenate([p[key] for p in parts0]) for key in parts0[0]}
+    out["teacher_on_training"] = {"cumulative_mse_db2": float(round0["teacher_cumulative_mse"].mean()),
+                                  "episodes": int(len(round0["episodes"]))}
     log(f"round 0: the teacher on {len(round0['episodes'])} training episodes, "
-        f"{float(round0['teacher_cumulative_mse'].mean()):.2f} dB² there")
+        f"{out['teacher_on_training']['cumulative_mse_db2']:.2f} dB² there")
 
     cenv_tr, cenv_te = CorrectionEnv(env_tr, ol), CorrectionEnv(env_te, ol)
     cfg0 = config_for(params, run)
@@ -354,7 +356,7 @@ def main(argv=None):
             with np.load(cache / f"labels_seed{seed}_round{rnd}.npz") as z:
                 labels_out[f"seed{seed}_round{rnd}_trajectories"] = z["trajectories"].astype(np.int8)
                 labels_out[f"seed{seed}_round{rnd}_moves"] = z["moves"].astype(np.int8)
-    out["wall_min"] = (time.perf_counter() - t0) / 60
+    out["this_run_min"] = (time.perf_counter() - t0) / 60  # this call only: the cached phases cost it nothing
     write(out, labels_out, args.out)
 
 
