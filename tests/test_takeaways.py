@@ -90,7 +90,9 @@ def test_the_two_verdicts_are_decided_from_the_numbers(tmp_path):
     (tmp_path / "metrics" / "reconstruction.json").write_text(json.dumps(rec))
     (tmp_path / "metrics" / "planning.json").write_text(json.dumps(plan))
     study = tmp_path / "distil.json"
-    study.write_text(json.dumps({"yardsticks": {"present_oracle": {"cumulative_mse_db2": 120.0}},
+    (tmp_path / "timings").mkdir()
+    (tmp_path / "timings" / "06_planning.json").write_text(json.dumps({"stage": "06_planning", "profile": "cpu"}))
+    study.write_text(json.dumps({"settings": {"profile": "cpu"}, "yardsticks": {"present_oracle": {"cumulative_mse_db2": 120.0}},
                                  "seeds": {"0": {"distilled_db2": 123.0, "finetuned_db2": 140.0},
                                            "1": {"distilled_db2": 125.0, "finetuned_db2": 130.0},
                                            "2": {"distilled_db2": 127.0, "finetuned_db2": 135.0}}}))
@@ -100,3 +102,6 @@ def test_the_two_verdicts_are_decided_from_the_numbers(tmp_path):
     assert "(DAgger): 125.00 ± 2.00 dB² over 3 seeds — holds" in text  # 10 > 2 · 2
     assert "(BC + Q): 135.00 ± 5.00 dB² over 3 seeds — does not hold" in text
     assert "reaches 120.00 dB²" in text and "At " not in text  # no long run in these results
+    (tmp_path / "timings" / "06_planning.json").write_text(json.dumps({"stage": "06_planning", "profile": "smoke"}))
+    text = decisions(tmp_path, study)
+    assert "ran in the `cpu` profile, these results in `smoke`: not compared" in text and "DAgger" not in text

@@ -296,7 +296,10 @@ def decisions(results: str | Path, distillation: str | Path | None = None) -> st
                      f"loop, {num(ol, '.2f')} dB²; by more than 2 std over seeds): MADP {num(md, '.2f')} ± {num(sd, '.2f')} "
                      f"dB² — {'holds' if ol - md > 2 * sd else 'does not hold'}.")
         d = load_json(Path(distillation)) if distillation and Path(distillation).is_file() else None
-        if d:
+        if d and d.get("settings", {}).get("profile") != _profile(results):
+            lines.append(f"  (The distillation study ran in the `{d.get('settings', {}).get('profile')}` profile, these "
+                         f"results in `{_profile(results)}`: not compared.)")
+        elif d:
             for key, label in (("distilled_db2", "MADP distilled from the present-field oracle (DAgger)"),
                                ("finetuned_db2", "the same, fine-tuned by MADP's RL (BC + Q)")):
                 v = [s[key] for s in d["seeds"].values() if key in s]

@@ -242,7 +242,7 @@ def main(argv=None):
     cache = data / "teacher_distillation" / args.out
     cache.mkdir(parents=True, exist_ok=True)
     env_tr, env_te = (make_env(rp, split[s], "stage1", data) for s in ("train", "test"))
-    t0, out = time.perf_counter(), {"settings": {**vars(args),
+    t0, out = time.perf_counter(), {"settings": {**vars(args), "profile": params["profile"],
                                                  "train_episodes": len(split["train"]),
                                                  "test_episodes": len(split["test"]), "repeats": pl["repeats"]}}
 
