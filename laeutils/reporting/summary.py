@@ -301,7 +301,7 @@ def decisions(results: str | Path, distillation: str | Path | None = None) -> st
                          f"results in `{_profile(results)}`: not compared.)")
         elif d:
             for key, label in (("distilled_db2", "MADP distilled from the present-field oracle (DAgger)"),
-                               ("finetuned_db2", "the same, fine-tuned by MADP's RL (BC + Q)")):
+                               ("finetuned_db2", "The same, fine-tuned by MADP's RL (BC + Q)")):
                 v = [s[key] for s in d["seeds"].values() if key in s]
                 if v:
                     mean, std = _mean_std(v)
