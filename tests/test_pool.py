@@ -37,9 +37,9 @@ def test_the_jobs_leave_notebooks_06_and_10_nothing_to_compute(smoke, smoke_para
                                    cache=cache)
     evaluation.placement_floors(smoke_params, np.asarray(test.maps), data, yard, progress=False, cache=cache)
     n_starts = len(protocol.planning_starts(smoke_params))
-    # 4 heuristics per start and reward, the oracle per start and yardstick reward, the open loop (first start) and
-    # the floor per yardstick reward
-    assert cache.misses == 0 and cache.hits == n_starts * (4 * len(kinds) + len(yard)) + 2 * len(yard)
+    # 4 heuristics per start and reward, the oracle per start and yardstick reward, the present-field oracle and the
+    # open loop (main start) and the floor per yardstick reward
+    assert cache.misses == 0 and cache.hits == n_starts * (4 * len(kinds) + len(yard)) + 3 * len(yard)
 
     maps = ablations.test_subset(np.asarray(test.maps), smoke_params["ablations"]["test_episodes"])
     cache = cache_for(data, "ablations", also=("planning_settings",))
@@ -112,7 +112,9 @@ def test_the_longest_jobs_start_first(smoke_params):
     cpu = resolve_profile("cpu")
     todo = pool.phase_jobs(cpu, "planning")
     order = sorted(todo, key=lambda j: -jobs.cost(cpu, j))
-    assert order[0][0] in ("floor", "planner") and order[-1][0] == "ablation"
+    # the longest: the main start's yardsticks (both oracles), the floor or the 2000-episode training runs
+    assert order[0][0] in ("planning", "floor", "planner") and order[-1][0] == "ablation"
+    assert jobs.cost(cpu, ("planning", "quadrants", "stage1")) > jobs.cost(cpu, ("planning", "centre", "stage1"))
     assert jobs.cost(cpu, ("planner", "madp-stage1-s0")) > jobs.cost(cpu, ("planner", "madp-u1-s0"))  # 2000 vs 1000
     assert [j for j in pool.phase_jobs(cpu, "reconstructors")] == [("reconstructor", s) for s in jobs.RECONSTRUCTORS]
 

@@ -165,4 +165,5 @@ def test_variant_claims_hold_only_below_every_rival():
     assert "+25.0% against Kriging" in lines[0]  # (0.40 − 0.30) / 0.40
     assert lines[1].startswith("- ρ = 3%: V below Kriging and TPS — does not hold")
     assert "-12.5% against TPS" in lines[1]  # (0.80 − 0.90) / 0.80
-    assert lines[2] == "- Training time on this machine: V 2.0 min; inference includes the spline (Table II's time column)."
+    assert lines[2] == ("- Training time on this machine: V 2.0 min; its inference includes the spline "
+                        "(`results/timings/table_II_time.md`).")
