@@ -227,6 +227,8 @@ def main(argv=None):
     ap.add_argument("--train-episodes", type=int, default=None, help="the first N training episodes (default: all)")
     ap.add_argument("--test-episodes", type=int, default=None, help="the first N test episodes (default: all)")
     ap.add_argument("--out", default="distil", help="results/<out>.json, .md; a name other than distil caches apart")
+    ap.add_argument("--recompute-labels", action="store_true",
+                    help="label from scratch even where results/<out>_labels.npz holds the labels of these settings")
     args = ap.parse_args(argv)
     for name, v, lo in (("--rounds", args.rounds, 0), ("--round-episodes", args.round_episodes, 1),
                         ("--fit-epochs", args.fit_epochs, 1), ("--finetune-episodes", args.finetune_episodes, 0)):
@@ -248,6 +250,12 @@ def main(argv=None):
 
     def log(msg):
         print(f"[{(time.perf_counter() - t0) / 60:6.1f} min] {msg}", flush=True)
+
+    if not args.recompute_labels:  # the committed labels of a run with these settings: no oracle runs again
+        seeded = seed_cache(cache, HERE / "results" / f"{args.out}_labels.npz", HERE / "results" / f"{args.out}.json",
+                            out["settings"])
+        log(f"labels from the committed results/{args.out}_labels.npz: {seeded} files" if seeded is not None else
+            "no committed labels of these settings: the oracles label from scratch")
 
     # 1. the open loop and the yardsticks
     search = np.arange(min(pl["open_loop_episodes"], len(split["train"])))
@@ -302,7 +310,9 @@ def main(argv=None):
                 got["o"].append(s["o"]), got["c"].append(s["c"]), got["u"].append(u.astype(np.float32))
         return {k: np.concatenate(v) for k, v in got.items()}
 
-    out["seeds"], labels_out = {}, {"round0_trajectories": round0["trajectories"].astype(np.int8)}
+    out["seeds"], labels_out = {}, {"round0_trajectories": round0["trajectories"].astype(np.int8),
+                                    "round0_teacher_cumulative_mse": round0["teacher_cumulative_mse"].astype(np.float64),
+                                    "open_loop_moves": ol.astype(np.int8)}
 
     def one_seed(seed):
         cfg = replace(cfg0, seed=seed)
@@ -356,8 +366,55 @@ def main(argv=None):
             with np.load(cache / f"labels_seed{seed}_round{rnd}.npz") as z:
                 labels_out[f"seed{seed}_round{rnd}_trajectories"] = z["trajectories"].astype(np.int8)
                 labels_out[f"seed{seed}_round{rnd}_moves"] = z["moves"].astype(np.int8)
+                labels_out[f"seed{seed}_round{rnd}_episodes"] = z["episodes"].astype(np.int16)
     out["this_run_min"] = (time.perf_counter() - t0) / 60  # this call only: the cached phases cost it nothing
     write(out, labels_out, args.out)
+
+
+SEEDED_SETTINGS = ("train_episodes", "test_episodes", "rounds", "round_episodes", "profile")
+
+
+def seed_cache(cache: Path, labels: Path, result: Path, settings: dict) -> int | None:
+    """Write into `cache` the label files a committed run holds (`labels`, its `result` for the settings), where the
+    cache lacks them: the open-loop moves, round 0's parts (10 episodes each) and each seed's DAgger rounds. The
+    oracles, the costly part, then run again only for what they hold not; the yardsticks' test scores come from
+    `result`. None where no committed run of the same
+    SEEDED_SETTINGS is there; else the number of files written."""
+    if not (labels.is_file() and result.is_file()):
+        return None
+    committed = json.loads(result.read_text())
+    done = committed.get("settings", {})
+    if any(done.get(k) != settings.get(k) for k in SEEDED_SETTINGS):
+        return None
+    with np.load(labels) as z:
+        got = {k: z[k] for k in z.files}
+    if "round0_teacher_cumulative_mse" not in got or "open_loop_moves" not in got:
+        return None  # written before these were kept
+    written = 0
+
+    def put(path: Path, save):
+        nonlocal written
+        if not path.is_file():
+            tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+            save(tmp)
+            tmp.replace(path)
+            written += 1
+
+    put(cache / "open_loop_moves.json", lambda t: t.write_text(json.dumps(got["open_loop_moves"].astype(int).tolist())))
+    for slug, y in committed.get("yardsticks", {}).items():  # their test scores (what the study reads of them)
+        put(cache / f"yardstick_{slug}.json", lambda t, y=y: t.write_text(json.dumps(y)))
+    traj = got["round0_trajectories"].astype(np.int64)
+    for k, eps in enumerate(np.array_split(np.arange(len(traj)), -(-len(traj) // 10))):
+        put(cache / f"labels_round0_part{k}.npz", lambda t, eps=eps: np.savez(
+            t, episodes=eps, trajectories=traj[eps], moves=np.diff(traj[eps], axis=1),
+            teacher_cumulative_mse=got["round0_teacher_cumulative_mse"][eps]))
+    for key in got:
+        if key.endswith("_episodes") and key.startswith("seed"):
+            stem = key[: -len("_episodes")]
+            put(cache / f"labels_{stem}.npz", lambda t, stem=stem: np.savez(
+                t, episodes=got[f"{stem}_episodes"].astype(np.int64),
+                trajectories=got[f"{stem}_trajectories"].astype(np.int64), moves=got[f"{stem}_moves"].astype(np.int64)))
+    return written
 
 
 def env_obs_shape(env, factor: int):
