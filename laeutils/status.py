@@ -17,6 +17,8 @@ import sys
 import textwrap
 from collections import Counter
 
+from laeutils import verify
+
 STUDIES = ("planning_settings", "recmae_scaling", "training_seeds")  # `make studies`, beyond the paper
 
 
@@ -71,13 +73,9 @@ def render(classes: dict[str, list[str]]) -> str:
 WIDTH = 120  # columns: every line `make status` prints fits a terminal of this width
 
 
-def flatten(d: dict, prefix: str = "") -> dict[str, object]:
-    """{"table_II": {"recmae": {"rho_10": x}}} -> {"table_II.recmae.rho_10": x}."""
-    out = {}
-    for k, v in d.items():
-        key = f"{prefix}.{k}" if prefix else str(k)
-        out.update(flatten(v, key) if isinstance(v, dict) else {key: v})
-    return out
+def flatten(d: dict) -> dict[str, object]:
+    """{"table_II": {"recmae": {"rho_10": x}}} -> {"table_II.recmae.rho_10": x} (verify's flattening, dotted)."""
+    return {k.replace("/", "."): v for k, v in verify.flatten(d).items()}
 
 
 def _order(key: str):
@@ -114,7 +112,7 @@ def dvc_metrics(rev: str | None = None) -> tuple[dict, dict | None]:
             out.update(entry.get("data", {}))
         return out
 
-    shown = json.loads(_dvc("metrics", "show", "--json"))
+    shown = dvc_json(_dvc("metrics", "show", "--json"))
     now = merged(shown.get("", shown.get("workspace", {})).get("data", {}))
     if rev is None:
         return now, None
@@ -128,11 +126,12 @@ def _dvc(*args: str) -> str:
     res = subprocess.run([sys.executable, "-m", "dvc", *args], capture_output=True, text=True)
     if res.returncode != 0:
         raise SystemExit(res.stderr.strip() or f"dvc {' '.join(args)} failed")
-    return res.stdout[res.stdout.find("{"):]
+    return res.stdout
 
 
 def dvc_json(stdout: str) -> dict:
-    """The JSON object of `dvc status --json`'s stdout, after any lines that precede it (a warning, a hint);
+    """The JSON object of `dvc status --json`'s (or `dvc metrics show --json`'s) stdout, after any lines that
+    precede it (a warning, a hint);
     text that holds no such object raises ValueError quoting its start."""
     start = stdout.find("{")
     if not stdout.strip():
