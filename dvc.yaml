@@ -876,6 +876,7 @@ stages:
       - laeutils/reporting/__init__.py
       - laeutils/reporting/summary.py
       - laeutils/reporting/text.py
+      - laeutils/reporting/verdicts.py
       - results/timings       # every stage's wall time (one file per stage and per training run)
       - results/metrics
       - results/comparison    # reconstruction.md (notebook 04), planning.md (notebook 08)

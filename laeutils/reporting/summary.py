@@ -22,6 +22,7 @@ from laeutils import names
 from laeutils import params as P
 from laeutils.io import atomic_write_text, load_json, significant
 from laeutils.paths import project_root, rel
+from laeutils.reporting import verdicts
 from laeutils.reporting.text import minutes, num
 
 START, END = "<!-- summary:start -->", "<!-- summary:end -->"
@@ -251,74 +252,21 @@ def render(results: str | Path, params: dict | None = None) -> str:
             "its claims hold: `results/paper_comparison.md`.\n\n" + headline(results, params))
 
 
-DISTILLATION = Path("studies") / "teacher_distillation" / "results" / "distil.json"  # the study's result (a file read,
-# not an import: nothing in laeutils imports a study), an input of the summary stage beside the metrics
-
-
-def _mean_std(v) -> tuple[float, float]:
-    m = sum(v) / len(v)
-    return m, (sum((x - m) ** 2 for x in v) / (len(v) - 1)) ** 0.5 if len(v) > 1 else 0.0
-
-
 def decisions(results: str | Path, distillation: str | Path | None = None) -> str:
-    """The two headline claims decided from the numbers: Table II's RecMAE against Kriging (at the profile's budget
-    and at the long run's), and a planner that uses what the UAVs observe against the best fixed move sequence
-    (MADP, and the distilled policies of studies/teacher_distillation when `distillation` holds its result)."""
+    """`verdicts.render` on this results folder: its metrics, notebook 11's (`make studies`), its profile, and the
+    distillation study's result file when there is one."""
     results = Path(results)
-    m = _jsons(results, "metrics")
-    lines = ["# Two verdicts, decided", "",
-             "Generated from `results/metrics/`, `results/studies/metrics/` (`make studies`) and the distillation "
-             "study's result. The first is Table II's claim; the second asks whether a learned planner's gain can come "
-             "from what the UAVs observe at all (ours: the paper compares MADP with other learners and Random only). "
-             "The sections after this one check every claim of the paper, one by one.", ""]
-    rec, kr = _get(m, "reconstruction", "recmae") or {}, _get(m, "reconstruction", "kriging") or {}
-    rhos = [r for r in ("rho_10", "rho_5", "rho_3") if r in rec and r in kr]
-    if rhos:
-        below = [r for r in rhos if rec[r]["mse_db2"] < kr[r]["mse_db2"]]
-        lines.append("- **RecMAE has the lowest MSE of Table II** (below Kriging at ρ = 10 / 5 / 3 %): "
-                     + ("holds" if len(below) == len(rhos) else "does not hold") + " at the profile's budget ("
-                     + ", ".join(f"{num(rec[r]['mse_db2'], '.3f')} vs {num(kr[r]['mse_db2'], '.3f')}" for r in rhos)
-                     + " dB²).")
-    scaling = load_json(results / STUDIES / "metrics" / "recmae_scaling.json") \
-        if (results / STUDIES / "metrics" / "recmae_scaling.json").is_file() else {}
-    long = {k.split("_rho_")[1]: v for k, v in scaling.get("long_run", {}).items()
-            if v.get("finished") and v["epochs"] == v.get("of_epochs")}
-    if long:
-        e = next(iter(long.values()))["epochs"]
-        n = sum(v["below_Kriging"] for v in long.values())
-        lines.append(f"  At {e} epochs (notebook 11's long run) it is below Kriging at {n} of {len(long)} sensing ratios ("
-                     + ", ".join(f"{num(v['measured_db2'], '.3f')} vs {num(v['Kriging_db2'], '.3f')}" for v in long.values())
-                     + " dB²): " + ("the ranking changes with the compute." if n else "more compute does not change it."))
-    plan = _get(m, "planning", "stage1") or {}
-    if "madp" in plan and "open_loop" in plan:
-        ol, md, sd = plan["open_loop"]["cumulative_mse_db2"], plan["madp"]["cumulative_mse_db2"], plan["madp"]["std"]
-        lines.append(f"- **(ours) A planner that uses what the UAVs observe beats the best fixed move sequence** (the open "
-                     f"loop, {num(ol, '.2f')} dB²; by more than 2 std over seeds): MADP {num(md, '.2f')} ± {num(sd, '.2f')} "
-                     f"dB² — {'holds' if ol - md > 2 * sd else 'does not hold'}.")
-        d = load_json(Path(distillation)) if distillation and Path(distillation).is_file() else None
-        if d and d.get("settings", {}).get("profile") != _profile(results):
-            lines.append(f"  (The distillation study ran in the `{d.get('settings', {}).get('profile')}` profile, these "
-                         f"results in `{_profile(results)}`: not compared.)")
-        elif d:
-            for key, label in (("distilled_db2", "MADP distilled from the present-field oracle (DAgger)"),
-                               ("finetuned_db2", "The same, fine-tuned by MADP's RL (BC + Q)")):
-                v = [s[key] for s in d["seeds"].values() if key in s]
-                if v:
-                    mean, std = _mean_std(v)
-                    lines.append(f"  {label}: {num(mean, '.2f')} ± {num(std, '.2f')} dB² over {len(v)} seeds — "
-                                 f"{'holds' if ol - mean > 2 * std else 'does not hold'}.")
-            po = d["yardsticks"].get("present_oracle", {}).get("cumulative_mse_db2")
-            if po is not None:
-                lines.append(f"  The teacher, which sees the present slot's truth, reaches {num(po, '.2f')} dB² "
-                             "(`studies/teacher_distillation/README.md`).")
-    return "\n".join(lines)
+    scaling = results / STUDIES / "metrics" / "recmae_scaling.json"
+    study = load_json(Path(distillation)) if distillation and Path(distillation).is_file() else None
+    return verdicts.render(_jsons(results, "metrics"), load_json(scaling) if scaling.is_file() else {},
+                           _profile(results), study)
 
 
 def paper_comparison(results: str | Path, distillation: str | Path | None = None) -> str:
     """results/paper_comparison.md: the two verdicts (`decisions`; distillation: the study's result file, the
     project's by default), then the parts the notebooks write (results/comparison/<part>.md), in order."""
     results = Path(results)
-    distillation = project_root() / DISTILLATION if distillation is None else distillation
+    distillation = project_root() / verdicts.DISTILLATION if distillation is None else distillation
     parts = [next((f for f in (results / "comparison" / f"{p}.md", results / STUDIES / "comparison" / f"{p}.md")
                    if f.is_file()), results / "comparison" / f"{p}.md") for p in PARTS]
     texts = [f.read_text().rstrip("\n") for f in parts if f.is_file()]
