@@ -298,6 +298,7 @@ def main(argv=None):
     cenv_tr, cenv_te = CorrectionEnv(env_tr, ol), CorrectionEnv(env_te, ol)
     cfg0 = config_for(params, run)
     pool_factor = cfg0.pool
+    shapes = pooled_shapes(cenv_tr, pool_factor)  # once: the student's input shapes
 
     def dataset(parts) -> dict:
         """(episodes, trajectories, teacher moves) parts -> the student's BC data (u: the teacher's corrections)."""
@@ -319,7 +320,7 @@ def main(argv=None):
         parts = [(round0["episodes"], round0["trajectories"], round0["moves"])]
         rows, rng = [], np.random.default_rng([seed, 44])
         for rnd in range(args.rounds + 1):
-            agent = MADDPG(cfg, env_obs_shape(cenv_tr, pool_factor), env_state_shape(cenv_tr, pool_factor), env_tr.n_uavs)
+            agent = MADDPG(cfg, *shapes, env_tr.n_uavs)
             bc = dataset(parts)
             curve = fit_student(agent, bc, args.fit_epochs, seed)
             student = LearnedPlanner(agent, "distilled MADP", "distilled")
@@ -417,14 +418,10 @@ def seed_cache(cache: Path, labels: Path, result: Path, settings: dict) -> int |
     return written
 
 
-def env_obs_shape(env, factor: int):
+def pooled_shapes(env, factor: int) -> tuple[tuple, tuple]:
+    """(one agent's pooled observation [K, C, h, w], the pooled state [K, C_s, h, w]) of `env` (resets episode 0)."""
     env.reset([0])
-    return pool(env.observations(), factor).shape[2:]
-
-
-def env_state_shape(env, factor: int):
-    env.reset([0])
-    return pool(env.state(), factor).shape[1:]
+    return pool(env.observations(), factor).shape[2:], pool(env.state(), factor).shape[1:]
 
 
 def summary(out: dict) -> dict:
