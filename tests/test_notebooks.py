@@ -7,6 +7,7 @@ alone (`pytest -k 04_baselines` runs 01-04).
 """
 import json
 import math
+import re
 from pathlib import Path
 
 import nbformat
@@ -210,3 +211,24 @@ def test_the_committed_executed_notebooks_carry_no_run_times():
     root = Path(__file__).parent.parent / "results" / "notebooks"
     bad = {p.relative_to(root).as_posix(): _volatile(json.loads(p.read_text())) for p in sorted(root.rglob("*.ipynb"))}
     assert not {k: v for k, v in bad.items() if v}, {k: v[:3] for k, v in bad.items() if v}
+
+
+_RUN_TIME = re.compile(r"in this run|slots in \d+ s|^(?!cache:)\S.*\s\d+(\.\d+)? s$")  # times this run measured, as printed
+
+
+def _printed(nb: dict):
+    for i, c in enumerate(nb["cells"]):
+        for o in c.get("outputs", []):
+            data = o.get("data", {})
+            for text in (o.get("text", ""), data.get("text/plain", ""), data.get("text/markdown", "")):
+                yield from ((i, line) for line in "".join(text).splitlines())
+
+
+def test_the_committed_executed_notebooks_print_no_time_measured_in_their_run():
+    """A rerun with the shipped checkpoints rewrites no executed notebook for its timings (issue 43 item 7): a
+    training prints the time its checkpoint's epochs took (shipped with it), never this run's; the stages' own
+    times are in results/timings/."""
+    root = Path(__file__).parent.parent / "results" / "notebooks"
+    bad = [(p.name, i, line) for p in sorted(root.glob("*.ipynb")) for i, line in _printed(json.loads(p.read_text()))
+           if _RUN_TIME.search(line)]
+    assert bad == [], bad[:5]
