@@ -1,0 +1,125 @@
+"""The package's layers, as an import contract checked through indirect imports (issue 42 item 4).
+
+    foundations   paths, io, device, progress, params, names, deps,    import no other layer
+                  shipped (a trainer adopts a shipped checkpoint)
+    science       world <- reconstruction <- planning                    the foundations, the science before
+    reporting     reporting/, plots                                      the foundations and the science
+    pipeline      pool, queue, status, verify, kernel, notebook, html,   anything
+                  runtime
+
+Every import counts, at module level or inside a function (a worker's entry point still runs it). The edges that
+break the contract today are listed in KNOWN, each with the change that removes it; the test fails when a new one
+appears and when a listed one is gone (then delete its line)."""
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).parent.parent
+PKG = ROOT / "laeutils"
+
+FOUNDATIONS = {"paths", "io", "device", "progress", "params", "names", "deps", "shipped"}
+SCIENCE = ("world", "reconstruction", "planning")  # each may import the ones before it
+PIPELINE = {"pool", "queue", "status", "verify", "kernel", "notebook", "html", "runtime"}
+REPORTING = {"reporting", "plots"}
+
+# (importer, imported): what breaks the contract on main, and what would mend it
+KNOWN = {
+    ("io", "reporting"): "io.save_table renders Markdown with reporting.text: the table writers belong in reporting",
+    ("shipped", "reconstruction"): "freeze writes lean checkpoints with reconstruction.training's save_checkpoint, "
+                                   "which adopts through shipped (a cycle): one checkpoint module in the foundations",
+}
+
+
+def _module_of(path: Path) -> str:
+    return ".".join(path.relative_to(ROOT).with_suffix("").parts).removesuffix(".__init__")
+
+
+def _direct_imports(path: Path) -> set[str]:
+    """The laeutils modules `path` imports anywhere in its body (`from laeutils.x import y` counts y when it is a
+    module of its own)."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names if a.name.startswith("laeutils")}
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and (node.module or "").startswith("laeutils"):
+            out.add(node.module)
+            out |= {f"{node.module}.{a.name}" for a in node.names if _file(f"{node.module}.{a.name}")}
+    return {m for m in out if _file(m)}
+
+
+def _file(module: str) -> Path | None:
+    base = ROOT.joinpath(*module.split("."))
+    return next((p for p in (base.with_suffix(".py"), base / "__init__.py") if p.is_file()), None)
+
+
+MODULES = {_module_of(p): p for p in sorted(PKG.rglob("*.py"))}
+GRAPH = {m: _direct_imports(p) for m, p in MODULES.items()}
+
+
+def _reach(module: str, graph: dict) -> set[str]:
+    seen, todo = set(), [module]
+    while todo:
+        for nxt in graph.get(todo.pop(), ()):
+            if nxt not in seen:
+                seen.add(nxt)
+                todo.append(nxt)
+    return seen - {module}
+
+
+def _unit(module: str) -> str:
+    """The layer unit of a module: its top-level name under laeutils (a subpackage or a top-level module)."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else ""
+
+
+def _allowed(src: str, dst: str) -> bool:
+    if src == dst or dst == "":
+        return True
+    if src in FOUNDATIONS:
+        return dst in FOUNDATIONS
+    if src in SCIENCE:
+        return dst in FOUNDATIONS or dst in SCIENCE[: SCIENCE.index(src)]
+    if src in REPORTING:
+        return dst in FOUNDATIONS | set(SCIENCE) | REPORTING
+    return True  # the pipeline tools orchestrate everything below them
+
+
+def _edges(graph: dict) -> dict[tuple[str, str], list[str]]:
+    """(importer unit, imported unit) -> the modules behind each forbidden edge, reached directly or indirectly."""
+    bad = {}
+    for module in MODULES:
+        for reached in _reach(module, graph):
+            if not _allowed(_unit(module), _unit(reached)):
+                bad.setdefault((_unit(module), _unit(reached)), []).append(f"{module} -> {reached}")
+    return bad
+
+
+def _without_known(graph: dict) -> dict:
+    """The import graph with the direct imports behind KNOWN's edges cut."""
+    return {a: {b for b in bs if (_unit(a), _unit(b)) not in KNOWN} for a, bs in graph.items()}
+
+
+def test_every_module_is_in_a_layer():
+    layered = FOUNDATIONS | set(SCIENCE) | PIPELINE | REPORTING
+    assert {_unit(m) for m in MODULES} - {""} <= layered, {_unit(m) for m in MODULES} - {""} - layered
+
+
+def test_the_import_graph_is_read():
+    assert "laeutils.reconstruction.recmae" in GRAPH["laeutils.planning.rewards"] | _reach(
+        "laeutils.planning.rewards", GRAPH)
+    assert "laeutils.io" in GRAPH["laeutils.planning.env"]
+
+
+def test_no_import_breaks_the_layers_directly_or_indirectly_beyond_the_known_edges():
+    """E.g. a science module that imports `io` reaches whatever `io` imports: with KNOWN's edges cut, nothing
+    forbidden is reached."""
+    bad = _edges(_without_known(GRAPH))
+    assert not bad, {e: chains[:3] for e, chains in bad.items()}
+
+
+@pytest.mark.parametrize("edge", sorted(KNOWN), ids=lambda e: f"{e[0]}->{e[1]}")
+def test_each_known_edge_still_exists(edge):
+    """A mended edge is deleted from KNOWN, so that it cannot come back unnoticed."""
+    assert any((_unit(a), _unit(b)) == edge for a, bs in GRAPH.items() for b in bs), \
+        f"{edge} no longer breaks the layers: delete it from KNOWN"
