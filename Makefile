@@ -52,6 +52,7 @@ studies: env  ## the studies beyond the paper, notebooks 09, 11, 12 (minutes whe
 	$(BIN)/python -m laeutils.pool settings --jobs $(JOBS)
 	$(BIN)/dvc repro planning_settings
 	$(BIN)/dvc repro --force --single-item summary
+	$(BIN)/python -m laeutils.reporting.summary --times
 
 test: env  ## ruff, then pytest: every notebook end to end under papermill in the smoke profile
 	$(BIN)/ruff check laeutils tests benchmarks studies

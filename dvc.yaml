@@ -146,8 +146,8 @@ stages:
       - results/timings/03_recmae_training.json: {cache: false}
       - results/timings/03_recmae_inference.csv: {cache: false}
       - results/timings/03_recmae_inference.md: {cache: false}
-      - results/tables/03_recmae_size_timing.csv: {cache: false}
-      - results/tables/03_recmae_size_timing.md: {cache: false}
+      - results/timings/03_recmae_size_timing.csv: {cache: false}   # a measurement: parameters and time per step
+      - results/timings/03_recmae_size_timing.md: {cache: false}
       - results/tables/03_recmae_training_curve.csv: {cache: false}
       - results/tables/03_recmae_training_curve.md: {cache: false}
       - results/tables/03_recmae_inference_patch_mask.csv: {cache: false}
@@ -877,11 +877,11 @@ stages:
       - laeutils/reporting/summary.py
       - laeutils/reporting/text.py
       - laeutils/reporting/verdicts.py
-      - results/timings       # every stage's wall time (one file per stage and per training run)
       - results/metrics
       - results/comparison    # reconstruction.md (notebook 04), planning.md (notebook 08)
       - studies/teacher_distillation/results/distil.json   # the distillation study's verdict (a committed result)
-    params:   # the profile's facts the summary states (test slots, UAVs, spacing)
+    params:   # the profile (read from the stages' timing files) and its facts the summary states (test slots, UAVs, spacing)
+      - profile
       - dataset.test_episodes
       - dataset.slots_per_episode
       - ablations.spacing_sweep_uavs

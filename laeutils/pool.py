@@ -7,7 +7,7 @@ DVC runs a pipeline's stages one after another, and one training or yardstick ga
 functions, data folder and settings the stages use. Each stage then adopts the checkpoint or reads the cached
 result in seconds. A job already done (or shipped, `laeutils.shipped`) costs seconds; an interrupted one resumes.
 
-    python -m laeutils.pool repro [--jobs 2]     `make repro`: REPRO's five steps, the two phases between DVC's
+    python -m laeutils.pool repro [--jobs 2]     `make repro`: REPRO's six steps, the two phases between DVC's
     python -m laeutils.pool reconstructors [--jobs 2] [--threads 1]   RecMAE, the AE, RecMAE-TPS (after the dataset)
     python -m laeutils.pool planning [--jobs 2] [--threads 1] [--runs NAME ...] [--no-yardsticks]
         every planner run (trained, then evaluated on the test episodes) and the yardsticks of notebooks 06 and 10
@@ -55,7 +55,9 @@ from laeutils.planning import jobs as J
 PHASES = ("reconstructors", "planning")  # make repro's
 STUDY_PHASES = ("settings", "scaling")  # make studies' (notebooks 09 and 11)
 REPRO = (("dvc", "repro", "dataset"), "reconstructors", ("dvc", "repro", "planning_reconstructor"), "planning",
-         ("dvc", "repro", "summary"))  # `make repro`: DVC's stages, each pool phase before the stages that use it
+         ("dvc", "repro", "summary"), ("python", "-m", "laeutils.reporting.summary", "--times"))
+# `make repro`: DVC's stages, each pool phase before the stages that use it, then the stage times (outside DVC: a
+# measurement that no stage reads, results/timings/stages.md)
 
 
 def _die_with_parent() -> None:
@@ -263,10 +265,12 @@ def repro(jobs: int = 2, threads: int = 1, scheduler: str | None = None) -> None
     """REPRO's steps in the project at the working directory, each pool phase as its own process (on the Dask
     cluster at `scheduler` if given)."""
     for step in REPRO:
-        cmd = list(step) if isinstance(step, tuple) else [sys.executable, "-m", "laeutils.pool", step, "--jobs",
-                                                           str(jobs), "--threads", str(threads),
-                                                           *(("--scheduler", scheduler) if scheduler else ())]
-        print(f"== {' '.join(['python', *cmd[1:]] if isinstance(step, str) else cmd)}", flush=True)
+        if isinstance(step, str):  # a pool phase
+            cmd = [sys.executable, "-m", "laeutils.pool", step, "--jobs", str(jobs), "--threads", str(threads),
+                   *(("--scheduler", scheduler) if scheduler else ())]
+        else:  # a command; "python" is this interpreter
+            cmd = [sys.executable, *step[1:]] if step[0] == "python" else list(step)
+        print(f"== {' '.join(['python', *cmd[1:]] if cmd[0] == sys.executable else cmd)}", flush=True)
         subprocess.run(cmd, check=True)
 
 

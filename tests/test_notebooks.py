@@ -23,7 +23,7 @@ EXPECTED = {  # files each notebook must write under results/
                          "figures/01_example_power_map.png", "tables/01_channel_constants.csv"],
     "02_dataset": ["figures/02_slot_frames.png", "figures/02_ue_tracks.png", "figures/02_dbm_histogram.png",
                    "tables/02_dataset_summary.md", "metrics/dataset.json"],
-    "03_recmae_training": ["tables/03_recmae_size_timing.csv", "tables/03_recmae_training_curve.csv",
+    "03_recmae_training": ["timings/03_recmae_size_timing.csv", "tables/03_recmae_training_curve.csv",
                            "tables/03_recmae_eval.md", "figures/03_recmae_training_curve.png",
                            "figures/03_recmae_example.png", "metrics/recmae.json"],
     "04_baselines": ["tables/04_ae_training_curve.csv", "tables/04_kriging_check.csv", "tables/table_II.md",

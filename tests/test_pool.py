@@ -154,7 +154,7 @@ def test_the_summary_counts_the_pool_s_jobs_on_its_workers(tmp_path):
     save_json(tmp_path / "timings" / "pool" / "reconstructors.json",
               {"phase": "reconstructors", "workers": 2, "wall_s": 30.0, "jobs_from_scratch_s": 5400.0,
                "from_scratch_makespan_s": 3000.0})
-    text = summary.headline(tmp_path)
+    text = summary.stage_times(tmp_path)
     assert "| pool: `reconstructors` (2 workers) | 30 s | 50.0 min |" in text
     # this run 60 + 120 + 30 = 210 s; from scratch 3060 + 2520 − 5400 + 3000 = 3180 s
     assert "| main pipeline (`make repro`) | 3.5 min | 53.0 min |" in text
@@ -165,7 +165,7 @@ def test_the_summary_counts_the_pool_s_jobs_on_its_workers(tmp_path):
     save_json(tmp_path / "studies" / "timings" / "pool" / "scaling.json",
               {"phase": "scaling", "workers": 2, "wall_s": 2100.0, "jobs_from_scratch_s": 4000.0,
                "from_scratch_makespan_s": 2100.0})
-    text = summary.headline(tmp_path)
+    text = summary.stage_times(tmp_path)
     assert "| pool: `scaling` (2 workers) | 35.0 min | 35.0 min |" in text
     # this run 300 + 2100 = 2400 s; from scratch 4300 − 4000 + 2100 = 2400 s
     assert "| the studies (`make studies`) | 40.0 min | 40.0 min |" in text

@@ -18,6 +18,9 @@ def test_the_summary_block_is_what_the_committed_metrics_give():
         "README summary block is stale: run `.venv/bin/python -m laeutils.reporting.summary --readme`"
     assert (ROOT / "results" / "summary.md").read_text() == summary.render(ROOT / "results"), \
         "results/summary.md is stale: run `dvc repro summary`"
+    assert (ROOT / "results" / "timings" / "stages.md").read_text() == summary.stage_times(ROOT / "results"), \
+        "results/timings/stages.md is stale: run `python -m laeutils.reporting.summary --times`"
+    assert "this run" not in summary.render(ROOT / "results"), "a measured time in results/summary.md (issue 43 item 7)"
 
 
 def test_outside_the_block_the_findings_quote_only_the_papers_numbers():
