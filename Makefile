@@ -20,7 +20,7 @@ export DVC_NO_UPDATER := 1
 export PYTHONUNBUFFERED := 1
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: help env repro repro-scratch studies html metrics exp dag test verify lab profile status bench bench-queue bench-training bench-tests clean-env
+.PHONY: help env repro repro-scratch studies html metrics exp dag test verify lab profile status bench bench-queue bench-training bench-tests bench-fresh clean-env
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/' | awk -F'\t' '{printf "  %-15s %s\n", $$1, $$2}'
@@ -92,6 +92,8 @@ bench: env  ## time reconstruction and planning (after make repro) into results/
 	$(BIN)/python benchmarks/planner_training.py
 	$(BIN)/python benchmarks/ablation_queue.py --sequential-only
 	$(BIN)/python benchmarks/reconstruction_training.py
+	$(BIN)/python benchmarks/planning_speed.py
+	$(BIN)/python benchmarks/thread_neighbour.py
 
 bench-training: env  ## RecMAE / AE training levers (bf16, batch, threads, compile), test MSE too (~25 min)
 	$(BIN)/python benchmarks/reconstruction_training.py --accuracy
@@ -101,6 +103,9 @@ bench-queue: env  ## the ablation's runs as queued DVC experiments, 2 at a time 
 
 bench-tests: env  ## time make test per test file (results/benchmarks/test_suite.json; quiet machine)
 	$(BIN)/python benchmarks/test_suite.py
+
+bench-fresh: env  ## make repro on a fresh clone of HEAD, timed per stage (results/benchmarks/fresh_repro.json; ~20 min)
+	$(BIN)/python benchmarks/fresh_repro.py
 
 clean-env:  ## remove .venv
 	rm -rf $(VENV)

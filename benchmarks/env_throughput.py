@@ -8,20 +8,15 @@ writes results/benchmarks/env.json (the configured reward) or env_<reconstructor
 """
 from __future__ import annotations
 
-import argparse
 import json
 import time
 
 import numpy as np
 import torch
-from harness import save
+from harness import parser, save, setup, split
 
-from laeutils import params as P
-from laeutils import runtime
-from laeutils.paths import project_root
 from laeutils.planning.planners import RandomMoves
 from laeutils.planning.rewards import REWARD_RECONSTRUCTORS, make_env
-from laeutils.world import dataset as D
 
 
 def run(env, episodes, rng):
@@ -36,20 +31,20 @@ def run(env, episodes, rng):
 
 
 def main(argv=None):
-    params = P.load()
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--reconstructor", default=params["planning"]["reward_reconstructor"], choices=REWARD_RECONSTRUCTORS)
+    ap = parser(__doc__)
+    ap.add_argument("--reconstructor", default=None, choices=REWARD_RECONSTRUCTORS,
+                    help="the reward reconstructor (default: planning.reward_reconstructor)")
     args = ap.parse_args(argv)
-    root = project_root()
-    runtime.configure(params["run"]["threads"])
+    params, root = setup(args, seed=None)
+    args.reconstructor = args.reconstructor or params["planning"]["reward_reconstructor"]
     pl = params["planning"]
-    maps = np.asarray(D.load_split(root / "data" / "dataset", "test", verify=True).maps)
+    maps = np.asarray(split(root, "test").maps)
     env = make_env(params, maps, args.reconstructor, root / "data", batch_size=len(maps))
     rng = np.random.default_rng(0)
     n = len(maps)
     unbatched = np.mean([run(env, [e], rng) for e in range(min(n, 5))])
     batched = run(env, np.arange(n), rng)
-    out = {"reconstructor": args.reconstructor, "n_uavs": pl["n_uavs"], "threads": params["run"]["threads"],
+    out = {"reconstructor": args.reconstructor, "n_uavs": pl["n_uavs"], "threads": args.threads,
            "torch_threads": torch.get_num_threads(), "unbatched_slot_steps_per_s": float(unbatched),
            "batched_slot_steps_per_s": float(batched), "batch": n, "speed_up": float(batched / unbatched)}
     name = "env.json" if args.reconstructor == pl["reward_reconstructor"] else f"env_{args.reconstructor}.json"

@@ -31,7 +31,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from test_suite import timed  # benchmarks/ is on sys.path when run as a script
+from harness import timed  # benchmarks/ is on sys.path when run as a script
 
 from laeutils import io
 from laeutils.device import cpu_record

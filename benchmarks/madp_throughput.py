@@ -9,36 +9,31 @@ episodes. Needs data/dataset and the reward's checkpoint (make repro first).
 """
 from __future__ import annotations
 
-import argparse
 import json
 import time
 
 import numpy as np
 import torch
-from harness import save
+from harness import parser, save, setup, split
 
-from laeutils import params as P
-from laeutils import runtime
-from laeutils.paths import project_root
 from laeutils.planning.maddpg import MADDPGConfig
 from laeutils.planning.rewards import REWARD_RECONSTRUCTORS, make_env
 from laeutils.planning.runs import PLANNERS
 from laeutils.planning.trainer import train
-from laeutils.world import dataset as D
 
 
 def main(argv=None):
-    params = P.load()
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--reward", default=params["planning"]["reward_reconstructor"], choices=REWARD_RECONSTRUCTORS)
+    ap = parser(__doc__)
+    ap.add_argument("--reward", default=None, choices=REWARD_RECONSTRUCTORS,
+                    help="the reward reconstructor (default: planning.reward_reconstructor)")
     ap.add_argument("--iterations", type=int, default=3, help="training iterations (n_envs episodes each) per actor")
     ap.add_argument("--n-envs", type=int, default=8)
     args = ap.parse_args(argv)
-    root = project_root()
-    runtime.configure(params["run"]["threads"], seed=0)
-    maps = np.asarray(D.load_split(root / "data" / "dataset", "train", params).maps)
+    params, root = setup(args)
+    args.reward = args.reward or params["planning"]["reward_reconstructor"]
+    maps = np.asarray(split(root, "train", params).maps)
     env = make_env(params, maps, args.reward, root / "data", batch_size=args.n_envs)
-    out = {"reward": args.reward, "threads": params["run"]["threads"], "torch_threads": torch.get_num_threads(),
+    out = {"reward": args.reward, "threads": args.threads, "torch_threads": torch.get_num_threads(),
            "n_envs": args.n_envs, "n_uavs": params["planning"]["n_uavs"], "slots_per_episode": env.n_slots}
     for name, (_, encoder, head) in PLANNERS.items():
         episodes = args.iterations * args.n_envs

@@ -15,7 +15,6 @@ Writes results/benchmarks/planning_speed.json and results/benchmarks/planning_pr
 """
 from __future__ import annotations
 
-import argparse
 import contextlib
 import cProfile
 import io as sysio
@@ -25,11 +24,9 @@ import time
 
 import numpy as np
 import torch
-from harness import save
+from harness import parser, save, setup
 
-from laeutils import io, runtime
-from laeutils import params as P
-from laeutils.paths import project_root
+from laeutils import io
 from laeutils.planning.env import CartographyVecEnv
 from laeutils.planning.maddpg import MADDPGConfig
 from laeutils.planning.planners import RandomMoves
@@ -64,12 +61,10 @@ def env_rate(env, iterations: int, rng) -> float:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--threads", type=int, default=1)
+    ap = parser(__doc__, threads=1)
     ap.add_argument("--iterations", type=int, default=3)
     args = ap.parse_args(argv)
-    runtime.configure(args.threads, seed=0)
-    params, root = P.load(), project_root()
+    params, root = setup(args)
     rng = np.random.default_rng(0)
     t, n = params["dataset"]["frames_per_slot"], int(params["grid"]["area_m"] / params["grid"]["cell_m"])
     maps = (-80 + 10 * rng.standard_normal((16, params["dataset"]["slots_per_episode"], t, n, n))).astype(np.float32)

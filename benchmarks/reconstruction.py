@@ -10,18 +10,14 @@ results/benchmarks/reconstruction.json. Not part of the tests.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import platform
 import time
 
 import numpy as np
 import torch
-from harness import save
+from harness import parser, save, setup, split
 
-from laeutils import params as P
-from laeutils import runtime
-from laeutils.paths import project_root
 from laeutils.reconstruction.ae import AEReconstructor
 from laeutils.reconstruction.api import cell_centres_xy
 from laeutils.reconstruction.kriging import (
@@ -32,7 +28,6 @@ from laeutils.reconstruction.kriging import (
 )
 from laeutils.reconstruction.masks import evaluation_masks
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor
-from laeutils.world import dataset as D
 
 
 def timed(rec, obs, mask, repeats=1):
@@ -61,19 +56,17 @@ def kriging_profile(rec: KrigingReconstructor, obs: np.ndarray, mask: np.ndarray
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__)
     ap.add_argument("--slots", type=int, default=4, help="test slots to time pykrige on (it is slow)")
     ap.add_argument("--rho", type=float, nargs="+", default=None, help="sensing ratios (default: evaluation.sensing_ratios)")
     ap.add_argument("--nn-slots", type=int, default=64, help="test slots for the RecMAE/AE throughput")
     args = ap.parse_args(argv)
-    root = project_root()
-    params = P.load()
-    runtime.configure(params["run"]["threads"])
-    test = D.load_split(root / "data" / "dataset", "test")
+    params, root = setup(args, seed=None)
+    test = split(root, "test")
     slots = np.asarray(test.slots)
     cell, bs = params["grid"]["cell_m"], params["evaluation"]["batch_size"]
     rhos = args.rho or params["evaluation"]["sensing_ratios"]
-    out = {"threads": params["run"]["threads"], "torch_threads": torch.get_num_threads(), "cpu": platform.processor(),
+    out = {"threads": args.threads, "torch_threads": torch.get_num_threads(), "cpu": platform.processor(),
            "profile": params["profile"], "rho": rhos, "test_slots": len(slots)}
     for rho in rhos:
         mask_all = evaluation_masks(len(slots), slots.shape[-2:], rho, 0)

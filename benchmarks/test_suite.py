@@ -21,20 +21,15 @@ import os
 import subprocess
 import sys
 import tempfile
-import time
 import xml.etree.ElementTree as ET
 from collections import defaultdict
 from pathlib import Path
 
+from harness import timed
+
 from laeutils import io
 from laeutils.device import cpu_record
 from laeutils.paths import project_root
-
-
-def timed(cmd: list[str], cwd: Path) -> tuple[int, float]:
-    t0 = time.perf_counter()
-    rc = subprocess.call(cmd, cwd=cwd)
-    return rc, time.perf_counter() - t0
 
 
 def per_test(junit: Path) -> list[dict]:

@@ -30,3 +30,39 @@ def test_every_benchmark_writes_through_the_harness_or_records_the_cpu():
         if script.name == "harness.py":
             continue
         assert "from harness import" in text or "cpu_record()" in text, script.name  # fresh_repro, test_suite: their own
+
+
+def test_the_harness_sets_the_threads_and_reads_the_parameters():
+    harness = _harness()
+    args = harness.parser("Time something.\n\nMore text.").parse_args(["--threads", "1"])
+    params, root = harness.setup(args)
+    import torch
+
+    assert torch.get_num_threads() == 1 and args.threads == 1
+    assert (root / "dvc.yaml").is_file() and params["profile"] in ("smoke", "cpu", "paper")
+    assert harness.parser("One line.\n\nRest.").description == "One line."
+    args = harness.parser("x", threads=1).parse_args([])
+    assert args.threads == 1  # a script's own default (planning_speed: one thread)
+
+
+def _imports(script: Path) -> set[str]:
+    import ast
+
+    names = set()
+    for node in ast.walk(ast.parse(script.read_text())):
+        if isinstance(node, ast.Import):
+            names |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+def test_no_benchmark_imports_another_and_each_has_a_make_line():
+    """Issue 42 item 5: the scripts share the harness only, and `make` runs each one."""
+    scripts = {p.stem: p for p in sorted((ROOT / "benchmarks").glob("*.py"))}
+    makefile = (ROOT / "Makefile").read_text()
+    for name, script in scripts.items():
+        if name == "harness":
+            continue
+        assert _imports(script) & set(scripts) <= {"harness"}, f"{name} imports {_imports(script) & set(scripts)}"
+        assert f"benchmarks/{name}.py" in makefile, f"no make target runs benchmarks/{name}.py"
