@@ -20,7 +20,7 @@ export DVC_NO_UPDATER := 1
 export PYTHONUNBUFFERED := 1
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: help env repro repro-scratch studies html metrics exp dag test verify lab profile status bench bench-queue bench-training bench-tests bench-fresh clean-env
+.PHONY: help env repro repro-scratch studies html plots metrics exp dag test verify lab profile status bench bench-queue bench-training bench-tests bench-fresh clean-env
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/' | awk -F'\t' '{printf "  %-15s %s\n", $$1, $$2}'
@@ -72,6 +72,9 @@ status: env  ## what is stale, and the headline tables (the rest: results/summar
 	@$(BIN)/python -m laeutils.status --headline
 
 EXP_COLUMNS := Experiment|Created|^table_II\.recmae\.|^fig_ex2_1\.(madp|cnn_attention|cnn|random)$$
+
+plots: env  ## dvc plots show as PNG files, offline (results/plots/index.md; not committed)
+	$(BIN)/python -m laeutils.dvc_plots
 
 html: env  ## the executed notebooks as HTML with offline math (results/html/index.html; not committed)
 	$(BIN)/python -m laeutils.html

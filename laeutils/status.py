@@ -112,7 +112,7 @@ def dvc_metrics(rev: str | None = None) -> tuple[dict, dict | None]:
             out.update(entry.get("data", {}))
         return out
 
-    shown = dvc_json(_dvc("metrics", "show", "--json"))
+    shown = dvc_json(run_dvc("metrics", "show", "--json"))
     now = merged(shown.get("", shown.get("workspace", {})).get("data", {}))
     if rev is None:
         return now, None
@@ -122,7 +122,8 @@ def dvc_metrics(rev: str | None = None) -> tuple[dict, dict | None]:
     return now, json.loads(then.stdout)
 
 
-def _dvc(*args: str) -> str:
+def run_dvc(*args: str) -> str:
+    """The stdout of `dvc ARGS` run by this interpreter (the venv's dvc, found without PATH); its stderr raises."""
     res = subprocess.run([sys.executable, "-m", "dvc", *args], capture_output=True, text=True)
     if res.returncode != 0:
         raise SystemExit(res.stderr.strip() or f"dvc {' '.join(args)} failed")

@@ -5,7 +5,7 @@
     science       world <- reconstruction <- planning                    the foundations, the science before
     reporting     reporting/, plots                                      the foundations and the science
     pipeline      pool, queue, status, verify, kernel, notebook, html,   anything
-                  runtime
+                  runtime, dvc_plots
 
 Every import counts, at module level or inside a function (a worker's entry point still runs it). The edges that
 break the contract today are listed in KNOWN, each with the change that removes it; the test fails when a new one
@@ -20,7 +20,7 @@ PKG = ROOT / "laeutils"
 
 FOUNDATIONS = {"paths", "io", "device", "progress", "params", "names", "deps", "shipped"}
 SCIENCE = ("world", "reconstruction", "planning")  # each may import the ones before it
-PIPELINE = {"pool", "queue", "status", "verify", "kernel", "notebook", "html", "runtime"}
+PIPELINE = {"pool", "queue", "status", "verify", "kernel", "notebook", "html", "runtime", "dvc_plots"}
 REPORTING = {"reporting", "plots"}
 
 # (importer, imported): what breaks the contract on main, and what would mend it

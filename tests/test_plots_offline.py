@@ -48,3 +48,32 @@ def test_a_line_plot_of_several_columns_colours_each_column(tmp_path):
     assert spec["encoding"]["color"]["field"] == "field" and spec["encoding"]["strokeDash"]["field"] == "rev"
     methods = {d["field"] for d in spec["data"]["values"]}
     assert {"recmae", "kriging", "tps"} <= methods
+
+
+def test_make_plots_draws_every_declared_plot_to_png_offline(tmp_path, monkeypatch):
+    """`make plots` (laeutils.dvc_plots): every plot of dvc.yaml has data in the committed results, and vl-convert
+    draws them without a browser or a network (two drawn here, the whole set by `make plots`)."""
+    from laeutils import dvc_plots
+
+    monkeypatch.chdir(ROOT)
+    specs = dvc_plots.shown(ROOT)
+    declared = [n for n in dvc_plots.declared(ROOT) if not n.endswith(".png")]
+    assert set(declared) <= set(specs) and all(specs[n] is not None for n in declared), \
+        [n for n in declared if specs.get(n) is None]
+    table = next(n for n in declared if n.startswith("Table II"))
+    written = dvc_plots.render({table: specs[table], "RecMAE training loss (training split)":
+                                specs["RecMAE training loss (training split)"], "a plot without data": None}, tmp_path)
+    assert written["a plot without data"] is None
+    for name in (table, "RecMAE training loss (training split)"):
+        png = written[name].read_bytes()
+        assert png.startswith(dvc_plots.PNG_MAGIC) and len(png) > 10_000
+    index = (tmp_path / "index.md").read_text()
+    assert f"![{table}]({written[table].name})" in index and "- a plot without data: no data" in index
+
+
+def test_dvc_plots_refuses_a_scale_that_draws_nothing(tmp_path):
+    from laeutils import dvc_plots
+
+    with pytest.raises(ValueError, match="scale=0 is not allowed: expected a positive factor"):
+        dvc_plots.render({}, tmp_path, scale=0)
+    assert dvc_plots.slug("Table II, test MSE (dB²) vs ρ") == "table_ii_test_mse_db_vs"
