@@ -55,3 +55,22 @@ def summarise(rows: list[dict]) -> list[dict]:
             row[k], row[f"{k}_std"] = float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else 0.0
         out.append(row)
     return out
+
+
+def against_reference(batched: Reconstructor, reference: Reconstructor, slots_dbm: np.ndarray, rho: float, seed: int,
+                      n_slots: int) -> dict:
+    """A fast reconstructor against a slow reference (our batched Kriging against pykrige, frame by frame) on the
+    first `n_slots` test slots ([N, T, H, W] dBm) under the evaluation masks of (ρ, seed), both in float64: the
+    largest |difference| (dB), each one's time (s), the speed-up and the reference's time extrapolated to the whole
+    test set (s)."""
+    slots = np.asarray(slots_dbm)
+    mask = evaluation_masks(len(slots), slots.shape[-2:], rho, seed)[:n_slots]
+    obs = np.where(mask[:, None], slots[:n_slots], np.nan)
+    out, secs = {}, {}
+    for key, rec in (("batched", batched), ("reference", reference)):
+        t0 = time.perf_counter()
+        out[key] = rec.reconstruct(obs, mask, dtype=np.float64)
+        secs[key] = time.perf_counter() - t0
+    return {"rho": rho, "slots": n_slots, "max_abs_diff_db": float(np.abs(out["batched"] - out["reference"]).max()),
+            "batched_s": secs["batched"], "pykrige_s": secs["reference"], "speed_up": secs["reference"] / secs["batched"],
+            "pykrige_test_set_s (extrapolated)": secs["reference"] * len(slots) / n_slots}

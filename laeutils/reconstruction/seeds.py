@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from laeutils.reconstruction import evaluation as E
 from laeutils.reconstruction.ae import AEReconstructor, train_ae
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor, train_recmae
 from laeutils.reconstruction.recmae_residual import RecMAETPSReconstructor, train_recmae_tps
@@ -84,3 +85,13 @@ def spread(rows: list[dict]) -> list[dict]:
                         "training_seed_std": float(means.std(ddof=1)) if len(means) > 1 else 0.0,
                         "min_db2": float(means.min()), "max_db2": float(means.max())})
     return out
+
+
+def evaluate_run(params: dict, model: str, seed: int, checkpoint: Path, test_maps_dbm: np.ndarray,
+                 device: str | torch.device = "cpu") -> list[dict]:
+    """One row per (ρ, mask seed) of `model` trained with `seed` (its checkpoint) on the test slots ([N, T, H, W]
+    dBm), under Table II's protocol: method, training_seed, rho, mask_seed, mse_db2 (dB²)."""
+    ev = params["evaluation"]
+    return [{"method": model, "training_seed": seed, "rho": r["rho"], "mask_seed": r["seed"], "mse_db2": r["mse_db2"]}
+            for r in E.evaluate(reconstructor(params, model, checkpoint, device), test_maps_dbm, ev["sensing_ratios"],
+                                ev["mask_seeds"])]
