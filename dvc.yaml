@@ -27,6 +27,8 @@ stages:
       - laeutils/paths.py
       - laeutils/plots.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/channel.py
+      - laeutils/reporting/files.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
@@ -67,6 +69,7 @@ stages:
       - laeutils/plots.py
       - laeutils/progress.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/files.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
@@ -102,6 +105,7 @@ stages:
       - notebooks/03_recmae_training.ipynb
       - data/dataset
       - laeutils/__init__.py
+      - laeutils/checkpoint.py
       - laeutils/device.py
       - laeutils/io.py
       - laeutils/names.py
@@ -119,6 +123,7 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
@@ -170,6 +175,7 @@ stages:
       - data/recmae
       - docs/paper_reported.yaml
       - laeutils/__init__.py
+      - laeutils/checkpoint.py
       - laeutils/device.py
       - laeutils/io.py
       - laeutils/names.py
@@ -191,6 +197,7 @@ stages:
       - laeutils/reconstruction/recmae_residual.py
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
@@ -257,6 +264,7 @@ stages:
       - data/dataset
       - data/recmae
       - laeutils/__init__.py
+      - laeutils/checkpoint.py
       - laeutils/device.py
       - laeutils/io.py
       - laeutils/names.py
@@ -278,6 +286,7 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
@@ -327,6 +336,7 @@ stages:
       - data/recmae
       - data/planning_rec
       - laeutils/__init__.py
+      - laeutils/checkpoint.py
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
@@ -355,6 +365,7 @@ stages:
       - laeutils/reconstruction/recmae_fit.py
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/files.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
@@ -404,6 +415,7 @@ stages:
         - data/recmae
         - data/planning_rec
         - laeutils/__init__.py
+        - laeutils/checkpoint.py
         - laeutils/deps.py
         - laeutils/device.py
         - laeutils/io.py
@@ -438,6 +450,7 @@ stages:
         - laeutils/reconstruction/recmae_fit.py
         - laeutils/reconstruction/training.py
         - laeutils/reporting/__init__.py
+        - laeutils/reporting/files.py
         - laeutils/reporting/paper.py
         - laeutils/reporting/planning.py
         - laeutils/reporting/show.py
@@ -495,6 +508,7 @@ stages:
       - results/metrics/planning_heuristics.json
       - docs/paper_reported.yaml
       - laeutils/__init__.py
+      - laeutils/checkpoint.py
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
@@ -530,6 +544,7 @@ stages:
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/figures.py
+      - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/planning.py
       - laeutils/reporting/show.py
@@ -574,6 +589,7 @@ stages:
       - data/planning_rec
       - docs/paper_reported.yaml
       - laeutils/__init__.py
+      - laeutils/checkpoint.py
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
@@ -604,6 +620,7 @@ stages:
       - laeutils/reconstruction/__init__.py
       - laeutils/reconstruction/ae.py
       - laeutils/reconstruction/api.py
+      - laeutils/reconstruction/evaluation.py
       - laeutils/reconstruction/interpolators.py
       - laeutils/reconstruction/kriging.py
       - laeutils/reconstruction/learned.py
@@ -616,6 +633,7 @@ stages:
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/figures.py
+      - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/planning.py
       - laeutils/reporting/show.py
@@ -661,6 +679,7 @@ stages:
       - results/planners           # their learning curves
       - docs/paper_reported.yaml
       - laeutils/__init__.py
+      - laeutils/checkpoint.py
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
@@ -697,6 +716,7 @@ stages:
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/figures.py
+      - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/planning.py
       - laeutils/reporting/show.py
@@ -746,6 +766,7 @@ stages:
       - docs/paper_reported.yaml
       - results/metrics/reconstruction.json   # Kriging and TPS of Table II: the levels the curves are compared with
       - laeutils/__init__.py
+      - laeutils/checkpoint.py
       - laeutils/device.py
       - laeutils/io.py
       - laeutils/names.py
@@ -765,6 +786,7 @@ stages:
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/figures.py
+      - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
@@ -807,6 +829,7 @@ stages:
       - data/ae
       - results/metrics/reconstruction.json   # the main runs' Table II rows (checked) and Kriging / TPS
       - laeutils/__init__.py
+      - laeutils/checkpoint.py
       - laeutils/device.py
       - laeutils/io.py
       - laeutils/names.py
@@ -830,6 +853,7 @@ stages:
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/figures.py
+      - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py

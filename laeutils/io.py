@@ -8,9 +8,7 @@ earlier write of the same target left behind are removed. JSON is strict: NaN an
 from __future__ import annotations
 
 import contextlib
-import csv
 import hashlib
-import io as _io
 import json
 import math
 import os
@@ -21,7 +19,6 @@ from typing import IO, Iterator
 import numpy as np
 
 from laeutils.paths import rel
-from laeutils.reporting.text import cell, md_table
 
 
 @contextlib.contextmanager
@@ -125,7 +122,7 @@ def load_json(path: str | Path):
     try:
         return json.loads(path.read_text(), parse_constant=_refuse_constant)
     except (json.JSONDecodeError, UnicodeDecodeError, NonFiniteResultError) as e:
-        raise UnreadableFileError(f"{_shown(path)} is not valid strict JSON ({e}): delete it, or rerun the stage "
+        raise UnreadableFileError(f"{rel(path)} is not valid strict JSON ({e}): delete it, or rerun the stage "
                                   "that writes it") from None
 
 
@@ -158,65 +155,3 @@ def sha256_file(path: str | Path, chunk: int = 1 << 22) -> str:
         while block := f.read(chunk):
             h.update(block)
     return h.hexdigest()
-
-
-def _shown(path: Path) -> Path:
-    """`path` relative to the project root when inside it, so what a notebook displays has no machine path."""
-    return Path(rel(path))
-
-
-class Written(list):
-    """The files a save_* call wrote (paths relative to the project root). A notebook cell ending in the call shows
-    one line, `wrote results/figures/x.png, results/figures/x.pdf`, not a list of PosixPath reprs."""
-
-    def __str__(self) -> str:
-        return "wrote " + ", ".join(map(str, self))
-
-    def _repr_pretty_(self, printer, cycle) -> None:
-        printer.text(str(self))
-
-
-def save_figure(fig, path: str | Path, pdf: bool = False) -> list[Path]:
-    """Save a matplotlib figure as PNG (and PDF) atomically, without time stamps; return the paths
-    (relative to the project root when inside it)."""
-    path = Path(path).with_suffix(".png")
-    written = []
-    for suffix, meta in ((".png", {"Software": None}), (".pdf", {"CreationDate": None, "Producer": None}))[: 2 if pdf else 1]:
-        target = path.with_suffix(suffix)
-        with atomic_open(target, "wb") as f:
-            fig.savefig(f, format=suffix[1:], dpi=120, bbox_inches="tight", metadata=meta)
-        written.append(_shown(target))
-    return Written(written)
-
-
-def save_table(df_rows: list[dict], path_stem: str | Path, floatfmt: str = ".3f", latex: bool = False,
-               allow_nonfinite: bool = False) -> list[Path]:
-    """Write rows (list of dicts with the same keys) as CSV and Markdown (and LaTeX) atomically.
-
-    A NaN or ±inf in a row raises NonFiniteResultError (naming row and column) unless allow_nonfinite,
-    so a notebook whose result is not finite fails instead of writing it."""
-    stem = Path(path_stem)
-    if not allow_nonfinite:
-        try:
-            check_finite(df_rows)
-        except NonFiniteResultError as e:
-            raise NonFiniteResultError(f"refusing to write {stem.name}: {e}") from None
-    cols = list(df_rows[0].keys()) if df_rows else []
-    for i, r in enumerate(df_rows):  # every row checked before anything is written: no .csv without its .md
-        if set(r) != set(cols):
-            raise ValueError(f"refusing to write {stem.name}: row {i} lacks {sorted(set(cols) - set(r))} and has "
-                             f"{sorted(set(r) - set(cols))} beyond row 0's columns {cols} (every row needs the same)")
-    buf = _io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
-    w.writeheader()
-    w.writerows(df_rows)
-    atomic_write_text(stem.with_suffix(".csv"), buf.getvalue())
-    atomic_write_text(stem.with_suffix(".md"), "\n".join(md_table(df_rows, floatfmt=floatfmt)) + "\n")
-    out = [_shown(stem.with_suffix(".csv")), _shown(stem.with_suffix(".md"))]
-    if latex:
-        tex = ["\\begin{tabular}{" + "l" * len(cols) + "}", "\\hline", " & ".join(cols) + " \\\\", "\\hline"]
-        tex += [" & ".join(cell(r[c], floatfmt) for c in cols) + " \\\\" for r in df_rows]
-        tex += ["\\hline", "\\end{tabular}"]
-        atomic_write_text(stem.with_suffix(".tex"), "\n".join(tex) + "\n")
-        out.append(_shown(stem.with_suffix(".tex")))
-    return Written(out)

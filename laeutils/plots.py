@@ -8,12 +8,12 @@ from laeutils import names
 
 DBM_CMAP = "viridis"
 ERR_CMAP = "magma"
-INLINE_DPI = 60  # figures shown in the notebooks (saved files use io.save_figure's dpi): keeps executed notebooks small
+INLINE_DPI = 60  # figures shown in the notebooks (saved files use reporting.files.save_figure's dpi): small notebooks
 
 
 def show_compact(fig, width_px: int = 1100, quality: int = 80) -> None:
     """Show a large, dense figure in the notebook as a JPEG `width_px` wide and close it: its inline PNG
-    would weigh megabytes (the full-resolution PNG/PDF are saved by io.save_figure)."""
+    would weigh megabytes (the full-resolution PNG/PDF are saved by reporting.files.save_figure)."""
     import io as _io
 
     from IPython.display import Image, display

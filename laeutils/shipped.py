@@ -36,6 +36,7 @@ from typing import Callable
 
 import torch
 
+from laeutils.checkpoint import DIGEST_KEY, save_checkpoint
 from laeutils.io import atomic_open, load_json, save_json, sha256_file
 from laeutils.paths import project_root, rel
 
@@ -213,8 +214,6 @@ def _is_lean(sub: Path) -> bool:
 
 def _lean_copy(state: dict, dst: Path) -> None:
     """A finished training checkpoint's `state` written to `dst` without its optimiser state, its digest recomputed."""
-    from laeutils.reconstruction.training import DIGEST_KEY, save_checkpoint
-
     save_checkpoint(dst, {k: v for k, v in state.items() if k not in ("optimizer", DIGEST_KEY)})
 
 

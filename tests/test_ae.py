@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import torch
 
+from laeutils.checkpoint import load_checkpoint
 from laeutils.reconstruction.ae import AEReconstructor, CompletionAE, ae_input, train_ae
 from laeutils.reconstruction.learned import Normaliser
-from laeutils.reconstruction.training import load_checkpoint
 
 
 def test_shapes_through_the_autoencoder():

@@ -7,7 +7,8 @@ import torch
 
 from laeutils import device as D
 from laeutils import params as P
-from laeutils.reconstruction.training import TrainConfig, fit, load_checkpoint, save_checkpoint, saved_config
+from laeutils.checkpoint import load_checkpoint, save_checkpoint
+from laeutils.reconstruction.training import TrainConfig, fit, saved_config
 
 
 def test_the_names_match_the_parameter_schema():

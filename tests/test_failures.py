@@ -12,6 +12,7 @@ import pytest
 import torch
 
 from laeutils import io
+from laeutils.reporting import files
 from laeutils.world import dataset as D
 
 DATA = Path(__file__).parent / "data"
@@ -105,9 +106,9 @@ def test_metrics_files_are_strict_json(tmp_path, value):
 def test_tables_refuse_non_finite_values_unless_allowed(tmp_path):
     rows = [{"method": "TPS", "mse_db2": 0.5}, {"method": "AE", "mse_db2": float("nan")}]
     with pytest.raises(io.NonFiniteResultError, match=r"\[1\]/mse_db2"):
-        io.save_table(rows, tmp_path / "t")
+        files.save_table(rows, tmp_path / "t")
     assert not (tmp_path / "t.csv").exists()
-    io.save_table(rows, tmp_path / "t", allow_nonfinite=True)
+    files.save_table(rows, tmp_path / "t", allow_nonfinite=True)
     assert "nan" in (tmp_path / "t.csv").read_text()
 
 
@@ -164,7 +165,7 @@ def test_training_with_zero_samples_is_refused(tmp_path):
 def test_random_checkpoint_corruptions_never_load_silently(tmp_path):
     """40 random 8-byte corruptions: each is refused, or (bytes the loader never reads: zip padding and
     metadata) loads exactly the original tensors and values. None loads changed weights."""
-    from laeutils.reconstruction.training import CheckpointError, load_checkpoint, state_digest
+    from laeutils.checkpoint import CheckpointError, load_checkpoint, state_digest
 
     _tiny_fit(tmp_path)
     good = (tmp_path / "ckpt.pt").read_bytes()
@@ -211,9 +212,9 @@ def test_checkpoints_written_before_the_layout_move_still_load():
 
 
 def test_a_checkpoint_of_another_model_or_unfinished_is_refused(tmp_path):
+    from laeutils.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
     from laeutils.reconstruction.ae import AEReconstructor
     from laeutils.reconstruction.recmae_fit import RecMAEReconstructor
-    from laeutils.reconstruction.training import CheckpointError, load_checkpoint, save_checkpoint
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from laeutils import io
+from laeutils.reporting import files
 
 
 def test_atomic_write_leaves_no_partial_file(tmp_path):
@@ -39,7 +40,7 @@ def test_npy_round_trip_and_hash(tmp_path):
 
 def test_table_writers(tmp_path):
     rows = [{"method": "A", "mse_db2": 0.5}, {"method": "B", "mse_db2": 1.25}]
-    paths = io.save_table(rows, tmp_path / "t", latex=True)
+    paths = files.save_table(rows, tmp_path / "t", latex=True)
     assert [p.suffix for p in paths] == [".csv", ".md", ".tex"]
     assert (tmp_path / "t.csv").read_text().splitlines() == ["method,mse_db2", "A,0.5", "B,1.25"]
     assert "| B | 1.250 |" in (tmp_path / "t.md").read_text()

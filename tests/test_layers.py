@@ -1,7 +1,7 @@
 """The package's layers, as an import contract checked through indirect imports (issue 42 item 4).
 
     foundations   paths, io, device, progress, params, names, deps,    import no other layer
-                  shipped (a trainer adopts a shipped checkpoint)
+                  checkpoint, shipped (a trainer adopts a shipped one)
     science       world <- reconstruction <- planning                    the foundations, the science before
     reporting     reporting/, plots                                      the foundations and the science
     pipeline      pool, queue, status, verify, kernel, notebook, html,   anything
@@ -13,22 +13,17 @@ appears and when a listed one is gone (then delete its line)."""
 import ast
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).parent.parent
 PKG = ROOT / "laeutils"
 
-FOUNDATIONS = {"paths", "io", "device", "progress", "params", "names", "deps", "shipped"}
+FOUNDATIONS = {"paths", "io", "device", "progress", "params", "names", "deps", "shipped", "checkpoint"}
 SCIENCE = ("world", "reconstruction", "planning")  # each may import the ones before it
 PIPELINE = {"pool", "queue", "status", "verify", "kernel", "notebook", "html", "runtime", "dvc_plots"}
 REPORTING = {"reporting", "plots"}
 
-# (importer, imported): what breaks the contract on main, and what would mend it
-KNOWN = {
-    ("io", "reporting"): "io.save_table renders Markdown with reporting.text: the table writers belong in reporting",
-    ("shipped", "reconstruction"): "freeze writes lean checkpoints with reconstruction.training's save_checkpoint, "
-                                   "which adopts through shipped (a cycle): one checkpoint module in the foundations",
-}
+# (importer, imported): what breaks the contract on main, and what would mend it. Mended: io -> reporting (the
+# table and figure writers moved to reporting/files.py), shipped -> reconstruction (laeutils/checkpoint.py).
+KNOWN: dict[tuple[str, str], str] = {}
 
 
 def _module_of(path: Path) -> str:
@@ -118,8 +113,7 @@ def test_no_import_breaks_the_layers_directly_or_indirectly_beyond_the_known_edg
     assert not bad, {e: chains[:3] for e, chains in bad.items()}
 
 
-@pytest.mark.parametrize("edge", sorted(KNOWN), ids=lambda e: f"{e[0]}->{e[1]}")
-def test_each_known_edge_still_exists(edge):
+def test_each_known_edge_still_exists():
     """A mended edge is deleted from KNOWN, so that it cannot come back unnoticed."""
-    assert any((_unit(a), _unit(b)) == edge for a, bs in GRAPH.items() for b in bs), \
-        f"{edge} no longer breaks the layers: delete it from KNOWN"
+    edges = {(_unit(a), _unit(b)) for a, bs in GRAPH.items() for b in bs}
+    assert set(KNOWN) <= edges, f"{set(KNOWN) - edges} no longer break the layers: delete them from KNOWN"

@@ -7,8 +7,8 @@ import pytest
 import torch
 
 from laeutils import shipped
+from laeutils.checkpoint import CheckpointError, load_checkpoint
 from laeutils.reconstruction import scaling as S
-from laeutils.reconstruction.training import CheckpointError, load_checkpoint
 
 
 @pytest.fixture

@@ -327,8 +327,8 @@ def test_an_interrupted_run_resumes_bit_identically(tmp_path, head):
 
 
 def test_a_resume_checkpoint_of_other_settings_or_corrupt_is_refused(tmp_path):
+    from laeutils.checkpoint import CheckpointError
     from laeutils.planning.trainer import Trainer
-    from laeutils.reconstruction.training import CheckpointError
 
     ckpt = tmp_path / "resume.pt"
     Trainer(_cartography_env(), np.arange(3), _small_cfg()).train(ckpt, checkpoint_every=1, progress=False, stop_after=1)
@@ -349,8 +349,8 @@ def test_curve_rows_have_every_column_even_before_the_first_update():
 
 
 def test_a_resume_checkpoint_of_another_reward_is_refused_or_restarted(tmp_path):
+    from laeutils.checkpoint import CheckpointError
     from laeutils.planning.trainer import Trainer
-    from laeutils.reconstruction.training import CheckpointError
 
     ckpt, old, new = tmp_path / "resume.pt", {"reward_identity": {"sha": "a"}}, {"reward_identity": {"sha": "b"}}
     Trainer(_cartography_env(), np.arange(3), _small_cfg(), meta=old).train(ckpt, checkpoint_every=1, progress=False,

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
+from laeutils.checkpoint import load_checkpoint, save_checkpoint
 from laeutils.planning import runs as R
-from laeutils.reconstruction.training import load_checkpoint, save_checkpoint
 from laeutils.world import dataset as D
 
 RUN = "madp-stage1-s0"

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 import torch
 
+from laeutils.checkpoint import CheckpointError
 from laeutils.reconstruction import recmae_residual as RT
 from laeutils.reconstruction.interpolators import TPSReconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor
-from laeutils.reconstruction.training import CheckpointError
 
 CFG = dict(frames=4, size=(16, 16), patch=(2, 4, 4), dim=16, encoder_layers=1, decoder_layers=1, heads=2,
            mlp_ratio=2.0)

@@ -14,6 +14,7 @@ from laeutils import io, shipped
 from laeutils.params import ParamError
 from laeutils.planning import cache as C
 from laeutils.planning.cache import Cache
+from laeutils.reporting import files
 
 
 def _maps(seed=0, e=2, n_t=3):
@@ -160,9 +161,9 @@ def test_the_environment_refuses_nan_maps_and_a_nan_reward_offset():
 def test_a_saved_config_with_a_removed_experiment_on_is_refused_and_with_it_off_reads_as_today():
     from dataclasses import asdict
 
+    from laeutils.checkpoint import CheckpointError
     from laeutils.planning.maddpg import MADDPGConfig
     from laeutils.planning.trainer import REMOVED_FIELDS, saved_config
-    from laeutils.reconstruction.training import CheckpointError
 
     today = asdict(MADDPGConfig())
     assert saved_config({**today, **REMOVED_FIELDS}) == today  # the shipped policies were saved with these, off
@@ -223,7 +224,7 @@ def test_status_reads_dvc_json_after_a_warning_and_names_text_without_it():
 # --- 14. save_table checks every row before writing ----------------------------------------------------------------
 def test_save_table_with_a_row_missing_a_column_writes_nothing(tmp_path):
     with pytest.raises(ValueError, match=r"row 1 lacks \['b'\]"):
-        io.save_table([{"a": 1, "b": 2}, {"a": 3}], tmp_path / "t")
+        files.save_table([{"a": 1, "b": 2}, {"a": 3}], tmp_path / "t")
     assert list(tmp_path.iterdir()) == []
 
 

@@ -72,7 +72,7 @@ def test_a_shipped_file_changed_after_it_was_committed_is_refused(project, capsy
     f = project / "checkpoints" / "m" / "checkpoint.pt"
     state = torch.load(f, weights_only=True)
     state["model"]["bias"] += 1.0  # a consistent, re-digested checkpoint: only the manifest can tell
-    from laeutils.reconstruction.training import save_checkpoint
+    from laeutils.checkpoint import save_checkpoint
     save_checkpoint(f, {k: v for k, v in state.items() if k != "sha256"})
     _, _, calls = _train(project / "data" / "m" / "checkpoint.pt", _cfg())
     assert calls > 0
@@ -202,7 +202,7 @@ def test_a_lean_finished_run_ships_without_its_optimiser_and_is_adopted_without_
 
 
 def test_an_unfinished_checkpoint_without_its_optimiser_is_refused_by_name(tmp_path):
-    from laeutils.reconstruction.training import DIGEST_KEY, CheckpointError, load_checkpoint, save_checkpoint
+    from laeutils.checkpoint import DIGEST_KEY, CheckpointError, load_checkpoint, save_checkpoint
 
     ckpt, model = tmp_path / "c.pt", torch.nn.Linear(3, 1)
     x = torch.randn(8, 3)

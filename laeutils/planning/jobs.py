@@ -165,9 +165,9 @@ def run(params: dict, job: tuple, data: Path, results: Path, progress: bool = Fa
     """Compute one job; -> {"job", "reused": bool, ...}. Imports here: a worker process starts light."""
     data, kind = Path(data), job[0]
     if kind == "reconstructor":
+        from laeutils.checkpoint import load_checkpoint
         from laeutils.device import device_for
         from laeutils.reconstruction import seeds as S
-        from laeutils.reconstruction.training import load_checkpoint
         from laeutils.world import dataset as D
 
         section = job[1]

@@ -23,6 +23,7 @@ import numpy as np
 import torch
 
 from laeutils import shipped
+from laeutils.checkpoint import CheckpointError, save_checkpoint
 from laeutils.io import load_json, sha256_file
 from laeutils.params import run_episodes
 from laeutils.paths import input_dir, rel, seed_from_pipeline
@@ -33,7 +34,6 @@ from laeutils.planning.maddpg import MADDPG, MADDPGConfig
 from laeutils.planning.planners import evaluate_planner
 from laeutils.planning.rewards import CHECKPOINTS, make_env
 from laeutils.planning.trainer import LearnedPlanner, Trainer, load_verified, saved_config
-from laeutils.reconstruction.training import CheckpointError, save_checkpoint
 from laeutils.world import dataset as D
 
 PLANNERS = {  # slug: (the paper's name, state encoder, actor head)

@@ -16,10 +16,11 @@ import numpy as np
 import torch
 from torch import nn
 
+from laeutils.checkpoint import load_checkpoint
 from laeutils.device import OnDevice
 from laeutils.reconstruction.api import Reconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
-from laeutils.reconstruction.training import TrainConfig, check_complete, fit, load_checkpoint
+from laeutils.reconstruction.training import TrainConfig, check_complete, fit
 
 
 def _conv(cin, cout):

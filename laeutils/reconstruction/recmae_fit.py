@@ -14,12 +14,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from laeutils.checkpoint import load_checkpoint
 from laeutils.device import OnDevice, without_mha_fastpath
 from laeutils.io import sha256_file
 from laeutils.reconstruction.api import Reconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
 from laeutils.reconstruction.recmae import RecMAE, model_config, patchify, shared_token_masks, unpatchify
-from laeutils.reconstruction.training import TrainConfig, check_complete, fit, load_checkpoint
+from laeutils.reconstruction.training import TrainConfig, check_complete, fit
 
 
 def model_input(values_norm: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:

@@ -22,6 +22,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from laeutils.checkpoint import load_checkpoint
 from laeutils.device import OnDevice
 from laeutils.reconstruction.api import Reconstructor, cell_centres_xy
 from laeutils.reconstruction.interpolators import TPSReconstructor
@@ -32,7 +33,7 @@ from laeutils.reconstruction.recmae_fit import (  # RecMAE's model keys and infe
     inference_draws,
     mean_over_draws,
 )
-from laeutils.reconstruction.training import TrainConfig, check_complete, fit, load_checkpoint
+from laeutils.reconstruction.training import TrainConfig, check_complete, fit
 
 
 @lru_cache(maxsize=4)

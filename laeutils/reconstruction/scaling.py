@@ -54,7 +54,7 @@ def train_run(params: dict, train_maps_dbm: np.ndarray, folder: Path, embed_dim:
 
 def load_history(folder: Path, embed_dim: int, epochs: int) -> list[dict]:
     """The per-epoch history of the run folder/d{D}_e{E}.pt (its checkpoint, verified)."""
-    from laeutils.reconstruction.training import load_checkpoint
+    from laeutils.checkpoint import load_checkpoint
 
     return load_checkpoint(checkpoint_path(folder, embed_dim, epochs))["history"]
 
@@ -82,7 +82,7 @@ def train_long_run(params: dict, train_maps_dbm: np.ndarray, folder: Path, embed
     learning rate not yet decayed: not what a finished a-epoch schedule reaches. Resumes from the run's
     checkpoint; a snapshot the checkpoint has already passed cannot be rebuilt and raises.
     -> the snapshot paths, then the final checkpoint's."""
-    from laeutils.reconstruction.training import CheckpointError, load_checkpoint, save_checkpoint
+    from laeutils.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 
     bad = [a for a in snapshots if not 1 <= a < epochs]
     if bad:
@@ -229,7 +229,7 @@ def long_run_rows(paths: list[Path], evaluate) -> list[dict]:
     """The long run's points: one row per (checkpoint, ρ) of `paths` (train_long_run's snapshots, then its final
     checkpoint). evaluate(path) -> [{"rho", "mse_db2", "mse_db2_std"}] (the test MSE over the mask seeds).
     -> {"epochs", "of_epochs", "finished", "rho", "mse_db2", "mse_db2_std"}: a snapshot has finished False."""
-    from laeutils.reconstruction.training import load_checkpoint
+    from laeutils.checkpoint import load_checkpoint
 
     rows = []
     for path in paths:

@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from laeutils.checkpoint import load_checkpoint
 from laeutils.reconstruction import evaluation as E
 from laeutils.reconstruction.ae import AEReconstructor, train_ae
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor, train_recmae
 from laeutils.reconstruction.recmae_residual import RecMAETPSReconstructor, train_recmae_tps
-from laeutils.reconstruction.training import load_checkpoint
 
 # Table II's name of each learned model -> its params section (whose `seed` is the main stage's run), which is
 # also the data folder of the main stage's checkpoint

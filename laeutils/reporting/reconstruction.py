@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from laeutils import io
+from laeutils.reporting.files import save_table
 from laeutils.reporting.paper import reduction
 from laeutils.reporting.text import md_table, verdict
 
@@ -31,7 +32,7 @@ def write_times(summary: list[dict], path_stem: Path, reported: dict | None = No
         rows.append({"method": r["method"], "rho": f"{r['rho']:.0%}", "time (s)": f"{r['time_s']:.2f} ± {r['time_s_std']:.2f}",
                      "per frame (ms)": f"{r['time_per_frame_ms']:.3f}",
                      **({"the paper's time (s)": "" if paper is None else f"{paper:g}"} if reported else {})})
-    io.save_table(rows, path_stem)
+    save_table(rows, path_stem)
 
 
 def write_table_ii(summary: list[dict], methods: list, results: Path, reported: dict | None = None) -> str:
@@ -46,8 +47,8 @@ def write_table_ii(summary: list[dict], methods: list, results: Path, reported: 
     summary.sort(key=lambda r: (order.index(r["method"]), -r["rho"]))
     table = [{"method": r["method"], "rho": f"{r['rho']:.0%}", "MSE (dB²)": f"{r['mse_db2']:.3f} ± {r['mse_db2_std']:.3f}",
               "cells above P_max": f"{r['above_p_max_frac']:.2%}"} for r in summary]
-    io.save_table(without_timings(summary), results / "tables" / "table_II_reconstruction", floatfmt=".4f")
-    io.save_table(table, results / "tables" / "table_II", latex=True)
+    save_table(without_timings(summary), results / "tables" / "table_II_reconstruction", floatfmt=".4f")
+    save_table(table, results / "tables" / "table_II", latex=True)
     write_times(summary, results / "timings" / "table_II_time", reported)
     metrics = {}
     for r in summary:
@@ -55,7 +56,7 @@ def write_table_ii(summary: list[dict], methods: list, results: Path, reported: 
     io.save_metrics(results / "metrics" / "reconstruction.json", metrics)
     wide = [{"rho": rho, **{slug[m]: next(r["mse_db2"] for r in summary if r["method"] == m and r["rho"] == rho)
                             for m in order}} for rho in sorted({r["rho"] for r in summary})]
-    io.save_table(wide, results / "tables" / "table_II_mse_by_rho", floatfmt=".4f")
+    save_table(wide, results / "tables" / "table_II_mse_by_rho", floatfmt=".4f")
     return (results / "tables" / "table_II.md").read_text()
 
 

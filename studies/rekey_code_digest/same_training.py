@@ -36,7 +36,10 @@ assert Path(laeutils.__file__).resolve().is_relative_to(Path(sys.argv[1]).resolv
 from laeutils import runtime
 from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import config_for, run_params
-from laeutils.reconstruction.training import state_digest  # the checkpoints' own digest, in both trees
+try:
+    from laeutils.checkpoint import state_digest  # the checkpoints' own digest, in both trees
+except ImportError:  # a tree before laeutils/checkpoint.py
+    from laeutils.reconstruction.training import state_digest
 from laeutils.world import dataset as D
 try:
     from laeutils.planning.trainer import Trainer
