@@ -123,7 +123,9 @@ def finish(stage: Stage, name: str, training_s: float = 0.0, training_this_run_s
     `laeutils.pool`); `threads` is the notebook's own.
     training_s: the model's whole training time (the checkpoint's history); training_this_run_s: the part
     spent in this run (less when training resumed from a checkpoint). cache: a result cache with `reused_s`
-    (seconds its reused results took when computed) and `reused_untimed` (reused results of unknown cost).
+    (seconds its reused results took when computed), `reused_untimed` (reused results of unknown cost) and
+    `shipped_hits` (reused results read from checkpoints/, recorded here: a fresh clone reads them there, a rerun
+    from data/).
     from_scratch_s estimates the stage without any checkpoint or cache: wall_s − training_this_run_s +
     training_s + reused_s (an underestimate while reused_untimed > 0, recorded beside it)."""
     from laeutils.io import save_json
@@ -142,7 +144,8 @@ def finish(stage: Stage, name: str, training_s: float = 0.0, training_this_run_s
     if training_threads is not None:
         out["training_threads"] = training_threads
     if cache is not None:
-        out.update(cache_reused_s=round(reused, 1), cache_reused_untimed=cache.reused_untimed)
+        out.update(cache_reused_s=round(reused, 1), cache_reused_untimed=cache.reused_untimed,
+                   cache_shipped_hits=getattr(cache, "shipped_hits", 0))
     path = Path(stage.results) / folder / f"{name}.json"
     save_json(path, out)
     from laeutils.paths import rel

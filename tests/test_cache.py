@@ -152,7 +152,7 @@ def test_a_shipped_result_is_read_only_as_committed_and_copied_into_the_stage_ca
     ship = root / shipped.FOLDER / "planning"
     fresh = Cache(tmp_path / "data" / "planning", shipped_folders=[ship])
     assert fresh.get(_spec(maps), lambda: pytest.fail("recomputed")) == {"v": 7.0}
-    assert fresh.shipped_hits == 1 and "1 of them shipped" in fresh.report()
+    assert fresh.shipped_hits == 1 and "shipped" not in fresh.report()  # run history, not a result: in the timings
     assert (tmp_path / "data" / "planning" / f.name).is_file(), "a freeze of data/ keeps what was read from shipped"
     stored = json.loads((ship / f.name).read_text())
     stored["result"]["v"] = 8.0  # edited after the manifest was written: not the committed file

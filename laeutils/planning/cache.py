@@ -43,7 +43,7 @@ POLICY_CODE = ("laeutils.planning.runs",)           # what a saved policy's eval
 # files of those closures that validate, name, log or store but compute no result: an edit to them (a new
 # parameter's rule, a progress bar) keeps the cached results; the values they check enter the spec itself
 NOT_COMPUTING = ("laeutils/params.py", "laeutils/deps.py", "laeutils/progress.py", "laeutils/shipped.py",
-                 "laeutils/io.py", "laeutils/paths.py", "laeutils/planning/cache.py", "laeutils/reporting/text.py")
+                 "laeutils/io.py", "laeutils/checkpoint.py", "laeutils/paths.py", "laeutils/planning/cache.py")
 
 
 @functools.lru_cache(maxsize=64)
@@ -196,10 +196,11 @@ class Cache:
         return result
 
     def report(self) -> str:
-        """One line: what was reused (from the shipped results among them) and computed, and the seconds each took."""
+        """One line: what was reused and computed, and the seconds each took. Where the reused results came from (the
+        shipped folders or data/) depends on the runs before, not on the results, so it is not said here
+        (`shipped_hits`, in the stage's timing file)."""
         untimed = f" ({self.reused_untimed} of them written before times were kept)" if self.reused_untimed else ""
-        from_shipped = f", {self.shipped_hits} of them shipped" if self.shipped_hits else ""
-        return (f"cache: {self.hits} reused{untimed}{from_shipped}, {self.reused_s:.0f} s when computed; "
+        return (f"cache: {self.hits} reused{untimed}, {self.reused_s:.0f} s when computed; "
                 f"{self.misses} computed in {self.computed_s:.0f} s")
 
 
