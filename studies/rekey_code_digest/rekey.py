@@ -18,6 +18,7 @@ recomputed and compared.
 from __future__ import annotations
 
 import argparse
+import ast
 import hashlib
 import subprocess
 import tarfile
@@ -32,11 +33,26 @@ from laeutils.planning import cache as C
 STAGE_MODULES = ("laeutils.planning.evaluation", "laeutils.planning.ablations")
 
 
+def _cache_lists(tree: Path) -> dict[str, tuple]:
+    """YARDSTICK_CODE, POLICY_CODE and NOT_COMPUTING as laeutils/planning/cache.py of `tree` defines them (a file
+    moved between the two trees changes what the old digest left out)."""
+    out = {}
+    for node in ast.parse((tree / "laeutils" / "planning" / "cache.py").read_text()).body:
+        if isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name) \
+                and node.targets[0].id in ("YARDSTICK_CODE", "POLICY_CODE", "NOT_COMPUTING"):
+            out[node.targets[0].id] = tuple(ast.literal_eval(node.value))
+    return out
+
+
 def old_digest(what: str, stage_module: str, tree: Path, rule: str) -> str:
     """cache.source_digest of the tree at --old-ref: under rule "ast" today's (syntax trees), under "bytes" the
     closure's files' bytes, then the stage module's."""
-    if rule == "ast":
-        return C.source_digest(what, stage_module, tree)
+    if rule == "ast":  # with the old tree's own lists of what a result runs and what computes nothing
+        lists = _cache_lists(tree)
+        modules = lists["YARDSTICK_CODE"] + (lists["POLICY_CODE"] if what == "policy" else ())
+        h = hashlib.sha256(deps.source_digest(modules, tree, lists["NOT_COMPUTING"]).encode())
+        h.update(deps.code_of((tree / Path(*stage_module.split("."))).with_suffix(".py").read_text()).encode())
+        return h.hexdigest()
     modules = C.YARDSTICK_CODE + (C.POLICY_CODE if what == "policy" else ())
     inner = hashlib.sha256()
     for rel_path in (p for p in deps.closure([f"import {m}" for m in modules], tree) if p not in C.NOT_COMPUTING):
