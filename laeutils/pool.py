@@ -55,9 +55,9 @@ from laeutils.planning import jobs as J
 PHASES = ("reconstructors", "planning")  # make repro's
 STUDY_PHASES = ("settings", "scaling")  # make studies' (notebooks 09 and 11)
 REPRO = (("dvc", "repro", "dataset"), "reconstructors", ("dvc", "repro", "planning_reconstructor"), "planning",
-         ("dvc", "repro", "summary"), ("python", "-m", "laeutils.reporting.summary", "--times"))
-# `make repro`: DVC's stages, each pool phase before the stages that use it, then the stage times (outside DVC: a
-# measurement that no stage reads, results/timings/stages.md)
+         ("dvc", "repro", "channel_model", "summary"), ("python", "-m", "laeutils.reporting.summary", "--times"))
+# `make repro`: DVC's stages, each pool phase before the stages that use it (notebook 01 by name: no stage reads its
+# figures), then the stage times (outside DVC: a measurement that no stage reads, results/timings/stages.md)
 
 
 def _die_with_parent() -> None:

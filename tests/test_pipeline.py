@@ -183,3 +183,38 @@ def test_the_package_imports_no_study():
                 [node.module or ""] if isinstance(node, ast.ImportFrom) else []
             offenders += [f"{f.relative_to(ROOT)}: {n}" for n in names if n.split(".")[0] in ("studies", "benchmarks")]
     assert not offenders, offenders
+
+
+def _upstream(stages: dict, targets) -> set[str]:
+    """The stages `dvc repro TARGETS` runs: the targets and every stage whose outputs they depend on, transitively
+    (an output inside a dependency folder counts, as DVC links it)."""
+    def feeds(a, b):
+        return any(o == d or o.startswith(d.rstrip("/") + "/") for o in stages[a][1] for d in stages[b][0])
+
+    reach, todo = set(targets), list(targets)
+    while todo:
+        b = todo.pop()
+        for a in stages:
+            if a not in reach and feeds(a, b):
+                reach.add(a)
+                todo.append(a)
+    return reach
+
+
+def test_make_repro_runs_every_stage_but_the_studies_and_make_studies_runs_those():
+    """pool.REPRO's `dvc repro` targets reach every stage of the main pipeline (notebook 01, read by no stage, by
+    name); the rest are the studies, which `make studies` names."""
+    from laeutils.pool import REPRO
+
+    raw = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
+    stages = {}
+    for name, s in raw.items():
+        s = s.get("do", s)
+        entries = lambda key: [next(iter(x)) if isinstance(x, dict) else x for x in s.get(key, [])]  # noqa: E731
+        stages[name] = ({d.split("#")[0].strip() for d in entries("deps")}, entries("outs") + entries("metrics"))
+    targets = [t for step in REPRO if isinstance(step, tuple) and step[:2] == ("dvc", "repro") for t in step[2:]]
+    left = set(stages) - _upstream(stages, targets)
+    makefile = (ROOT / "Makefile").read_text()
+    studies = makefile[makefile.index("studies: env"):makefile.index("\ntest: env")]
+    assert left == {"planning_settings", "recmae_scaling", "training_seeds"}, left
+    assert all(name in studies for name in left)
