@@ -229,6 +229,6 @@ def test_the_committed_executed_notebooks_print_no_time_measured_in_their_run():
     training prints the time its checkpoint's epochs took (shipped with it), never this run's; the stages' own
     times are in results/timings/."""
     root = Path(__file__).parent.parent / "results" / "notebooks"
-    bad = [(p.name, i, line) for p in sorted(root.glob("*.ipynb")) for i, line in _printed(json.loads(p.read_text()))
+    bad = [(p.name, i, line) for p in sorted(root.rglob("*.ipynb")) for i, line in _printed(json.loads(p.read_text()))
            if _RUN_TIME.search(line)]
     assert bad == [], bad[:5]
