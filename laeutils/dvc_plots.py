@@ -37,9 +37,8 @@ def shown(root: Path | None = None) -> dict[str, dict | None]:
     workspace's `dvc plots show --json` (its HTML page goes to a temporary folder), every declared plot included."""
     with tempfile.TemporaryDirectory() as tmp:
         data = dvc_json(run_dvc("plots", "show", "--json", "-o", tmp)).get("data", {})
-    images = {name for name, entries in data.items() if all(e.get("type") == "image" for e in entries)}
-    out = {name: None for name in declared(root or project_root()) if name not in data and name not in images
-           and not name.endswith((".png", ".jpg"))}
+    out = {name: None for name in declared(root or project_root())
+           if name not in data and not name.endswith((".png", ".jpg"))}  # an image plot is a committed figure
     for name, entries in data.items():
         for entry in entries:
             if entry.get("type") == "vega":

@@ -106,9 +106,8 @@ def _as_dask_worker(root: str) -> None:
 
 
 def _init_worker() -> None:
-    """A worker's initializer: _die_with_parent, then _quiet_bars."""
+    """A local worker's initializer: _die_with_parent (each job quiets its bars, `_one`)."""
     _die_with_parent()
-    _quiet_bars()
 
 
 def _one(params: dict, job: tuple, data: str, results: str, threads: int, root: str | None = None) -> dict:

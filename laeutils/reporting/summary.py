@@ -41,7 +41,7 @@ PARTS = ("reconstruction", "training_seeds", "recmae_scaling", "planning", "plan
 
 
 STUDIES = "studies"  # results/studies/{metrics,timings,comparison}: notebooks 09, 11, 12 (`make studies`)
-TIMES_FILE = "results/timings/stages.md"  # stage_times
+TIMES_FILE = "timings/stages.md"  # stage_times, under the results folder
 STUDY_STAGES = ("09_", "11_", "12_")  # their timing files' prefixes
 
 
@@ -212,7 +212,7 @@ def headline(results: str | Path, params: dict | None = None) -> str:
                   "| | " + " | ".join(values) + " |", "|---|" + "---|" * len(values)]
         for slug, name in shown:
             lines.append(f"| {name} | " + " | ".join(_ablation_cell(abl, sweep, v, slug) for v in values) + " |")
-    lines += ["", f"Wall time per stage, in the run that wrote these results and from scratch: `{TIMES_FILE}` "
+    lines += ["", f"Wall time per stage, in the run that wrote these results and from scratch: `results/{TIMES_FILE}` "
                   "(a measurement, rewritten by every run; the science above is not)."]
     return "\n".join(lines) + "\n"
 
@@ -365,7 +365,7 @@ def main(argv=None) -> None:
     ap.add_argument("--results", default=None, help="results folder (default: the project's results/)")
     ap.add_argument("--readme", action="store_true", help="also refresh the README's summary block")
     ap.add_argument("--print", action="store_true", help="print the summary of the current results, write nothing")
-    ap.add_argument("--times", action="store_true", help=f"write {TIMES_FILE} only (the end of make repro / studies)")
+    ap.add_argument("--times", action="store_true", help=f"write results/{TIMES_FILE} only (the end of make repro / studies)")
     args = ap.parse_args(argv)
     root = project_root()
     results = Path(args.results) if args.results else root / "results"
@@ -373,8 +373,8 @@ def main(argv=None) -> None:
         print(headline(results))
         return
     if args.times:
-        atomic_write_text(results / "timings" / "stages.md", stage_times(results))
-        print(f"wrote {rel(results / 'timings' / 'stages.md')}")
+        atomic_write_text(results / TIMES_FILE, stage_times(results))
+        print(f"wrote {rel(results / TIMES_FILE)}")
         return
     atomic_write_text(results / "summary.md", render(results))
     atomic_write_text(results / "headline.json",
