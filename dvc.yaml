@@ -33,6 +33,7 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
+      - laeutils/settings.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/mobility.py
@@ -74,6 +75,7 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
+      - laeutils/settings.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -130,6 +132,7 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
+      - laeutils/settings.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -204,6 +207,7 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
+      - laeutils/settings.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -293,6 +297,7 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
+      - laeutils/settings.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -370,6 +375,7 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
+      - laeutils/settings.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -457,6 +463,7 @@ stages:
         - laeutils/reporting/takeaways.py
         - laeutils/reporting/text.py
         - laeutils/runtime.py
+        - laeutils/settings.py
         - laeutils/shipped.py
         - laeutils/world/__init__.py
         - laeutils/world/channel.py
@@ -551,6 +558,7 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
+      - laeutils/settings.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -640,6 +648,7 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
+      - laeutils/settings.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -723,6 +732,7 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
+      - laeutils/settings.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -793,6 +803,7 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
+      - laeutils/settings.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -860,6 +871,7 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
+      - laeutils/settings.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -901,6 +913,7 @@ stages:
       - laeutils/reporting/summary.py
       - laeutils/reporting/text.py
       - laeutils/reporting/verdicts.py
+      - laeutils/settings.py
       - results/metrics
       - results/comparison    # reconstruction.md (notebook 04), planning.md (notebook 08)
       - studies/teacher_distillation/results/distil.json   # the distillation study's verdict (a committed result)

@@ -37,8 +37,8 @@ def main(argv=None):
            "n_envs": args.n_envs, "n_uavs": params["planning"]["n_uavs"], "slots_per_episode": env.n_slots}
     for name, (_, encoder, head) in PLANNERS.items():
         episodes = args.iterations * args.n_envs
-        cfg = MADDPGConfig(encoder=encoder, actor_head=head, episodes=episodes, n_envs=args.n_envs,
-                           learning_starts=args.n_envs * (env.n_slots - 1), seed=0)
+        cfg = MADDPGConfig.of(params["planner_training"], encoder=encoder, actor_head=head, episodes=episodes,
+                              n_envs=args.n_envs, learning_starts=args.n_envs * (env.n_slots - 1), seed=0)
         t0 = time.perf_counter()
         _, log = train(env, np.arange(len(maps)), cfg, progress=True, desc=name)
         secs = time.perf_counter() - t0

@@ -100,8 +100,8 @@ def main(argv=None):
     out["training_slot_steps_per_s"] = {}
     stats = None
     for planner, (encoder, head) in {"madp": ("attention", "diffusion"), "cnn": ("cnn", "deterministic")}.items():
-        cfg = MADDPGConfig(episodes=8 * (args.iterations + 2), n_envs=8, learning_starts=64, encoder=encoder,
-                           actor_head=head)
+        cfg = MADDPGConfig.of(params["planner_training"], episodes=8 * (args.iterations + 2), n_envs=8,
+                              learning_starts=64, encoder=encoder, actor_head=head, seed=0)
         tr = Trainer(env, np.arange(16), cfg)
         tr.run_iteration()
         t0, steps = time.perf_counter(), 0

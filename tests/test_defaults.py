@@ -1,8 +1,7 @@
 """Constructors that model the paper take their values from the parameters: a default that differs from
-the profile would be a silent wrong result for the next caller. Every laeutils class with `from_params`
-and every config dataclass has, for each constructor argument or field named like a parameter, no default
-or the `cpu` profile's value."""
-import dataclasses
+the profile would be a silent wrong result for the next caller. Every laeutils class with `from_params` has, for
+each constructor argument named like a parameter, no default or the `cpu` profile's value. (The config dataclasses
+have no defaults at all: tests/test_settings.py.)"""
 import importlib
 import inspect
 import pkgutil
@@ -42,40 +41,6 @@ def _profile_value(name):
 
 
 CLASSES = _classes_with_from_params()
-# config dataclasses whose fields are the keys of one section (a key such as `episodes` also lives elsewhere)
-SECTIONS = {"MADDPGConfig": "planner_training"}
-# fields that name a variant or a run, not a modelled quantity
-FIELD_KNOBS = {"encoder", "actor_head", "seed"}
-
-
-def _dataclasses_with_defaults():
-    out = []
-    for info in pkgutil.walk_packages(laeutils.__path__, "laeutils."):
-        mod = importlib.import_module(info.name)
-        for _, cls in inspect.getmembers(mod, inspect.isclass):
-            if cls.__module__ == mod.__name__ and dataclasses.is_dataclass(cls) and cls.__name__.endswith("Config") and any(
-                    f.default is not dataclasses.MISSING for f in dataclasses.fields(cls)):
-                out.append(cls)
-    return out
-
-
-DATACLASSES = _dataclasses_with_defaults()
-
-
-def test_the_dataclass_scan_finds_the_trainer_config():
-    assert "MADDPGConfig" in {c.__name__ for c in DATACLASSES}
-    assert "TrainConfig" not in {c.__name__ for c in DATACLASSES}, "TrainConfig takes every value from its section"
-
-
-@pytest.mark.parametrize("cls", DATACLASSES, ids=lambda c: c.__name__)
-def test_dataclass_defaults_are_absent_or_equal_to_the_cpu_profile(cls):
-    for f in dataclasses.fields(cls):
-        if f.default is dataclasses.MISSING or f.name in FIELD_KNOBS | KNOBS:
-            continue
-        section = SECTIONS.get(cls.__name__)
-        known, value = (f.name in CPU[section], CPU[section].get(f.name)) if section else _profile_value(f.name)
-        assert known, f"{cls.__name__}.{f.name}={f.default!r}: a default for a modelled quantity with no parameter"
-        assert f.default == value, f"{cls.__name__}.{f.name}={f.default!r} differs from the cpu profile's {value!r}"
 
 
 def test_the_scan_finds_the_paper_models():

@@ -6,8 +6,9 @@ import pytest
 import torch
 
 from laeutils.planning import diagnostics as G
-from laeutils.planning.maddpg import MADDPGConfig, pretanh_excess
+from laeutils.planning.maddpg import pretanh_excess
 from laeutils.planning.trainer import Trainer
+from tests.configs import planner_config
 from tests.test_madp import _cartography_env
 
 
@@ -36,7 +37,7 @@ def test_discounted_returns_and_value_stats_by_hand():
 def test_a_collapsing_configuration_is_flagged(tmp_path):
     """The recipe before the fix, with a large actor step: one critic, no delay, no penalty, no clipping, no
     exploration after the start. Within a few iterations its actions saturate and the flags say so."""
-    cfg = MADDPGConfig(encoder="cnn", actor_head="deterministic", episodes=40, n_envs=4, pool=4, width=4, dim=8,
+    cfg = planner_config(encoder="cnn", actor_head="deterministic", episodes=40, n_envs=4, pool=4, width=4, dim=8,
                        hidden=16, batch_size=8, learning_starts=8, actor_starts=8, buffer_size=256, seed=0,
                        lr_actor=0.05, twin_critics=False, policy_delay=1, target_noise=0.0, max_grad_norm=0.0,
                        pretanh_penalty=0.0, explore_sigma=0.0, explore_sigma_min=0.0, reward_baseline="none",
@@ -63,7 +64,7 @@ def test_the_pretanh_excess_by_hand():
 def test_the_excess_penalty_keeps_the_collapsing_configuration_off_saturation(tmp_path):
     """The configuration above, with only the penalty on the pre-tanh excess over atanh(0.8) added: its actions
     stay below the saturation threshold, although every move (up to 0.8 · max_move, rounded) stays reachable."""
-    cfg = MADDPGConfig(encoder="cnn", actor_head="deterministic", episodes=40, n_envs=4, pool=4, width=4, dim=8,
+    cfg = planner_config(encoder="cnn", actor_head="deterministic", episodes=40, n_envs=4, pool=4, width=4, dim=8,
                        hidden=16, batch_size=8, learning_starts=8, actor_starts=8, buffer_size=256, seed=0,
                        lr_actor=0.05, twin_critics=False, policy_delay=1, target_noise=0.0, max_grad_norm=0.0,
                        pretanh_penalty=1.0, pretanh_free=math.atanh(0.8), explore_sigma=0.0,

@@ -10,6 +10,7 @@ from laeutils.planning.diffusion import DiffusionHead, linear_beta_schedule
 from laeutils.planning.maddpg import MADDPG, MADDPGConfig, schedules
 from laeutils.planning.networks import pool
 from laeutils.planning.trainer import coords_of, train
+from tests.configs import planner_config
 
 
 def test_reverse_update_equals_eq_denoise_update_by_hand():
@@ -121,7 +122,7 @@ def _final_distance(agent, env, repeats=4):
 
 @pytest.mark.parametrize("head", ["deterministic", "diffusion"])
 def test_a_tiny_run_on_the_toy_task_beats_random(head):
-    cfg = MADDPGConfig(encoder="cnn", actor_head=head, diffusion_steps=3, episodes=240, n_envs=8, pool=1, width=8,
+    cfg = planner_config(encoder="cnn", actor_head=head, diffusion_steps=3, episodes=240, n_envs=8, pool=1, width=8,
                        dim=32, hidden=64, batch_size=64, learning_starts=64, buffer_size=4000, gamma=0.9, tau=0.05,
                        lr_actor=1e-3, lr_critic=2e-3, explore_sigma=0.5, reward_scale=1.0, seed=0, updates_per_step=4,
                        reward_baseline="none", actor_starts=64)
@@ -135,7 +136,7 @@ def test_a_tiny_run_on_the_toy_task_beats_random(head):
 
 # --- the critic ------------------------------------------------------------------------------------
 def _agent(m=3):
-    cfg = MADDPGConfig(encoder="attention", actor_head="diffusion", diffusion_steps=2, pool=1, width=4, dim=16,
+    cfg = planner_config(encoder="attention", actor_head="diffusion", diffusion_steps=2, pool=1, width=4, dim=16,
                        hidden=16, seed=1)
     return MADDPG(cfg, (2, 5, 8, 8), (2, 4, 8, 8), m)
 
@@ -194,7 +195,7 @@ def test_the_denoising_term_clones_what_bc_batch_returns():
             seen.append((o.shape[0], torch.equal(a, batch["a"])))
             return o[:2], c[:2], torch.zeros_like(a[:2])  # clone "stay" on two states
 
-    cfg = MADDPGConfig(encoder="attention", actor_head="diffusion", diffusion_steps=2, pool=1, width=4, dim=16,
+    cfg = planner_config(encoder="attention", actor_head="diffusion", diffusion_steps=2, pool=1, width=4, dim=16,
                        hidden=16, seed=1, bc_weight=0.5)
     agent = Cloning(cfg, (2, 5, 8, 8), (2, 4, 8, 8), 3)
     agent.update(_batch())
@@ -212,14 +213,14 @@ def test_gradients_are_clipped_to_max_grad_norm():
 
 
 def test_schedules_follow_the_paper():
-    cfg = MADDPGConfig(episodes=2000)
+    cfg = planner_config(episodes=2000)
     assert schedules(cfg, 0) == (cfg.explore_sigma, 1.0)
     assert schedules(cfg, 500)[0] == pytest.approx(cfg.explore_sigma_min)   # exploration decayed by episode 500
     assert schedules(cfg, 1300)[1] == pytest.approx(1.0)                    # lr decays from episode 1300 ...
     assert schedules(cfg, 1650)[1] == pytest.approx(0.5)
     assert schedules(cfg, 2000)[1] == pytest.approx(0.0)                    # ... to 0 at the end
     with pytest.raises(ValueError, match="encoder"):
-        MADDPGConfig(encoder="lstm")
+        planner_config(encoder="lstm")
 
 
 def test_pooling_keeps_positions_and_averages_maps():
@@ -303,7 +304,7 @@ def test_the_compact_buffer_returns_exactly_what_was_added():
 def _small_cfg(**kw):
     base = dict(encoder="attention", actor_head="diffusion", diffusion_steps=2, episodes=12, n_envs=2, pool=4,
                 width=4, dim=8, hidden=16, batch_size=4, learning_starts=4, actor_starts=8, buffer_size=64, seed=3)
-    return MADDPGConfig(**{**base, **kw})
+    return planner_config(**{**base, **kw})
 
 
 @pytest.mark.parametrize("head", ["diffusion", "deterministic"])

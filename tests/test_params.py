@@ -83,7 +83,7 @@ def _bad(params, section, key, value):
     ("planning", "uav_footprint", 65, "at most 64"),
     ("planning", "history", 11, "at most 10"),
     ("planning", "init_positions", "spiral", "'quadrants', 'centre', 'corners'"),   # an unknown formation
-    ("planning", "init_positions", None, "a formation name"),                      # null is no longer a formation
+    ("planning", "init_positions", None, "a string or a list"),                    # null is no longer a formation
     ("planning", "floor_candidate_step", 0, "integer >= 1"),
     ("planner_training", "dim", 7, "even integer"),
     ("planner_training", "lr_decay_from", 1.0, "[0, 1)"),

@@ -84,13 +84,13 @@ def test_freeze_keeps_a_shipped_file_that_data_no_longer_holds_unless_pruned(pro
 @pytest.mark.parametrize("key", ["actor_starts", "learning_starts"])
 def test_a_warm_up_beyond_the_buffer_is_refused_in_the_file_and_in_the_dataclass(params, key):
     from laeutils.params import validate
-    from laeutils.planning.maddpg import MADDPGConfig
+    from tests.configs import planner_config
 
     params["planner_training"][key] = params["planner_training"]["buffer_size"] + 1
     with pytest.raises(ParamError, match=f"'planner_training.{key}' = .*at most planner_training.buffer_size"):
         validate(params)
     with pytest.raises(ParamError, match=f"'planner_training.{key}'"):
-        MADDPGConfig(**{"learning_starts": 0, "actor_starts": 0, key: 101, "buffer_size": 100})
+        planner_config(**{"learning_starts": 0, "actor_starts": 0, key: 101, "buffer_size": 100})
 
 
 # --- 4, 9, 10. strict reading: NaN, a truncated file, a malformed manifest ------------------------------------------
@@ -162,10 +162,10 @@ def test_a_saved_config_with_a_removed_experiment_on_is_refused_and_with_it_off_
     from dataclasses import asdict
 
     from laeutils.checkpoint import CheckpointError
-    from laeutils.planning.maddpg import MADDPGConfig
     from laeutils.planning.trainer import REMOVED_FIELDS, saved_config
+    from tests.configs import planner_config
 
-    today = asdict(MADDPGConfig())
+    today = asdict(planner_config())
     assert saved_config({**today, **REMOVED_FIELDS}) == today  # the shipped policies were saved with these, off
     with pytest.raises(CheckpointError, match=r"\{'counterfactual_moves': 4\}.*studies/critic_ranking"):
         saved_config({**today, **REMOVED_FIELDS, "counterfactual_moves": 4})
@@ -241,11 +241,12 @@ def test_rollout_stats_of_no_slots_and_configure_with_a_bool_are_refused():
 
 
 # --- the validation rules: one set, refused by name in the parameter file and in the objects built directly -------
-def _bad_values(kind: str) -> list:
-    """Values no rule of this kind admits: the wrong type always, and for numbers a non-finite one."""
-    wrong_type = {"int": ["3", 2.5, True], "float": ["x", float("nan"), float("inf"), None], "bool": [1, "yes"],
-                  "str": [1, None], "opt_int": ["3", 1.5, True], "list_str": ["stage1", [1]], "formation": [5, [[1, "2"]]]}
-    return wrong_type[kind]
+def _bad_values(tp) -> list:
+    """Values no rule of this annotation admits: the wrong type always, and for numbers a non-finite one."""
+    wrong_type = {int: ["3", 2.5, True], float: ["x", float("nan"), float("inf"), None], bool: [1, "yes"],
+                  str: [1, None], int | None: ["3", 1.5, True], list[str]: ["stage1", [1]],
+                  str | list[tuple[int, int]]: [5, [[1, "2"]]]}
+    return wrong_type[tp]
 
 
 PLANNING_ENV_KEYS = ("n_uavs", "static_spacing", "max_move", "uav_footprint", "static_footprint", "history", "reward_offset")
@@ -256,19 +257,20 @@ def test_every_key_refuses_a_generated_bad_value_by_name_in_the_file_and_the_obj
     """For every key of the section, each generated bad value is refused by validate (the parameter file) naming
     'section.key'; a planner_training key also by MADDPGConfig built directly, and a planning key the environment
     takes also by CartographyVecEnv built directly: both call params.check_values, the one copy of the rules."""
-    from laeutils.params import SCHEMA, validate
+    from laeutils.params import SCHEMA, SECTIONS, hints, validate
     from laeutils.planning.maddpg import MADDPGConfig
+    from tests.configs import planner_config
 
     checked = 0
-    for key, spec in SCHEMA[section].items():
-        for bad in _bad_values(spec.kind):
+    for key in SCHEMA[section]:
+        for bad in _bad_values(hints(SECTIONS[section])[key]):
             p = json.loads(json.dumps(params))
             p[section][key] = bad
             with pytest.raises(ParamError, match=f"'{section}.{key}' = "):
                 validate(p)
             if section == "planner_training" and key in MADDPGConfig.__dataclass_fields__:
                 with pytest.raises(ParamError, match=f"'{section}.{key}' = "):
-                    MADDPGConfig(**{key: bad})
+                    planner_config(**{key: bad})
             if section == "planning" and key in PLANNING_ENV_KEYS and not (key == "static_spacing" and bad is None):
                 with pytest.raises(ParamError, match=f"'{section}.{key}' = "):
                     _env(_maps(), **{key: bad})

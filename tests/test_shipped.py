@@ -107,23 +107,23 @@ def test_an_unfinished_checkpoint_is_not_shipped(project):
 def test_policy_mismatch_names_what_differs():
     from dataclasses import asdict
 
-    from laeutils.planning.maddpg import MADDPGConfig
     from laeutils.planning.runs import policy_mismatch
+    from tests.configs import planner_config
 
-    run, cfg = {"planner": "madp", "seed": 0}, MADDPGConfig(episodes=10)
+    run, cfg = {"planner": "madp", "seed": 0}, planner_config(episodes=10)
     reward = {"reward": "stage1", "checkpoint_sha256": "ab"}
     state = {"run": dict(run), "config": asdict(cfg), "reward_identity": reward, "finished": True, "episodes_done": 10}
     assert policy_mismatch(state, run, cfg, reward) is None
-    assert "config.episodes: 10 shipped, 20 active" in policy_mismatch(state, run, MADDPGConfig(episodes=20), reward)
+    assert "config.episodes: 10 shipped, 20 active" in policy_mismatch(state, run, planner_config(episodes=20), reward)
     assert "reward.checkpoint_sha256" in policy_mismatch(state, run, cfg, {**reward, "checkpoint_sha256": "cd"})
     assert "episode 10 of 10" in policy_mismatch({**state, "finished": False}, run, cfg, reward)
     # a policy saved before a field existed matches while that field is at its default (the earlier training)
     # a policy saved before a field existed matches a config whose field reproduces the training before it
-    plain = MADDPGConfig(episodes=10, pretanh_free=0.0)
+    plain = planner_config(episodes=10, pretanh_free=0.0)
     older = {**state, "config": {k: v for k, v in asdict(plain).items() if k != "pretanh_free"}}
     assert policy_mismatch(older, run, plain, reward) is None
     assert "config.pretanh_free: 0.0 shipped, 1.0 active" in policy_mismatch(
-        older, run, MADDPGConfig(episodes=10, pretanh_free=1.0), reward)
+        older, run, planner_config(episodes=10, pretanh_free=1.0), reward)
 
 
 def test_the_committed_manifest_lists_exactly_the_shipped_files_with_their_sha256():

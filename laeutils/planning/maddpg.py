@@ -22,117 +22,35 @@ uniform random actions; exploration noise then decays linearly over `explore_fra
 learning rate linearly to 0 from `lr_decay_from` (the paper: 500 and 1300 of 2000 episodes). Logs are
 namespaced like CleanRL's (`charts/episodic_return`, `losses/qf_loss`, `diagnostics/saturated_share`).
 
-This module holds the hyperparameters (MADDPGConfig) and the agent (MADDPG: act, critic target, update); the
+This module holds the config (MADDPGConfig) and the agent (MADDPG: act, critic target, update); the
 replay buffer is `replay.py`, the training loop, its checkpoints and the planner adapter `trainer.py`.
 """
 from __future__ import annotations
 
 import copy
 import math
-from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
 
-from laeutils.params import SCHEMA, ParamError, check_planner_training, check_values
 from laeutils.planning.networks import ACTOR_HEADS, ENCODERS, Actor, Critic
+from laeutils.settings import PlannerLearning, nonneg, one_of, section, setting
 
 
-@dataclass(frozen=True)
-class MADDPGConfig:
-    """Hyperparameters; values the paper does not state are ours (docs/parameters.md)."""
+@section
+class MADDPGConfig(PlannerLearning):
+    """One planner's hyperparameters: the `planner_training` keys that decide its training (`PlannerLearning`, their
+    types, rules and meanings in laeutils.settings and docs/parameters.md) and the planner's variant and seed. Built
+    from the parameters by `laeutils.planning.runs.config_for`, or with `of(params["planner_training"], ...)`."""
 
-    encoder: str = "attention"
-    """state encoder: "attention" (MADP, CNN-Attention) or "cnn" (the latest slot only: MADDPG-CNN)"""
-    actor_head: str = "diffusion"
-    """"diffusion" (MADP: a DDPM over the move) or "deterministic" (the MADDPG baselines)"""
-    diffusion_steps: int = 6
-    """T, denoising steps (the paper: 6)"""
-    bc_weight: float = 0.0
-    """η of the denoising loss in MADP's actor loss (−Q/mean|Q| + η·L_diffusion, Diffusion-QL's form); 0 = −Q only"""
-    episodes: int = 2000
-    """training episodes (the paper: 2000)"""
-    n_envs: int = 8
-    """episodes stepped together (one batched reconstruction per slot)"""
-    gamma: float = 0.95
-    """discount γ"""
-    tau: float = 0.01
-    """soft target update rate τ"""
-    lr_actor: float = 3e-4
-    """actor learning rate (AdamW), decayed linearly to 0 from `lr_decay_from`"""
-    lr_critic: float = 1e-3
-    """critic learning rate"""
-    lr_decay_from: float = 0.65
-    """fraction of the episodes after which the learning rates decay linearly to 0 (the paper: 1300 / 2000)"""
-    explore_sigma: float = 0.3
-    """initial std of the Gaussian exploration noise on actions in [−1, 1]"""
-    explore_fraction: float = 0.25
-    """fraction of the episodes over which the exploration noise decays linearly to `explore_sigma_min`"""
-    explore_sigma_min: float = 0.15
-    """exploration std after the decay"""
-    batch_size: int = 64
-    """transitions per update"""
-    buffer_size: int = 10000
-    """replay buffer capacity (transitions; each holds all agents)"""
-    updates_per_step: int = 1
-    """gradient updates per environment step (of n_envs transitions)"""
-    learning_starts: int = 256
-    """transitions collected before the first update"""
-    reward_scale: float = 0.1
-    """rewards are multiplied by this for learning (30 − E_t is tens of dB²)"""
-    pool: int = 4
-    """observations are average-pooled by this factor (64 × 64 -> 16 × 16 cells), positions max-pooled"""
-    width: int = 16
-    """channels of the first conv layer"""
-    dim: int = 64
-    """state feature width D"""
-    hidden: int = 128
-    """MLP width of the heads and the critic"""
-    twin_critics: bool = True
-    """TD3's two critics, the target the smaller of their targets (ours)"""
-    policy_delay: int = 2
-    """critic updates per actor (and target) update; 1 = every update (TD3: 2)"""
-    target_noise: float = 0.2
-    """std of the noise on the target actions (TD3's target policy smoothing); 0 = none"""
-    target_noise_clip: float = 0.5
-    """the target noise is clipped to ± this"""
-    actor_starts: int = 1024
-    """transitions stored before the actor updates (the critic alone learns before: warm-up)"""
-    max_grad_norm: float = 1.0
-    """gradients of the actor and the critics clipped to this norm; 0 = no clipping"""
-    pretanh_penalty: float = 0.1
-    """λ of the penalty λ·mean(relu(|pretanh| − pretanh_free)²) on the actor's actions before their tanh (keeps
-    them off the tanh's flat ends, where the actor's gradient vanishes)"""
-    pretanh_free: float = 1.0986
-    """|pretanh| up to this is free of the penalty; 0 = λ·mean(pretanh²). atanh(0.8) ≈ 1.0986 leaves every
-    move reachable (rint(0.8 · max_move) = max_move for max_move ≥ 2) and penalises only the saturating excess"""
-    reward_baseline: str = "static"
-    """"static": learn from E_t^Static − E_t (the error Static UAVs would have minus ours); "none": 30 − E_t"""
-    position_inputs: bool = True
-    """every UAV's (row, col) / grid size, in agent order, as an input of the actors and the critics"""
-    reward_normalise: bool = True
-    """divide the learning rewards by their std over the uniform random warm-up (fixed from then on: the optimum
-    is unchanged, the critic sees unit-scale rewards whatever the reward reconstructor)"""
-    seed: int = 0
-    """seed of the networks, the episode draw, the exploration and the buffer sampling"""
-
-    def __post_init__(self):
-        """The parameter files' rules (laeutils.params.SCHEMA["planner_training"]) for every field they cover."""
-        if self.encoder not in ENCODERS:
-            raise ParamError(f"parameter 'MADDPGConfig.encoder' = {self.encoder!r} is not allowed: expected one of "
-                             f"{list(ENCODERS)}")
-        if self.actor_head not in ACTOR_HEADS:
-            raise ParamError(f"parameter 'MADDPGConfig.actor_head' = {self.actor_head!r} is not allowed: expected one "
-                             f"of {list(ACTOR_HEADS)}")
-        ruled = SCHEMA["planner_training"]
-        values = {k: v for k, v in asdict(self).items() if k in ruled}
-        check_values("planner_training", values)  # each key's rule, then the cross-key ones: one copy of each
-        check_planner_training(values)
-        if self.seed < 0 or isinstance(self.seed, bool) or not isinstance(self.seed, int):
-            raise ParamError(f"parameter 'MADDPGConfig.seed' = {self.seed!r} is not allowed: expected an integer >= 0")
-
+    encoder: str = setting(one_of(tuple(ENCODERS)), f"one of {list(ENCODERS)}", "–", "paper",
+                           '"attention" (MADP, CNN-Attention) or "cnn" (the latest slot only: MADDPG-CNN)')
+    actor_head: str = setting(one_of(ACTOR_HEADS), f"one of {list(ACTOR_HEADS)}", "–", "paper",
+                              '"diffusion" (MADP: a DDPM over the move) or "deterministic" (the MADDPG baselines)')
+    seed: int = setting(nonneg, "an integer >= 0", "–", "ours",
+                        "seed of the networks, the episode draw, the exploration and the buffer sampling")
 
 
 class MADDPG:

@@ -56,9 +56,8 @@ def config_for(params: dict, run: dict) -> MADDPGConfig:
     if run["planner"] not in PLANNERS:
         raise ValueError(f"planner {run['planner']!r} is not one of {list(PLANNERS)}")
     _, encoder, head = PLANNERS[run["planner"]]
-    kw = {k: v for k, v in params["planner_training"].items() if k != "checkpoint_every"}
-    kw["episodes"] = run_episodes(params, run)
-    return MADDPGConfig(encoder=encoder, actor_head=head, seed=run["seed"], **kw)
+    return MADDPGConfig.of(params["planner_training"], encoder=encoder, actor_head=head, seed=run["seed"],
+                           episodes=run_episodes(params, run))
 
 
 def reward_identity(run: dict, data: Path) -> dict:

@@ -69,7 +69,7 @@ def train_ae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, progres
              stop_after_epochs: int | None = None, on_mismatch: str = "raise", device: str | torch.device = "cpu"):
     """Train on slots [S, T, H, W] dBm at the training sensing ratio, on `device`. -> (model, normaliser, history)."""
     a = params["ae"]
-    cfg = TrainConfig.from_section(a)
+    cfg = TrainConfig.of(a)
     torch.manual_seed(cfg.seed)
     model = CompletionAE.from_params(params)
     norm = Normaliser.fit(train_maps_dbm)

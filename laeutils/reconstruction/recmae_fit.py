@@ -61,7 +61,7 @@ def train_recmae(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path, pro
     fine-tune); mask_fn/mask_name: the pixel masks to train on; init_from: a checkpoint whose
     weights and normalisation start the run (fine-tuning); device: where the model trains (stage.device)."""
     rm = params["recmae"]
-    cfg = TrainConfig.from_section(params[train_section])
+    cfg = TrainConfig.of(params[train_section])
     torch.manual_seed(cfg.seed)
     model = RecMAE.from_params(params)
     norm = Normaliser.fit(train_maps_dbm)

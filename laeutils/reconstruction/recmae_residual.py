@@ -132,7 +132,7 @@ def train_recmae_tps(params: dict, train_maps_dbm: np.ndarray, checkpoint: Path,
     """Train RecMAE-TPS (architecture: params["recmae"], optimiser and masks: params["recmae_tps"]) on slots
     [S, T, H, W] dBm, on `device`; resumes from `checkpoint`. -> (model, normaliser, history)."""
     sec = params["recmae_tps"]
-    cfg = TrainConfig.from_section(sec)
+    cfg = TrainConfig.of(sec)
     torch.manual_seed(cfg.seed)
     model = RecMAETPS.from_params(params)
     norm = Normaliser.fit(train_maps_dbm)

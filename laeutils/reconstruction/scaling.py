@@ -95,7 +95,7 @@ def train_long_run(params: dict, train_maps_dbm: np.ndarray, folder: Path, embed
 
     rp = run_params(params, embed_dim, epochs)
     norm = Normaliser.fit(train_maps_dbm)
-    expected = {"config": asdict(TrainConfig.from_section(rp["recmae"])), "model": model_config(rp),
+    expected = {"config": asdict(TrainConfig.of(rp["recmae"])), "model": model_config(rp),
                 "normaliser": {"mean_dbm": norm.mean_dbm, "std_db": norm.std_db}}
     final = checkpoint_path(folder, embed_dim, epochs)
     out = [snapshot_path(folder, embed_dim, epochs, at) for at in sorted(snapshots)]

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from pathlib import Path
 from typing import Callable
 
@@ -25,22 +25,11 @@ from laeutils import shipped
 from laeutils.checkpoint import DIGEST_KEY, CheckpointError, load_checkpoint, save_checkpoint
 from laeutils.paths import rel
 from laeutils.progress import bar as progress_bar
+from laeutils.settings import Training
 
-
-@dataclass(frozen=True)
-class TrainConfig:
-    epochs: int
-    batch_size: int
-    lr: float
-    weight_decay: float
-    warmup_epochs: int
-    checkpoint_every: int
-    seed: int
-    precision: str  # 'fp32' or 'bf16' (torch.autocast per forward call)
-
-    @classmethod
-    def from_section(cls, section: dict) -> "TrainConfig":
-        return cls(**{k: section[k] for k in cls.__dataclass_fields__})
+TrainConfig = Training
+"""The optimiser settings of one training run: the keys every trained model's section shares (laeutils.settings),
+checked when built; `TrainConfig.of(params[section])` takes them from a section."""
 
 
 # keys added to TrainConfig since checkpoints were first written, with the value those checkpoints were trained at

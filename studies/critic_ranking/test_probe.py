@@ -113,8 +113,9 @@ def test_candidate_errors_match_flying_each_move():
 def test_critic_values_vary_only_the_chosen_uav():
     """Q_i of the first critic with UAV i's action replaced: the row of the unchanged joint action equals the
     critic's own Q_i(s, a)."""
-    from laeutils.planning.maddpg import MADDPG, MADDPGConfig
-    agent = MADDPG(MADDPGConfig(width=4, dim=8, hidden=16), obs_shape=(2, 3, 8, 8), state_shape=(2, 4, 8, 8), n_agents=2)
+    from laeutils.planning.maddpg import MADDPG
+    from tests.configs import planner_config
+    agent = MADDPG(planner_config(width=4, dim=8, hidden=16), obs_shape=(2, 3, 8, 8), state_shape=(2, 4, 8, 8), n_agents=2)
     rng = np.random.default_rng(0)
     s = rng.normal(size=(3, 2, 4, 8, 8)).astype(np.float32)
     a = rng.uniform(-1, 1, (3, 2, 2)).astype(np.float32)

@@ -3,8 +3,9 @@ import numpy as np
 import pytest
 import torch
 
-from laeutils.planning.maddpg import MADDPG, MADDPGConfig
+from laeutils.planning.maddpg import MADDPG
 from studies.planner_recipe.spatial_critic import SpatialCritic, use_spatial_critic
+from tests.configs import planner_config
 
 
 def _critic(**kw) -> SpatialCritic:
@@ -43,7 +44,7 @@ def test_q_depends_on_the_own_move_through_the_map():
 
 
 def test_the_swap_trains_and_refuses_a_trained_agent():
-    cfg = MADDPGConfig(width=4, dim=8, hidden=16, pool=4)
+    cfg = planner_config(width=4, dim=8, hidden=16, pool=4)
     agent = MADDPG(cfg, obs_shape=(2, 3, 16, 16), state_shape=(2, 4, 16, 16), n_agents=2)
     use_spatial_critic(agent, (64, 64), max_move=2, footprint=3)
     assert all(isinstance(c, SpatialCritic) for c in (*agent.critics, *agent.critics_t))
