@@ -130,6 +130,17 @@ def test_source_notebooks_have_parameters_cell_no_outputs_and_the_project_kernel
         assert not any('["run"]["threads"]' in c.source for c in code), f"{nb_path.name} reads run.threads itself"
 
 
+def test_source_notebook_cells_stay_short():
+    """A code cell tells one step (issue 42 item 6): its loops and bookkeeping live in laeutils, so no code cell
+    runs past 15 lines."""
+    import nbformat
+
+    long = [(nb_path.name, i, len(c.source.strip().splitlines())) for nb_path in NOTEBOOKS
+            for i, c in enumerate(nbformat.read(nb_path, as_version=4).cells)
+            if c.cell_type == "code" and len(c.source.strip().splitlines()) > 15]
+    assert not long, f"code cells over 15 lines (notebook, cell, lines): {long}"
+
+
 @pytest.mark.notebook
 def test_table_ii_shows_as_a_table_in_the_executed_notebook(smoke):
     """Notebook 04 displays Table II (and its other tables) as Markdown, not as a Python list of dicts."""

@@ -14,15 +14,21 @@ extrapolation (`held_out`).
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass
+import time
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from laeutils import shipped
+from laeutils.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from laeutils.paths import rel
-from laeutils.reconstruction.recmae_fit import train_recmae
+from laeutils.reconstruction import evaluation as E
+from laeutils.reconstruction.learned import Normaliser
+from laeutils.reconstruction.recmae import model_config
+from laeutils.reconstruction.recmae_fit import RecMAEReconstructor, train_recmae
+from laeutils.reconstruction.training import TrainConfig
 
 
 def warmup_epochs(epochs: int, fraction: float) -> int:
@@ -54,8 +60,6 @@ def train_run(params: dict, train_maps_dbm: np.ndarray, folder: Path, embed_dim:
 
 def load_history(folder: Path, embed_dim: int, epochs: int) -> list[dict]:
     """The per-epoch history of the run folder/d{D}_e{E}.pt (its checkpoint, verified)."""
-    from laeutils.checkpoint import load_checkpoint
-
     return load_checkpoint(checkpoint_path(folder, embed_dim, epochs))["history"]
 
 
@@ -82,17 +86,9 @@ def train_long_run(params: dict, train_maps_dbm: np.ndarray, folder: Path, embed
     learning rate not yet decayed: not what a finished a-epoch schedule reaches. Resumes from the run's
     checkpoint; a snapshot the checkpoint has already passed cannot be rebuilt and raises.
     -> the snapshot paths, then the final checkpoint's."""
-    from laeutils.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-
     bad = [a for a in snapshots if not 1 <= a < epochs]
     if bad:
         raise ValueError(f"snapshots = {list(snapshots)}: each must be an epoch in [1, {epochs}) of the {epochs}-epoch run")
-    from dataclasses import asdict
-
-    from laeutils.reconstruction.learned import Normaliser
-    from laeutils.reconstruction.recmae import model_config
-    from laeutils.reconstruction.training import TrainConfig
-
     rp = run_params(params, embed_dim, epochs)
     norm = Normaliser.fit(train_maps_dbm)
     expected = {"config": asdict(TrainConfig.of(rp["recmae"])), "model": model_config(rp),
@@ -115,6 +111,57 @@ def train_long_run(params: dict, train_maps_dbm: np.ndarray, folder: Path, embed
                         | {"snapshot_of": final.name})
     train_run(params, train_maps_dbm, folder, embed_dim, epochs, progress, device)
     return out + [final]
+
+
+def _reconstructor(params: dict, device, model=None, norm=None, checkpoint: Path | None = None) -> RecMAEReconstructor:
+    """A scaling run's RecMAE (given, or from its checkpoint) with the recmae section's inference settings."""
+    rm, ev = params["recmae"], params["evaluation"]
+    kw = dict(r_patch=rm["r_patch_inference"], patch_draws=rm["patch_draws"], batch_size=ev["batch_size"], device=device)
+    return RecMAEReconstructor.from_checkpoint(checkpoint, **kw) if checkpoint else RecMAEReconstructor(model, norm, **kw)
+
+
+def _test_mse(params: dict, rec, test_maps_dbm: np.ndarray) -> list[dict]:
+    """[{"rho", "mse_db2", "mse_db2_std", ...}]: the test MSE at each sensing ratio over the evaluation's mask seeds."""
+    ev = params["evaluation"]
+    return E.summarise(E.evaluate(rec, test_maps_dbm, ev["sensing_ratios"], ev["mask_seeds"]))
+
+
+def study_runs(params: dict, train_maps_dbm: np.ndarray, test_maps_dbm: np.ndarray, folder: Path,
+               device: str | torch.device = "cpu") -> tuple[list[dict], float, float]:
+    """Every (width D, budget E) run of the study, trained or resumed (a finished checkpoint is reused) and
+    evaluated; one line printed per run. -> (rows {"embed_dim", "epochs", "rho", "mse_db2", "mse_db2_std",
+    "params_m", "train_s"}, the runs' recorded training time (s), the time (s) trained in this call)."""
+    sc, rows, train_s, trained_now_s = params["recmae_scaling"], [], 0.0, 0.0
+    for d in sc["embed_dims"]:
+        for e in sc["epochs"]:
+            t0 = time.perf_counter()
+            model, norm, history = train_run(params, train_maps_dbm, folder, d, e, device=device)
+            trained_now_s += time.perf_counter() - t0
+            secs = sum(h["time_s"] for h in history)
+            train_s += secs
+            got = _test_mse(params, _reconstructor(params, device, model, norm), test_maps_dbm)
+            params_m = sum(q.numel() for q in model.parameters()) / 1e6
+            rows += [{"embed_dim": d, "epochs": e, "rho": r["rho"], "mse_db2": r["mse_db2"], "mse_db2_std": r["mse_db2_std"],
+                      "params_m": params_m, "train_s": secs} for r in got]
+            print(f"D {d:4d}, {e:5d} epochs ({secs / 60:5.1f} min): "
+                  + ", ".join(f"ρ {r['rho']:.0%} {r['mse_db2']:.3f}" for r in got) + " dB²")
+    return rows, train_s, trained_now_s
+
+
+def long_run(params: dict, train_maps_dbm: np.ndarray, test_maps_dbm: np.ndarray, folder: Path,
+             device: str | torch.device = "cpu") -> tuple[list[dict], float, float]:
+    """The study's long run (recmae_scaling.long_run_epochs at recmae.embed_dim; null: none) trained or resumed,
+    its snapshots and final checkpoint evaluated. -> (long_run_rows, its recorded training time (s), the time (s)
+    trained in this call); ([], 0, 0) without a long run."""
+    sc, d = params["recmae_scaling"], params["recmae"]["embed_dim"]
+    if not sc["long_run_epochs"]:
+        return [], 0.0, 0.0
+    t0 = time.perf_counter()
+    paths = train_long_run(params, train_maps_dbm, folder, d, sc["long_run_epochs"], sc["long_run_snapshots"], device=device)
+    trained_now_s = time.perf_counter() - t0
+    recorded_s = sum(h["time_s"] for h in load_history(folder, d, sc["long_run_epochs"]))
+    rows = long_run_rows(paths, lambda path: _test_mse(params, _reconstructor(params, device, checkpoint=path), test_maps_dbm))
+    return rows, recorded_s, trained_now_s
 
 
 @dataclass(frozen=True)
@@ -229,8 +276,6 @@ def long_run_rows(paths: list[Path], evaluate) -> list[dict]:
     """The long run's points: one row per (checkpoint, ρ) of `paths` (train_long_run's snapshots, then its final
     checkpoint). evaluate(path) -> [{"rho", "mse_db2", "mse_db2_std"}] (the test MSE over the mask seeds).
     -> {"epochs", "of_epochs", "finished", "rho", "mse_db2", "mse_db2_std"}: a snapshot has finished False."""
-    from laeutils.checkpoint import load_checkpoint
-
     rows = []
     for path in paths:
         state = load_checkpoint(Path(path))

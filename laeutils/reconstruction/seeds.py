@@ -8,16 +8,19 @@ test masks, and the spread is taken over training seeds of each run's mask-seed 
 from __future__ import annotations
 
 import copy
+import time
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from laeutils.checkpoint import load_checkpoint
+from laeutils.paths import input_dir
 from laeutils.reconstruction import evaluation as E
 from laeutils.reconstruction.ae import AEReconstructor, train_ae
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor, train_recmae
 from laeutils.reconstruction.recmae_residual import RecMAETPSReconstructor, train_recmae_tps
+from laeutils.reconstruction.scaling import metric_levels
 
 # Table II's name of each learned model -> its params section (whose `seed` is the main stage's run), which is
 # also the data folder of the main stage's checkpoint
@@ -95,3 +98,30 @@ def evaluate_run(params: dict, model: str, seed: int, checkpoint: Path, test_map
     return [{"method": model, "training_seed": seed, "rho": r["rho"], "mask_seed": r["seed"], "mse_db2": r["mse_db2"]}
             for r in E.evaluate(reconstructor(params, model, checkpoint, device), test_maps_dbm, ev["sensing_ratios"],
                                 ev["mask_seeds"])]
+
+
+def all_runs(params: dict, train_maps_dbm: np.ndarray, test_maps_dbm: np.ndarray, data: Path,
+             table2: dict, device: str | torch.device = "cpu") -> tuple[list[dict], float, float]:
+    """Every (model, training seed) of the study: the main stage's run (data/<section>/checkpoint.pt, checked
+    against its row of Table II's metrics `table2`, results/metrics/reconstruction.json) and the extra seeds of
+    `training_seeds.seeds` (data/training_seeds/<section>_s<seed>.pt, trained or resumed), each evaluated over the
+    evaluation masks; one line printed per run. -> (evaluate_run's rows, the extra runs' recorded training time
+    (s), the time (s) trained in this call)."""
+    ev, rows, train_s, trained_now_s = params["evaluation"], [], 0.0, 0.0
+    for model, section in SECTIONS.items():
+        for seed in [params[section]["seed"], *params["training_seeds"]["seeds"]]:
+            main = seed == params[section]["seed"]
+            ckpt = input_dir(data, section) / "checkpoint.pt" if main else data / "training_seeds" / f"{section}_s{seed}.pt"
+            if not main:
+                t0 = time.perf_counter()
+                train(params, model, seed, train_maps_dbm, ckpt, device=device)
+                trained_now_s += time.perf_counter() - t0
+                train_s += training_seconds(ckpt)
+            got = evaluate_run(params, model, seed, ckpt, test_maps_dbm, device)
+            rows += got
+            if main:
+                check_main_run(model, got, metric_levels(table2, section, ev["sensing_ratios"]))
+            print(f"{model:20s} seed {seed}: " + ", ".join(
+                f"ρ {rho:.0%} {np.mean([g['mse_db2'] for g in got if g['rho'] == rho]):.3f}" for rho in ev["sensing_ratios"])
+                + " dB²")
+    return rows, train_s, trained_now_s
