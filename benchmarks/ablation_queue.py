@@ -13,27 +13,24 @@ cores / J, and times until the queue is empty; each experiment also reruns what 
 """
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
 import time
 
-from harness import save
+from harness import parser, save, setup
 
 from laeutils import io
-from laeutils import params as P
-from laeutils.paths import project_root
 from laeutils.queue import ablation_runs, commands
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv=None) -> None:
+    ap = parser(__doc__)
     ap.add_argument("--jobs", type=int, default=2, help="queue workers (default 2)")
     ap.add_argument("--seed", type=int, default=1, help="the seed the queued runs get (default 1)")
     ap.add_argument("--sequential-only", action="store_true", help="record the sequential time only")
-    args = ap.parse_args()
-    root, params = project_root(), P.load()
+    args = ap.parse_args(argv)
+    params, root = setup(args)  # this process only reads; the queued experiments get LAE_THREADS below
     runs = ablation_runs(params)
     times = {r: io.load_json(root / "results" / "timings" / f"07_planner_{r}.json") for r in runs}
     out = {"profile": params["profile"], "cores": os.cpu_count(), "runs": runs,

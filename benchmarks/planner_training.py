@@ -12,15 +12,13 @@ from __future__ import annotations
 import json
 
 import numpy as np
-from harness import save
+from harness import parser, save, setup
 
-from laeutils import params as P
-from laeutils.paths import project_root
 from laeutils.planning.runs import collect
 
 
-def main() -> None:
-    root, params = project_root(), P.load()
+def main(argv=None) -> None:
+    params, root = setup(parser(__doc__).parse_args(argv))
     runs = collect(root / "results" / "planners", params["planner_runs"])
     groups: dict = {}
     for name, m in runs.items():

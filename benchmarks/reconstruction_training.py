@@ -21,7 +21,6 @@ Writes results/benchmarks/reconstruction_training.json. Not part of the tests.
 """
 from __future__ import annotations
 
-import argparse
 import contextlib
 import copy
 import json
@@ -32,10 +31,9 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from harness import machine
+from harness import machine, parser, save, setup, split
 
-from laeutils import io, runtime
-from laeutils import params as P
+from laeutils import runtime
 from laeutils.paths import project_root, rel
 from laeutils.progress import bar
 from laeutils.reconstruction import evaluation as E
@@ -43,7 +41,6 @@ from laeutils.reconstruction.ae import AEReconstructor, CompletionAE, ae_input, 
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
 from laeutils.reconstruction.recmae import RecMAE
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor, recmae_loss, train_recmae
-from laeutils.world import dataset as D
 
 MODELS = {"recmae": "RecMAE", "ae": "AE"}
 MIN_SPEED_UP = 1.10  # below this a lever is within the rounds' drift on this machine: not worth retraining for
@@ -172,7 +169,7 @@ def verdicts(out: dict) -> None:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__)
     ap.add_argument("--steps", type=int, default=30, help="timed training steps per lever and round")
     ap.add_argument("--rounds", type=int, default=3, help="interleaved rounds over the levers (the fastest counts)")
     ap.add_argument("--accuracy", action="store_true", help="also train the faster levers and compare test MSE")
@@ -182,17 +179,16 @@ def main(argv=None):
                     help="only re-judge the stored accuracy rows against the current training-seed spread")
     ap.add_argument("--models", nargs="+", default=list(MODELS), choices=list(MODELS))
     a = ap.parse_args(argv)
-    params = P.load()
-    path = project_root() / "results" / "benchmarks" / "reconstruction_training.json"
+    params, root = setup(a)  # threads: --threads, else run.threads / LAE_THREADS; seeds 0
+    path = root / "results" / "benchmarks" / "reconstruction_training.json"
     keep = a.accuracy_only or a.verdict_only
     if keep and not path.exists():
         raise SystemExit(f"{rel(path)} does not exist: run without --accuracy-only / --verdict-only first")
     out = json.loads(path.read_text()) if keep else {
-        "machine": {**machine(), "threads": runtime.threads_for(params)}, "profile": params["profile"], "steps": a.steps,
+        "machine": {**machine(), "threads": a.threads}, "profile": params["profile"], "steps": a.steps,
         "speed": [], "accuracy": []}
     if not a.verdict_only:
-        runtime.configure(runtime.threads_for(params), seed=0)
-        train, test = (D.load_split(project_root() / "data" / "dataset", s, params) for s in ("train", "test"))
+        train, test = (split(root, s, params) for s in ("train", "test"))
         train_slots, test_slots = np.asarray(train.slots), np.asarray(test.slots)
     if not keep:
         norm = Normaliser.fit(train_slots)
@@ -246,8 +242,7 @@ def main(argv=None):
                     print(f"{MODELS[section]} {row['lever']}: " + ", ".join(
                         f"ρ {r:.0%} {mse[r]:.3f} vs {ref[r]:.3f}" for r in ref) + f" (trained in {secs:.0f} s)", flush=True)
     verdicts(out)
-    io.save_json(path, out)
-    print(f"wrote {rel(path)}")
+    save(path.name, out)
 
 
 if __name__ == "__main__":

@@ -10,14 +10,13 @@ neighbour. Needs a quiet machine: run it with nothing else on the two cores.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
 import sys
 import time
 
-from harness import save
+from harness import parser, save, setup
 
 from laeutils.paths import project_root
 
@@ -26,7 +25,7 @@ import time, torch
 from laeutils import params as P
 from laeutils.reconstruction.recmae import RecMAE
 from laeutils.reconstruction.recmae_fit import recmae_loss
-torch.set_num_threads(2)
+torch.set_num_threads({threads})
 p = P.load(); torch.manual_seed(0)
 m = RecMAE.from_params(p); opt = torch.optim.AdamW(m.parameters(), 1e-4)
 x = torch.randn(4, p["dataset"]["frames_per_slot"], 64, 64); g = torch.Generator().manual_seed(0)
@@ -46,8 +45,8 @@ while time.time() < t_end:
 """
 
 
-def run_case(policy: str | None, neighbour: bool, steps: int) -> float:
-    env = {**os.environ, "OMP_NUM_THREADS": "2", "MKL_NUM_THREADS": "2", "OPENBLAS_NUM_THREADS": "2"}
+def run_case(policy: str | None, neighbour: bool, steps: int, threads: int = 2) -> float:
+    env = {**os.environ, **{v: str(threads) for v in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS")}}
     env.pop("OMP_WAIT_POLICY", None)
     if policy:
         env["OMP_WAIT_POLICY"] = policy
@@ -57,8 +56,8 @@ def run_case(policy: str | None, neighbour: bool, steps: int) -> float:
                                  env={**env, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"})
         time.sleep(1.0)
     try:
-        out = subprocess.run([sys.executable, "-c", JOB.format(steps=steps)], env=env, capture_output=True, text=True,
-                             check=True, cwd=project_root())
+        out = subprocess.run([sys.executable, "-c", JOB.format(steps=steps, threads=threads)], env=env, capture_output=True,
+                             text=True, check=True, cwd=project_root())
         return float(out.stdout.strip().splitlines()[-1])
     finally:
         if other is not None:
@@ -67,13 +66,15 @@ def run_case(policy: str | None, neighbour: bool, steps: int) -> float:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = parser(__doc__, threads=2)  # the job's threads (the neighbour holds one core of two)
     ap.add_argument("--steps", type=int, default=6)
     args = ap.parse_args(argv)
-    out = {"job": "RecMAE training step, cpu profile, batch 4, 2 threads", "steps": args.steps, "cases": {}}
+    setup(args)
+    out = {"job": f"RecMAE training step, cpu profile, batch 4, {args.threads} threads", "steps": args.steps,
+           "cases": {}}
     for policy in (None, "PASSIVE"):
         name = policy or "default"
-        alone, beside = run_case(policy, False, args.steps), run_case(policy, True, args.steps)
+        alone, beside = run_case(policy, False, args.steps, args.threads), run_case(policy, True, args.steps, args.threads)
         out["cases"][name] = {"alone_s_per_step": alone, "beside_neighbour_s_per_step": beside,
                               "slowdown": beside / alone}
         print(name, out["cases"][name], flush=True)
