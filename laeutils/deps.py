@@ -13,6 +13,8 @@ import hashlib
 import json
 from pathlib import Path
 
+from laeutils.paths import project_root
+
 PACKAGE = "laeutils"
 
 
@@ -100,8 +102,6 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(prog="python -m laeutils.deps", description=__doc__.splitlines()[0])
     ap.add_argument("files", nargs="+", help="notebooks (.ipynb) or Python files")
     args = ap.parse_args(argv)
-    from laeutils.paths import project_root
-
     root = project_root()
     sources = []
     for f in args.files:

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import copy
+import inspect
 from dataclasses import MISSING, Field, fields
 from pathlib import Path
 
@@ -331,8 +332,6 @@ def _cell(text: str) -> str:
 def docs_tables() -> str:
     """The generated part of docs/parameters.md: per section its heading, its docstring and a table of its keys
     (unit, the paper / cpu / smoke values from profiles.yaml, source, meaning), from the fields' metadata."""
-    import inspect
-
     values = {pr: resolve_profile(pr) for pr in ("paper", "cpu", "smoke")}
     out = []
     for cls in DOCUMENTED:

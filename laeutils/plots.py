@@ -1,8 +1,11 @@
 """Figures shared by the notebooks. Each function draws on the axes it is given and returns them."""
 from __future__ import annotations
 
+import io
+
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.lines import Line2D
 
 from laeutils import names
 
@@ -14,11 +17,9 @@ INLINE_DPI = 60  # figures shown in the notebooks (saved files use reporting.fil
 def show_compact(fig, width_px: int = 1100, quality: int = 80) -> None:
     """Show a large, dense figure in the notebook as a JPEG `width_px` wide and close it: its inline PNG
     would weigh megabytes (the full-resolution PNG/PDF are saved by reporting.files.save_figure)."""
-    import io as _io
-
     from IPython.display import Image, display
 
-    buf = _io.BytesIO()
+    buf = io.BytesIO()
     fig.savefig(buf, format="jpg", dpi=width_px / fig.get_size_inches()[0], pil_kwargs={"quality": quality})
     plt.close(fig)
     display(Image(data=buf.getvalue(), format="jpeg"))
@@ -178,8 +179,6 @@ def trajectory_panel(truth, recons, trajectory, errors, static_cells, area_m: fl
     truth, recons: [n_T, H, W] dBm (one frame per slot); trajectory: [n_T, M, 2] (row, col) cells;
     errors: [n_T] dB²; static_cells: [M_s, 2] (row, col).
     """
-    from matplotlib.lines import Line2D
-
     fig, axes = plt.subplots(2, len(shown), figsize=(3 * len(shown) + 1, 6.4), squeeze=False, constrained_layout=True)
     vmin, vmax = float(np.min(truth)), float(np.max(truth))
     for j, t in enumerate(shown):

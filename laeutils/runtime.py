@@ -5,12 +5,18 @@ import os
 import random
 import sys
 import time
+import types
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from threadpoolctl import threadpool_info, threadpool_limits
+
+from laeutils import params as P
+from laeutils.io import save_json
+from laeutils.paths import rel, resolve_dirs
 
 _THREAD_VARS = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMEXPR_NUM_THREADS")
 
@@ -64,8 +70,6 @@ def check_parameters(namespace: dict, known=NOTEBOOK_PARAMETERS) -> dict:
 
     Papermill injects `-p name value` as a plain assignment, so a typo (`-p profle cpu`) would otherwise
     run silently with the defaults. Modules, functions and IPython's own names are not parameters."""
-    import types
-
     unknown = sorted(k for k, v in namespace.items()
                      if not k.startswith("_") and k not in _IPYTHON_NAMES and k not in known
                      and not isinstance(v, (types.ModuleType, type)) and not callable(v))
@@ -98,9 +102,7 @@ def setup(namespace: dict, seed_section: str | None = None, extra: tuple[str, ..
     extra: the notebook's own parameters besides NOTEBOOK_PARAMETERS (notebook 07: `run`).
 
     -> the Stage (params, results dir, data dir, device, start time)."""
-    from laeutils import device, plots
-    from laeutils import params as P
-    from laeutils.paths import resolve_dirs
+    from laeutils import device, plots  # torch and matplotlib: after the thread count is set (configure)
 
     p = check_parameters(namespace, NOTEBOOK_PARAMETERS + tuple(extra))
     _relative_warnings()
@@ -128,8 +130,6 @@ def finish(stage: Stage, name: str, training_s: float = 0.0, training_this_run_s
     from data/).
     from_scratch_s estimates the stage without any checkpoint or cache: wall_s − training_this_run_s +
     training_s + reused_s (an underestimate while reused_untimed > 0, recorded beside it)."""
-    from laeutils.io import save_json
-
     if not isinstance(stage, Stage):
         raise TypeError(f"stage={stage!r} must be the Stage that runtime.setup() returned")
     p = stage.params
@@ -148,8 +148,6 @@ def finish(stage: Stage, name: str, training_s: float = 0.0, training_this_run_s
                    cache_shipped_hits=getattr(cache, "shipped_hits", 0))
     path = Path(stage.results) / folder / f"{name}.json"
     save_json(path, out)
-    from laeutils.paths import rel
-
     return StageRecord(out, timing_file=rel(path))
 
 
@@ -168,10 +166,6 @@ class StageRecord(dict):
 
 def _relative_warnings() -> None:
     """Warnings name their source file relative to the project root (no machine paths in executed notebooks)."""
-    import warnings
-
-    from laeutils.paths import rel
-
     def fmt(message, category, filename, lineno, line=None):
         return f"{rel(filename)}:{lineno}: {category.__name__}: {message}\n"
 

@@ -18,6 +18,8 @@ import textwrap
 from collections import Counter
 
 from laeutils import verify
+from laeutils.paths import project_root
+from laeutils.reporting.summary import compact
 
 STUDIES = ("planning_settings", "recmae_scaling", "training_seeds")  # `make studies`, beyond the paper
 
@@ -161,9 +163,6 @@ def main(argv=None) -> int:
         return res.returncode
     print(render(classify(dvc_json(res.stdout))))
     if a.headline:
-        from laeutils.paths import project_root
-        from laeutils.reporting.summary import compact
-
         print("\n" + compact(project_root() / "results", WIDTH))
     if a.full:
         subprocess.run([sys.executable, "-m", "dvc", "status"], check=False)

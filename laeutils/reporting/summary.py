@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import fnmatch
 import json
+import textwrap
 from pathlib import Path
 
 from laeutils import names
@@ -294,8 +295,6 @@ def paper_comparison(results: str | Path, distillation: str | Path | None = None
 def compact(results: str | Path, width: int = 120, params: dict | None = None) -> str:
     """Table II and the planners' table of `headline`, their introductions wrapped to `width` columns: what
     `make status` shows beside the stale stages (at most 40 lines in all; results/summary.md has the rest)."""
-    import textwrap
-
     paragraphs = headline(results, params).split("\n\n")
     keep = [paragraphs[0], paragraphs[1]] + [p for i, p in enumerate(paragraphs) if p.startswith("Planners, cumulative MSE")
                                              for p in paragraphs[i:i + 2]]
