@@ -110,7 +110,7 @@ def _init_worker() -> None:
     _die_with_parent()
 
 
-def _one(params: dict, job: tuple, data: str, results: str, threads: int, root: str | None = None) -> dict:
+def _one(params: dict, job: J.Job, data: str, results: str, threads: int, root: str | None = None) -> dict:
     """One job in a worker process: threads and seed as its notebook sets them, then jobs.run. `root`: the
     client's project folder, where a Dask worker works (started elsewhere, it would find no project or another)."""
     from laeutils import runtime  # after spawn: the thread count must be set before torch starts its pools
@@ -121,7 +121,7 @@ def _one(params: dict, job: tuple, data: str, results: str, threads: int, root: 
     runtime.configure(threads, seed=J.seed_of(params, job))
     t0 = time.perf_counter()
     out = J.run(params, job, Path(data), Path(results))
-    return {**out, "job": list(job), "wall_s": time.perf_counter() - t0, "threads": out.get("threads", threads)}
+    return {**out, "job": list(out["job"]), "wall_s": time.perf_counter() - t0, "threads": out.get("threads", threads)}
 
 
 def code_digest(root: str | Path | None = None) -> str:
@@ -197,7 +197,7 @@ class Finished(list):
         self.workers = workers
 
 
-def run_all(params: dict, todo: list[tuple], data: Path, results: Path, jobs: int = 2, threads: int = 1,
+def run_all(params: dict, todo: list[J.Job], data: Path, results: Path, jobs: int = 2, threads: int = 1,
             scheduler: str | None = None, retries: int = 0) -> list[dict]:
     """Run `todo` (jobs of laeutils.planning.jobs) in `jobs` processes, or on the Dask cluster at `scheduler`
     (its workers instead of `jobs`; a job that raises is tried `retries` more times), the longest (jobs.cost)
@@ -208,9 +208,10 @@ def run_all(params: dict, todo: list[tuple], data: Path, results: Path, jobs: in
     if scheduler is not None and not (isinstance(scheduler, str) and "://" in scheduler):
         raise ParamError(f"scheduler={scheduler!r} is not allowed: expected a Dask scheduler address such as "
                          "tcp://HOST:8786")
+    todo = [J.from_key(job) for job in todo]  # a Job, or its key
     for job in todo:  # a job the profile does not define fails here, by name, before any worker starts
-        J.check(params, job)
-    order = sorted(todo, key=lambda j: -J.cost(params, j))
+        job.check(params)
+    order = sorted(todo, key=lambda j: -j.cost(params))
     done, failed = [], []
     root = str(project_root()) if scheduler is not None else None
     if scheduler is not None:  # the paths as the workers, working elsewhere, find them
@@ -222,14 +223,14 @@ def run_all(params: dict, todo: list[tuple], data: Path, results: Path, jobs: in
                 row = f.result()
             except Exception as e:  # noqa: BLE001 (reported below, after the other jobs)
                 failed.append((futures[f], e))
-                print(f"[{len(done) + len(failed)}/{len(order)}] {futures[f]}: FAILED ({e})", flush=True)
+                print(f"[{len(done) + len(failed)}/{len(order)}] {futures[f].key()}: FAILED ({e})", flush=True)
                 continue
             done.append(row)
             what = {True: "reused", False: "computed"}.get(row.get("reused"), "done")  # a training: adopted or trained
             print(f"[{len(done) + len(failed)}/{len(order)}] {tuple(row['job'])}: {what} "
                   f"({row['wall_s'] / 60:.1f} min)", flush=True)
     if failed:
-        raise RuntimeError(f"{len(failed)} of {len(order)} jobs failed, the first {failed[0][0]}: {failed[0][1]}") \
+        raise RuntimeError(f"{len(failed)} of {len(order)} jobs failed, the first {failed[0][0].key()}: {failed[0][1]}") \
             from failed[0][1]
     return Finished(done, workers)
 
@@ -242,7 +243,7 @@ def makespan(seconds, workers: int) -> float:
     return max(load)
 
 
-def phase_jobs(params: dict, phase: str, runs=None, yardsticks: bool = True) -> list[tuple]:
+def phase_jobs(params: dict, phase: str, runs=None, yardsticks: bool = True) -> list[J.Job]:
     """The jobs of `phase` (one of PHASES)."""
     if phase == "reconstructors":
         return J.reconstructor_jobs(params)

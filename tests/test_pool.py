@@ -24,7 +24,7 @@ def test_the_jobs_leave_notebooks_06_and_10_nothing_to_compute(smoke, smoke_para
         shutil.copytree(smoke.workspace / "data" / name, data / name)
     todo = jobs.planning_jobs(smoke_params) + jobs.ablation_jobs(smoke_params)
     rows = pool.run_all(smoke_params, todo, data, tmp_path / "results", jobs=1)
-    assert sorted(map(tuple, (r["job"] for r in rows)), key=str) == sorted(todo, key=str)
+    assert sorted(map(tuple, (r["job"] for r in rows)), key=str) == sorted((j.key() for j in todo), key=str)
     assert all(r["computed"] >= 1 for r in rows)
 
     test = D.load_split(data / "dataset", "test", smoke_params)
@@ -70,7 +70,7 @@ def test_the_study_jobs_leave_notebooks_09_and_11_nothing_to_compute(smoke, smok
     assert len(todo) == n_settings * len(SETTINGS_REWARDS) * 3 + floors * len(SETTINGS_REWARDS) \
         + len(sc["embed_dims"]) * len(sc["epochs"]) + 1  # the long run
     rows = pool.run_all(smoke_params, todo, data, tmp_path / "results", jobs=2)
-    assert sorted(map(tuple, (r["job"] for r in rows)), key=str) == sorted(todo, key=str)
+    assert sorted(map(tuple, (r["job"] for r in rows)), key=str) == sorted((j.key() for j in todo), key=str)
 
     test = D.load_split(data / "dataset", "test", smoke_params)
     maps = ablations.test_subset(np.asarray(test.maps), smoke_params["planning_settings"]["test_episodes"])
@@ -98,7 +98,7 @@ def test_the_study_jobs_leave_notebooks_09_and_11_nothing_to_compute(smoke, smok
 def test_a_failed_job_is_named_once_the_others_have_finished(smoke_params, tmp_path):
     with pytest.raises(RuntimeError, match=r"1 of 1 jobs failed, the first \('reconstructor', 'ae'\)"):
         pool.run_all(smoke_params, [("reconstructor", "ae")], tmp_path / "data", tmp_path / "results", jobs=1)  # no dataset
-    with pytest.raises(ValueError, match=r"job=\('nope', 1\): expected a tuple whose first item is one of"):
+    with pytest.raises(ValueError, match=r"job=\('nope', 1\): expected a Job or a key whose first item is one of"):
         pool.run_all(smoke_params, [("nope", 1)], tmp_path / "data", tmp_path / "results", jobs=1)
     with pytest.raises(ParamError, match="phase='studies' is not allowed"):
         pool.phase_jobs(smoke_params, "studies")
@@ -113,10 +113,10 @@ def test_the_longest_jobs_start_first(smoke_params):
     todo = pool.phase_jobs(cpu, "planning")
     order = sorted(todo, key=lambda j: -jobs.cost(cpu, j))
     # the longest: the main start's yardsticks (both oracles), the floor or the 2000-episode training runs
-    assert order[0][0] in ("planning", "floor", "planner") and order[-1][0] == "ablation"
+    assert order[0].kind in ("planning", "floor", "planner") and order[-1].kind == "ablation"
     assert jobs.cost(cpu, ("planning", "quadrants", "stage1")) > jobs.cost(cpu, ("planning", "centre", "stage1"))
     assert jobs.cost(cpu, ("planner", "madp-stage1-s0")) > jobs.cost(cpu, ("planner", "madp-u1-s0"))  # 2000 vs 1000
-    assert [j for j in pool.phase_jobs(cpu, "reconstructors")] == [("reconstructor", s) for s in jobs.RECONSTRUCTORS]
+    assert [j.key() for j in pool.phase_jobs(cpu, "reconstructors")] == [("reconstructor", s) for s in jobs.RECONSTRUCTORS]
 
 
 def _printed(notebook) -> str:
