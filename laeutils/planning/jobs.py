@@ -211,6 +211,18 @@ class Floor(Job):
 _SLUG_COST = {"floor": 0.55, "oracle": 0.28}  # min per test episode and 4 UAVs; a heuristic: 0.02
 
 
+def _yardstick(params: dict, data: Path, cache, test_episodes: int | None, planning: dict, reward: str, slug: str,
+               progress: bool, **kw) -> dict:
+    """A heuristic or yardstick `slug` under `reward` on the first `test_episodes` test episodes, with the planning
+    section changed by `planning`, into `cache` (notebooks 09 and 10's evaluate)."""
+    from laeutils.planning import ablations
+    from laeutils.planning.evaluation import with_planning
+
+    maps = ablations.test_subset(_test_maps(params, data), test_episodes)
+    ablations.evaluate(with_planning(params, **planning), maps, data, reward, slug, cache, progress=progress, **kw)
+    return _tally(cache)
+
+
 @job
 class Ablation(Job):
     """Notebook 10's heuristic or yardstick `slug` for one configuration of either sweep, under one reward."""
@@ -226,15 +238,11 @@ class Ablation(Job):
         return _SLUG_COST.get(self.slug, 0.02) * n * self.n_uavs / 4
 
     def run(self, params, data, results, progress):
-        from laeutils.planning import ablations
         from laeutils.planning.cache import cache_for
-        from laeutils.planning.evaluation import with_planning
 
-        cache = cache_for(data, "ablations", also=("planning_settings",))
-        maps = ablations.test_subset(_test_maps(params, data), params["ablations"]["test_episodes"])
-        ablations.evaluate(with_planning(params, static_spacing=self.spacing, n_uavs=self.n_uavs), maps, data,
-                           self.reward, self.slug, cache, progress=progress)
-        return _tally(cache)
+        return _yardstick(params, data, cache_for(data, "ablations", also=("planning_settings",)),
+                          params["ablations"]["test_episodes"], {"static_spacing": self.spacing, "n_uavs": self.n_uavs},
+                          self.reward, self.slug, progress)
 
 
 @job
@@ -251,17 +259,13 @@ class Setting(Job):
         return _SLUG_COST.get(self.slug, 0.02) * n
 
     def run(self, params, data, results, progress):
-        from laeutils.planning import ablations
+        from laeutils.planning.ablations import settings
         from laeutils.planning.cache import cache_for
-        from laeutils.planning.evaluation import with_planning
 
         ps = params["planning_settings"]
-        cache = cache_for(data, "planning_settings")  # what notebook 09 reads
-        maps = ablations.test_subset(_test_maps(params, data), ps["test_episodes"])
-        ablations.evaluate(with_planning(params, **ablations.settings(params)[self.name]["overrides"]), maps, data,
-                           self.reward, self.slug, cache, oracle_moves_per_axis=ps["oracle_moves_per_axis"],
-                           progress=progress)
-        return _tally(cache)
+        return _yardstick(params, data, cache_for(data, "planning_settings"),  # what notebook 09 reads
+                          ps["test_episodes"], settings(params)[self.name]["overrides"], self.reward, self.slug, progress,
+                          oracle_moves_per_axis=ps["oracle_moves_per_axis"])
 
 
 @job
