@@ -33,7 +33,12 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
-      - laeutils/settings.py
+      - laeutils/settings/__init__.py
+      - laeutils/settings/fields.py
+      - laeutils/settings/planners.py
+      - laeutils/settings/planning.py
+      - laeutils/settings/reconstruction.py
+      - laeutils/settings/world.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/mobility.py
@@ -75,7 +80,12 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
-      - laeutils/settings.py
+      - laeutils/settings/__init__.py
+      - laeutils/settings/fields.py
+      - laeutils/settings/planners.py
+      - laeutils/settings/planning.py
+      - laeutils/settings/reconstruction.py
+      - laeutils/settings/world.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -132,7 +142,12 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
-      - laeutils/settings.py
+      - laeutils/settings/__init__.py
+      - laeutils/settings/fields.py
+      - laeutils/settings/planners.py
+      - laeutils/settings/planning.py
+      - laeutils/settings/reconstruction.py
+      - laeutils/settings/world.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -207,7 +222,12 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
-      - laeutils/settings.py
+      - laeutils/settings/__init__.py
+      - laeutils/settings/fields.py
+      - laeutils/settings/planners.py
+      - laeutils/settings/planning.py
+      - laeutils/settings/reconstruction.py
+      - laeutils/settings/world.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -297,7 +317,12 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
-      - laeutils/settings.py
+      - laeutils/settings/__init__.py
+      - laeutils/settings/fields.py
+      - laeutils/settings/planners.py
+      - laeutils/settings/planning.py
+      - laeutils/settings/reconstruction.py
+      - laeutils/settings/world.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -375,7 +400,12 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
-      - laeutils/settings.py
+      - laeutils/settings/__init__.py
+      - laeutils/settings/fields.py
+      - laeutils/settings/planners.py
+      - laeutils/settings/planning.py
+      - laeutils/settings/reconstruction.py
+      - laeutils/settings/world.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -463,7 +493,12 @@ stages:
         - laeutils/reporting/takeaways.py
         - laeutils/reporting/text.py
         - laeutils/runtime.py
-        - laeutils/settings.py
+        - laeutils/settings/__init__.py
+        - laeutils/settings/fields.py
+        - laeutils/settings/planners.py
+        - laeutils/settings/planning.py
+        - laeutils/settings/reconstruction.py
+        - laeutils/settings/world.py
         - laeutils/shipped.py
         - laeutils/world/__init__.py
         - laeutils/world/channel.py
@@ -558,7 +593,12 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
-      - laeutils/settings.py
+      - laeutils/settings/__init__.py
+      - laeutils/settings/fields.py
+      - laeutils/settings/planners.py
+      - laeutils/settings/planning.py
+      - laeutils/settings/reconstruction.py
+      - laeutils/settings/world.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -648,7 +688,12 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
-      - laeutils/settings.py
+      - laeutils/settings/__init__.py
+      - laeutils/settings/fields.py
+      - laeutils/settings/planners.py
+      - laeutils/settings/planning.py
+      - laeutils/settings/reconstruction.py
+      - laeutils/settings/world.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -732,7 +777,12 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
-      - laeutils/settings.py
+      - laeutils/settings/__init__.py
+      - laeutils/settings/fields.py
+      - laeutils/settings/planners.py
+      - laeutils/settings/planning.py
+      - laeutils/settings/reconstruction.py
+      - laeutils/settings/world.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -803,7 +853,12 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
-      - laeutils/settings.py
+      - laeutils/settings/__init__.py
+      - laeutils/settings/fields.py
+      - laeutils/settings/planners.py
+      - laeutils/settings/planning.py
+      - laeutils/settings/reconstruction.py
+      - laeutils/settings/world.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -871,7 +926,12 @@ stages:
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
       - laeutils/runtime.py
-      - laeutils/settings.py
+      - laeutils/settings/__init__.py
+      - laeutils/settings/fields.py
+      - laeutils/settings/planners.py
+      - laeutils/settings/planning.py
+      - laeutils/settings/reconstruction.py
+      - laeutils/settings/world.py
       - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
@@ -913,7 +973,12 @@ stages:
       - laeutils/reporting/summary.py
       - laeutils/reporting/text.py
       - laeutils/reporting/verdicts.py
-      - laeutils/settings.py
+      - laeutils/settings/__init__.py
+      - laeutils/settings/fields.py
+      - laeutils/settings/planners.py
+      - laeutils/settings/planning.py
+      - laeutils/settings/reconstruction.py
+      - laeutils/settings/world.py
       - results/metrics
       - results/comparison    # reconstruction.md (notebook 04), planning.md (notebook 08)
       - studies/teacher_distillation/results/distil.json   # the distillation study's verdict (a committed result)

@@ -7,7 +7,7 @@ meanings are the fields of its dataclass in `laeutils.settings`:
 
     python -m laeutils.params use smoke      # rewrite params.yaml for the smoke profile
     python -m laeutils.params check          # validate params.yaml
-    python -m laeutils.params docs           # regenerate docs/parameters.md's tables from laeutils/settings.py
+    python -m laeutils.params docs           # regenerate docs/parameters.md's tables from laeutils/settings/
 
 Every value is validated on load: an unknown key, a wrong type or an out-of-range
 value raises `ParamError` naming the key, its value and what is allowed. The rules
@@ -310,7 +310,7 @@ _Dumper.add_representer(_FlowDict, lambda d, v: d.represent_mapping("tag:yaml.or
 
 
 DOC = "docs/parameters.md"
-MARKER = "<!-- below: generated from laeutils/settings.py by `python -m laeutils.params docs`; edit the fields there -->"
+MARKER = "<!-- below: generated from laeutils/settings/ by `python -m laeutils.params docs`; edit the fields there -->"
 
 
 def _shown(v) -> str:
@@ -370,7 +370,7 @@ def main(argv=None) -> None:
     use.add_argument("--out", default=None, help="target file (default: params.yaml at the project root)")
     chk = sub.add_parser("check", help="validate params.yaml")
     chk.add_argument("path", nargs="?", default=None)
-    doc = sub.add_parser("docs", help=f"regenerate the tables of {DOC} from laeutils/settings.py")
+    doc = sub.add_parser("docs", help=f"regenerate the tables of {DOC} from laeutils/settings/")
     doc.add_argument("--check", action="store_true", help="only say whether the committed file is up to date")
     args = ap.parse_args(argv)
     if args.cmd == "docs":

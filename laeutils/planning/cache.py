@@ -44,7 +44,8 @@ POLICY_CODE = ("laeutils.planning.runs",)           # what a saved policy's eval
 # parameter's rule, a progress bar) keeps the cached results; the values they check enter the spec itself
 NOT_COMPUTING = ("laeutils/params.py", "laeutils/deps.py", "laeutils/progress.py", "laeutils/shipped.py",
                  "laeutils/io.py", "laeutils/checkpoint.py", "laeutils/paths.py", "laeutils/planning/cache.py",
-                 "laeutils/settings.py")
+                 *(f"laeutils/settings/{m}.py" for m in ("__init__", "fields", "world", "reconstruction", "planning",
+                                                           "planners")))
 
 
 @functools.lru_cache(maxsize=64)
