@@ -5,7 +5,9 @@ shipped checkpoints and cached results).
 
 Clones the committed HEAD into a temporary folder (or DIR, kept afterwards), times `make env` there (a new
 .venv) and `make repro` (the default profile, the Makefile's threads and jobs), then runs `python -m laeutils.verify`
-in the clone: the regenerated results against the committed ones. Writes results/benchmarks/fresh_repro.json: the
+in the clone: the regenerated results against the committed ones, and lists what the run changed in the clone
+(`changed`; `changed_outside_timings`: all but dvc.lock and the timing folders, issue 43 item 7).
+Writes results/benchmarks/fresh_repro.json: the
 commit, the wall times (s), each pool phase's wall time and what its jobs computed, every stage's wall time, and
 verify's exit status and last line, the CPU's model and SIMD flags, and how many pool results were computed
 (`jobs_computed`): with the shipped set that must be 0, else the run fails (exit 3), naming the phases. Uncommitted
@@ -60,6 +62,16 @@ def verify(clone: Path) -> tuple[int, str]:
     return res.returncode, (res.stdout.strip().splitlines() or [""])[-1]
 
 
+VOLATILE = ("dvc.lock", "results/timings/", "results/studies/timings/")  # what a rerun may rewrite (issue 43 item 7)
+
+
+def changed(clone: Path) -> list[str]:
+    """The tracked and untracked files that the run changed in the clone (`git status --porcelain`), sorted."""
+    res = subprocess.run(["git", "status", "--porcelain", "--untracked-files=all"], cwd=clone, capture_output=True,
+                         text=True, check=True)
+    return sorted(line[3:] for line in res.stdout.splitlines())
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--keep", type=Path, help="clone into this folder and keep it (default: a temporary one)")
@@ -98,6 +110,8 @@ def main(argv=None) -> None:
     out["pool"], out["stages_s"] = pool_phases(clone / "results" / "timings"), wall_times(clone / "results" / "timings")
     phases = [*out["pool"].values(), *out.get("study_pool", {}).values()]
     out["jobs_computed"] = sum(ph["computed"] for ph in phases)
+    out["changed"] = changed(clone)
+    out["changed_outside_timings"] = [f for f in out["changed"] if not f.startswith(VOLATILE)]
     if not a.scratch and out["jobs_computed"]:  # issue 41: a shipped result recomputed on this CPU is a failure
         print(f"{out['jobs_computed']} pool results were computed, not read from the shipped set: "
               + ", ".join(f"{name} {ph['computed']}" for name, ph in {**out["pool"], **out.get("study_pool", {})}.items()
