@@ -21,6 +21,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/settled.py
       - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
@@ -68,6 +69,7 @@ stages:
       - laeutils/__init__.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/settled.py
       - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
@@ -120,6 +122,7 @@ stages:
       - laeutils/checkpoint.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/settled.py
       - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
@@ -196,6 +199,7 @@ stages:
       - laeutils/checkpoint.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/settled.py
       - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
@@ -291,6 +295,7 @@ stages:
       - laeutils/checkpoint.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/settled.py
       - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
@@ -370,6 +375,7 @@ stages:
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/settled.py
       - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
@@ -455,6 +461,7 @@ stages:
         - laeutils/deps.py
         - laeutils/device.py
         - laeutils/io.py
+        - laeutils/settled.py
         - laeutils/names.py
         - laeutils/notebook.py
         - laeutils/params.py
@@ -554,6 +561,7 @@ stages:
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/settled.py
       - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
@@ -641,6 +649,7 @@ stages:
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/settled.py
       - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
@@ -737,6 +746,7 @@ stages:
       - laeutils/deps.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/settled.py
       - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
@@ -829,6 +839,7 @@ stages:
       - laeutils/checkpoint.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/settled.py
       - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
@@ -898,6 +909,7 @@ stages:
       - laeutils/checkpoint.py
       - laeutils/device.py
       - laeutils/io.py
+      - laeutils/settled.py
       - laeutils/names.py
       - laeutils/notebook.py
       - laeutils/params.py
@@ -966,6 +978,7 @@ stages:
     deps:
       - laeutils/__init__.py
       - laeutils/io.py
+      - laeutils/settled.py
       - laeutils/names.py
       - laeutils/params.py
       - laeutils/paths.py

@@ -18,6 +18,7 @@ from typing import IO, Iterator
 
 import numpy as np
 
+from laeutils import settled
 from laeutils.paths import rel
 
 
@@ -102,9 +103,43 @@ def significant(obj, digits: int = METRIC_DIGITS):
 
 
 def save_metrics(path: str | Path, obj, digits: int = METRIC_DIGITS) -> None:
-    """A metrics file (results/metrics/, results/planners/<run>/metrics.json, the studies'): save_json with every
-    float at `digits` significant digits, so that a rebuild on another CPU leaves the file as it was."""
-    save_json(path, significant(obj, digits))
+    """A metrics file (results/metrics/, results/planners/<run>/metrics.json, the studies'): save_json's strict
+    JSON with every float at `digits` significant digits, kept as it is when it holds the same result within float
+    rounding (write_settled), so that a rebuild on another CPU leaves the file as it was."""
+    try:
+        check_finite(obj)
+    except NonFiniteResultError as e:
+        raise NonFiniteResultError(f"refusing to write {Path(path).name}: {e}") from None
+    write_settled(path, json.dumps(significant(obj, digits), indent=2, default=_json_default, allow_nan=False) + "\n")
+
+
+def write_settled(path: str | Path, data: bytes | str, keep: bool | None = None) -> bool:
+    """Write a result file atomically unless the file on disk, or else its committed copy, holds the same result
+    within float rounding (`laeutils.settled.same`); then that copy stays, or comes back. `keep` decides instead
+    (True: a copy there is the same result, as a figure's PDF whose PNG was kept; False: write). `LAE_SETTLE=0`
+    writes every file as computed. -> True when `data` was written."""
+    path = Path(path)
+    new = data.encode() if isinstance(data, str) else data
+    if keep is not False and os.environ.get("LAE_SETTLE", "1") != "0":
+        disk = path.read_bytes() if path.is_file() else None
+        if disk is not None and (keep or settled.same(disk, new, path.suffix)):
+            return False
+        head = settled.committed(path)
+        if head is not None and (keep or settled.same(head, new, path.suffix)):
+            _put(path, head)
+            return False
+    _put(path, new)
+    return True
+
+
+def save_text(path: str | Path, text: str) -> None:
+    """A result file of text (a comparison in Markdown): written unless it holds the same result (write_settled)."""
+    write_settled(path, text)
+
+
+def _put(path: Path, data: bytes) -> None:
+    with atomic_open(path, "wb") as f:
+        f.write(data)
 
 
 class UnreadableFileError(ValueError):

@@ -7,15 +7,19 @@ executed copy loses the fields that differ between two runs of the same code on 
 start and end times and durations (of the notebook and of each cell; a stage's wall time is in
 results/timings/<stage>.json), the kernel's per-cell execution timestamps, and the random id papermill gives the
 cell it injects the parameters into. Everything else (outputs, parameters, status, versions) stays, so a rerun that
-changes no result leaves the executed notebooks as they were in `git status`.
+changes no result leaves the executed notebooks as they were in `git status`. papermill writes to a sibling
+`.NAME.running.ipynb`; the cleaned copy replaces OUT unless OUT (or its committed copy) shows the same outputs within
+float rounding (laeutils.io.write_settled: a rebuild on another CPU prints 2.4451 for 2.4452). A failed run's
+notebook lands at OUT as papermill left it, its error in its cells.
 """
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 
-from laeutils.io import atomic_write_text
+from laeutils.io import write_settled
 
 VOLATILE = ("start_time", "end_time", "duration")  # papermill's timing fields, in the notebook's and each cell's block
 INJECTED_ID = "injected-parameters"  # the id of the cell papermill injects the parameters into (a random one before)
@@ -35,14 +39,17 @@ def strip_volatile(nb: dict) -> dict:
     return nb
 
 
-def clean(path: str | Path) -> None:
-    """Rewrite the executed notebook at `path` without its volatile fields, atomically, serialised as nbformat
-    (and so papermill) writes a notebook, validated on the way."""
+def clean(path: str | Path, out: str | Path | None = None) -> bool:
+    """Write the executed notebook at `path` without its volatile fields to `out` (default: `path`), serialised as
+    nbformat (and so papermill) writes a notebook, validated on the way; kept as it is when it shows the same
+    outputs within float rounding (write_settled). -> True when written."""
     import nbformat
 
     path = Path(path)
     nb = strip_volatile(json.loads(path.read_text(encoding="utf-8")))
-    atomic_write_text(path, nbformat.writes(nbformat.from_dict(nb)))
+    if out is not None and "output_path" in nb.get("metadata", {}).get("papermill", {}):
+        nb["metadata"]["papermill"]["output_path"] = str(out)  # the name it was run under, not the sibling's
+    return write_settled(out or path, nbformat.writes(nbformat.from_dict(nb)))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -52,8 +59,17 @@ def main(argv: list[str] | None = None) -> None:
     notebooks = [a for a in argv if a.endswith(".ipynb")]
     if len(notebooks) < 2:
         raise SystemExit(f"python -m laeutils.notebook: expected IN.ipynb OUT.ipynb among the arguments, got {argv}")
-    papermill.main(args=argv, prog_name="python -m laeutils.notebook", standalone_mode=False)
-    clean(notebooks[-1])
+    out = Path(notebooks[-1])
+    running = out.with_name(f".{out.stem}.running.ipynb")
+    argv[len(argv) - 1 - argv[::-1].index(notebooks[-1])] = str(running)
+    try:
+        papermill.main(args=argv, prog_name="python -m laeutils.notebook", standalone_mode=False)
+    except BaseException:
+        if running.exists():
+            os.replace(running, out)
+        raise
+    clean(running, notebooks[-1])
+    running.unlink()
 
 
 if __name__ == "__main__":

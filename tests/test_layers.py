@@ -1,6 +1,6 @@
 """The package's layers, as an import contract checked through indirect imports (issue 42 item 4).
 
-    foundations   paths, io, device, progress, settings, params,       import no other layer
+    foundations   paths, io, settled, device, progress, settings, params,  import no other layer
                   names, deps, checkpoint, shipped
     science       world <- reconstruction <- planning                    the foundations, the science before
     reporting     reporting/, plots                                      the foundations and the science
@@ -16,7 +16,7 @@ from pathlib import Path
 ROOT = Path(__file__).parent.parent
 PKG = ROOT / "laeutils"
 
-FOUNDATIONS = {"paths", "io", "device", "progress", "settings", "params", "names", "deps", "shipped", "checkpoint"}
+FOUNDATIONS = {"paths", "io", "settled", "device", "progress", "settings", "params", "names", "deps", "shipped", "checkpoint"}
 SCIENCE = ("world", "reconstruction", "planning")  # each may import the ones before it
 PIPELINE = {"pool", "queue", "status", "verify", "kernel", "notebook", "html", "runtime", "dvc_plots"}
 REPORTING = {"reporting", "plots"}

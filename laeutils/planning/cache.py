@@ -43,7 +43,7 @@ POLICY_CODE = ("laeutils.planning.runs",)           # what a saved policy's eval
 # files of those closures that validate, name, log or store but compute no result: an edit to them (a new
 # parameter's rule, a progress bar) keeps the cached results; the values they check enter the spec itself
 NOT_COMPUTING = ("laeutils/params.py", "laeutils/deps.py", "laeutils/progress.py", "laeutils/shipped.py",
-                 "laeutils/io.py", "laeutils/checkpoint.py", "laeutils/paths.py", "laeutils/planning/cache.py",
+                 "laeutils/io.py", "laeutils/settled.py", "laeutils/checkpoint.py", "laeutils/paths.py", "laeutils/planning/cache.py",
                  *(f"laeutils/settings/{m}.py" for m in ("__init__", "fields", "world", "reconstruction", "planning",
                                                            "planners")))
 

@@ -1,5 +1,6 @@
 """The results' tables and figures as files: rows as CSV and Markdown (and LaTeX), a matplotlib figure as PNG (and
-PDF) without time stamps, each written atomically (laeutils.io) and shown by the path relative to the project
+PDF) without time stamps, each written atomically unless it holds the result already there within float rounding
+(laeutils.io.write_settled) and shown by the path relative to the project
 root. A table whose rows hold NaN or ±inf is refused, naming the row and the column."""
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import csv
 import io as _io
 from pathlib import Path
 
-from laeutils.io import NonFiniteResultError, atomic_open, atomic_write_text, check_finite
+from laeutils.io import NonFiniteResultError, check_finite, write_settled
 from laeutils.paths import rel
 from laeutils.reporting.text import cell, md_table
 
@@ -30,15 +31,16 @@ class Written(list):
 
 def save_figure(fig, path: str | Path, pdf: bool = False) -> list[Path]:
     """Save a matplotlib figure as PNG (and PDF) atomically, without time stamps; return the paths
-    (relative to the project root when inside it)."""
+    (relative to the project root when inside it). A PNG within float rounding of the one there is kept
+    (laeutils.io.write_settled), and the PDF with it: one figure, judged on its pixels."""
     path = Path(path).with_suffix(".png")
-    written = []
+    kept = None
     for suffix, meta in ((".png", {"Software": None}), (".pdf", {"CreationDate": None, "Producer": None}))[: 2 if pdf else 1]:
-        target = path.with_suffix(suffix)
-        with atomic_open(target, "wb") as f:
-            fig.savefig(f, format=suffix[1:], dpi=120, bbox_inches="tight", metadata=meta)
-        written.append(_shown(target))
-    return Written(written)
+        buf = _io.BytesIO()
+        fig.savefig(buf, format=suffix[1:], dpi=120, bbox_inches="tight", metadata=meta)
+        written = write_settled(path.with_suffix(suffix), buf.getvalue(), keep=kept)
+        kept = not written
+    return Written(_shown(path.with_suffix(s)) for s in (".png", ".pdf")[: 2 if pdf else 1])
 
 
 def save_table(df_rows: list[dict], path_stem: str | Path, floatfmt: str = ".3f", latex: bool = False,
@@ -62,13 +64,13 @@ def save_table(df_rows: list[dict], path_stem: str | Path, floatfmt: str = ".3f"
     w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n")
     w.writeheader()
     w.writerows(df_rows)
-    atomic_write_text(stem.with_suffix(".csv"), buf.getvalue())
-    atomic_write_text(stem.with_suffix(".md"), "\n".join(md_table(df_rows, floatfmt=floatfmt)) + "\n")
+    write_settled(stem.with_suffix(".csv"), buf.getvalue())  # kept when it holds the same result (float rounding)
+    write_settled(stem.with_suffix(".md"), "\n".join(md_table(df_rows, floatfmt=floatfmt)) + "\n")
     out = [_shown(stem.with_suffix(".csv")), _shown(stem.with_suffix(".md"))]
     if latex:
         tex = ["\\begin{tabular}{" + "l" * len(cols) + "}", "\\hline", " & ".join(cols) + " \\\\", "\\hline"]
         tex += [" & ".join(cell(r[c], floatfmt) for c in cols) + " \\\\" for r in df_rows]
         tex += ["\\hline", "\\end{tabular}"]
-        atomic_write_text(stem.with_suffix(".tex"), "\n".join(tex) + "\n")
+        write_settled(stem.with_suffix(".tex"), "\n".join(tex) + "\n")
         out.append(_shown(stem.with_suffix(".tex")))
     return Written(out)

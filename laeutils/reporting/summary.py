@@ -21,7 +21,7 @@ from pathlib import Path
 
 from laeutils import names
 from laeutils import params as P
-from laeutils.io import atomic_write_text, load_json, significant
+from laeutils.io import atomic_write_text, load_json, significant, write_settled
 from laeutils.paths import project_root, rel
 from laeutils.reporting import verdicts
 from laeutils.reporting.text import minutes, num
@@ -375,10 +375,10 @@ def main(argv=None) -> None:
         atomic_write_text(results / TIMES_FILE, stage_times(results))
         print(f"wrote {rel(results / TIMES_FILE)}")
         return
-    atomic_write_text(results / "summary.md", render(results))
-    atomic_write_text(results / "headline.json",
-                      json.dumps(significant(headline_metrics(results)), indent=1, sort_keys=True) + "\n")
-    atomic_write_text(results / "paper_comparison.md", paper_comparison(results))
+    write_settled(results / "summary.md", render(results))  # each kept when it holds the same result (float rounding)
+    write_settled(results / "headline.json",
+                  json.dumps(significant(headline_metrics(results)), indent=1, sort_keys=True) + "\n")
+    write_settled(results / "paper_comparison.md", paper_comparison(results))
     print(f"wrote {rel(results / 'summary.md')} and {rel(results / 'paper_comparison.md')}")
     if args.readme:
         path = root / "README.md"

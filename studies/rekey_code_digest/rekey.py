@@ -40,7 +40,8 @@ def _cache_lists(tree: Path) -> dict[str, tuple]:
     for node in ast.parse((tree / "laeutils" / "planning" / "cache.py").read_text()).body:
         if isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name) \
                 and node.targets[0].id in ("YARDSTICK_CODE", "POLICY_CODE", "NOT_COMPUTING"):
-            out[node.targets[0].id] = tuple(ast.literal_eval(node.value))
+            # our own constant expression (a tuple of strings, a starred generator of file names): evaluated bare
+            out[node.targets[0].id] = tuple(eval(compile(ast.Expression(node.value), "cache.py", "eval"), {}))
     return out
 
 
