@@ -25,19 +25,19 @@ export PATH := $(abspath $(BIN)):$(PATH)
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/' | awk -F'\t' '{printf "  %-15s %s\n", $$1, $$2}'
 
-$(STAMP): environment.lock pyproject.toml laeutils/kernel.py
+$(STAMP): environment.lock pyproject.toml laeutils/pipeline/kernel.py
 	@$(PY) -c 'import sys; assert sys.version_info[:2] == (3, 11), f"Python 3.11 is required, found {sys.version}"'
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check -r environment.lock
 	$(BIN)/python -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e .
 	$(BIN)/python -m ipykernel install --sys-prefix --name laeutils --display-name "Python (laeutils)" >/dev/null
-	$(BIN)/python -m laeutils.kernel >/dev/null
+	$(BIN)/python -m laeutils.pipeline.kernel >/dev/null
 	touch $(STAMP)
 
 env: $(STAMP)  ## build .venv from environment.lock (once; again when the lock or the kernel changes)
 
 repro: env  ## the whole pipeline, profile of params.yaml (cpu by default), reusing the shipped checkpoints
-	$(BIN)/python -m laeutils.pool repro --jobs $(JOBS)
+	$(BIN)/python -m laeutils.pipeline.pool repro --jobs $(JOBS)
 
 repro-scratch: env  ## the same, retraining everything (data/ moved to data.previous/, nothing shipped read)
 	rm -rf data.previous
@@ -46,10 +46,10 @@ repro-scratch: env  ## the same, retraining everything (data/ moved to data.prev
 
 studies: env  ## the studies beyond the paper, notebooks 09, 11, 12 (minutes when shipped, hours from scratch)
 	$(BIN)/dvc repro dataset
-	$(BIN)/python -m laeutils.pool scaling --jobs $(JOBS)
+	$(BIN)/python -m laeutils.pipeline.pool scaling --jobs $(JOBS)
 	$(BIN)/dvc repro recmae_scaling training_seeds
 	$(BIN)/dvc repro planning_reconstructor
-	$(BIN)/python -m laeutils.pool settings --jobs $(JOBS)
+	$(BIN)/python -m laeutils.pipeline.pool settings --jobs $(JOBS)
 	$(BIN)/dvc repro planning_settings
 	$(BIN)/dvc repro --force --single-item summary
 	$(BIN)/python -m laeutils.reporting.summary --times
@@ -60,27 +60,27 @@ test: env  ## ruff, then pytest: every notebook end to end under papermill in th
 
 verify: env  ## make repro, then compare every metric with the committed one (within stated tolerances)
 	$(MAKE) repro
-	$(BIN)/python -m laeutils.verify
+	$(BIN)/python -m laeutils.pipeline.verify
 
 lab: env  ## JupyterLab at the project root (kernel "Python (laeutils)"; runs by hand write to scratch/)
 	$(BIN)/jupyter lab --ip 127.0.0.1 --no-browser --allow-root --notebook-dir .
 
 profile: env  ## switch params.yaml to PROFILE=smoke|cpu|paper; then `make repro`
-	$(BIN)/python -m laeutils.params use $(PROFILE)
+	$(BIN)/python -m laeutils.core.params use $(PROFILE)
 
 status: env  ## what is stale, and the headline tables (the rest: results/summary.md)
-	@$(BIN)/python -m laeutils.status --headline
+	@$(BIN)/python -m laeutils.pipeline.status --headline
 
 EXP_COLUMNS := Experiment|Created|^table_II\.recmae\.|^fig_ex2_1\.(madp|cnn_attention|cnn|random)$$
 
 plots: env  ## dvc plots show as PNG files, offline (results/plots/index.md; not committed)
-	$(BIN)/python -m laeutils.dvc_plots
+	$(BIN)/python -m laeutils.pipeline.dvc_plots
 
 html: env  ## the executed notebooks as HTML with offline math (results/html/index.html; not committed)
-	$(BIN)/python -m laeutils.html
+	$(BIN)/python -m laeutils.pipeline.html
 
 metrics: env  ## the headline metrics one per line (REV=HEAD~1: beside their committed values there)
-	@$(BIN)/python -m laeutils.status --metrics $(if $(REV),--diff $(REV))
+	@$(BIN)/python -m laeutils.pipeline.status --metrics $(if $(REV),--diff $(REV))
 
 exp: env  ## dvc exp show: Table II's RecMAE and Fig. ex2_1's planners (the rest: dvc metrics show)
 	$(BIN)/dvc exp show --no-pager --md --drop '.*' --keep '$(EXP_COLUMNS)'

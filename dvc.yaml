@@ -1,16 +1,16 @@
 # The pipeline, one stage per notebook. Each stage runs its notebook with papermill (parameters from
-# params.yaml, out_dir=results, data_dir=data; through laeutils.notebook, which stores the executed copy without
+# params.yaml, out_dir=results, data_dir=data; through laeutils.pipeline.notebook, which stores the executed copy without
 # papermill's timestamps, so a rerun that changes no result changes no notebook), writes the executed copy,
 # figures, tables and metrics to results/ (committed, cache: false) and its data and checkpoints to data/
-# (DVC-cached, git-ignored). Every stage depends on exactly the laeutils files its notebook and laeutils.notebook
-# import, directly or transitively (`python -m laeutils.deps notebooks/NN_*.ipynb laeutils/notebook.py`;
+# (DVC-cached, git-ignored). Every stage depends on exactly the laeutils files its notebook and laeutils.pipeline.notebook
+# import, directly or transitively (`python -m laeutils.core.deps notebooks/NN_*.ipynb laeutils/pipeline/notebook.py`;
 # tests/test_pipeline.py checks it), so `dvc repro` reruns exactly the stages whose notebook, code, parameters or inputs changed; `dvc dag` draws the flow.
 # Progress: papermill's cell bar, and each notebook's own bars ("RecMAE epochs", "Kriging: slots") in
 # the terminal (LAE_PROGRESS=text writes them to the kernel's stderr, and the kernel laeutils-pipeline, installed by
-# `make env` (laeutils/kernel.py), does not copy its stderr into the executed notebook).
+# `make env` (laeutils/pipeline/kernel.py), does not copy its stderr into the executed notebook).
 vars:
   - nb: >-
-      mkdir -p results/notebooks && LAE_PROGRESS=text python -m laeutils.notebook --progress-bar --log-level WARNING -k laeutils-pipeline
+      mkdir -p results/notebooks && LAE_PROGRESS=text python -m laeutils.pipeline.notebook --progress-bar --log-level WARNING -k laeutils-pipeline
       -p out_dir results -p data_dir data
 
 stages:
@@ -19,27 +19,29 @@ stages:
     deps:
       - notebooks/01_channel_model.ipynb
       - laeutils/__init__.py
-      - laeutils/device.py
-      - laeutils/io.py
-      - laeutils/settled.py
-      - laeutils/names.py
-      - laeutils/notebook.py
-      - laeutils/params.py
-      - laeutils/paths.py
-      - laeutils/plots.py
+      - laeutils/core/__init__.py
+      - laeutils/core/device.py
+      - laeutils/core/io.py
+      - laeutils/core/names.py
+      - laeutils/core/params.py
+      - laeutils/core/paths.py
+      - laeutils/core/settings/__init__.py
+      - laeutils/core/settings/fields.py
+      - laeutils/core/settings/planners.py
+      - laeutils/core/settings/planning.py
+      - laeutils/core/settings/reconstruction.py
+      - laeutils/core/settings/world.py
+      - laeutils/core/settled.py
+      - laeutils/pipeline/__init__.py
+      - laeutils/pipeline/notebook.py
+      - laeutils/pipeline/runtime.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/channel.py
       - laeutils/reporting/files.py
+      - laeutils/reporting/plots.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
-      - laeutils/runtime.py
-      - laeutils/settings/__init__.py
-      - laeutils/settings/fields.py
-      - laeutils/settings/planners.py
-      - laeutils/settings/planning.py
-      - laeutils/settings/reconstruction.py
-      - laeutils/settings/world.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/mobility.py
@@ -67,27 +69,29 @@ stages:
     deps:
       - notebooks/02_dataset.ipynb
       - laeutils/__init__.py
-      - laeutils/device.py
-      - laeutils/io.py
-      - laeutils/settled.py
-      - laeutils/names.py
-      - laeutils/notebook.py
-      - laeutils/params.py
-      - laeutils/paths.py
-      - laeutils/plots.py
-      - laeutils/progress.py
+      - laeutils/core/__init__.py
+      - laeutils/core/device.py
+      - laeutils/core/io.py
+      - laeutils/core/names.py
+      - laeutils/core/params.py
+      - laeutils/core/paths.py
+      - laeutils/core/progress.py
+      - laeutils/core/settings/__init__.py
+      - laeutils/core/settings/fields.py
+      - laeutils/core/settings/planners.py
+      - laeutils/core/settings/planning.py
+      - laeutils/core/settings/reconstruction.py
+      - laeutils/core/settings/world.py
+      - laeutils/core/settled.py
+      - laeutils/pipeline/__init__.py
+      - laeutils/pipeline/notebook.py
+      - laeutils/pipeline/runtime.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/files.py
+      - laeutils/reporting/plots.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
-      - laeutils/runtime.py
-      - laeutils/settings/__init__.py
-      - laeutils/settings/fields.py
-      - laeutils/settings/planners.py
-      - laeutils/settings/planning.py
-      - laeutils/settings/reconstruction.py
-      - laeutils/settings/world.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -119,16 +123,25 @@ stages:
       - notebooks/03_recmae_training.ipynb
       - data/dataset
       - laeutils/__init__.py
-      - laeutils/checkpoint.py
-      - laeutils/device.py
-      - laeutils/io.py
-      - laeutils/settled.py
-      - laeutils/names.py
-      - laeutils/notebook.py
-      - laeutils/params.py
-      - laeutils/paths.py
-      - laeutils/plots.py
-      - laeutils/progress.py
+      - laeutils/core/__init__.py
+      - laeutils/core/checkpoint.py
+      - laeutils/core/device.py
+      - laeutils/core/io.py
+      - laeutils/core/names.py
+      - laeutils/core/params.py
+      - laeutils/core/paths.py
+      - laeutils/core/progress.py
+      - laeutils/core/settings/__init__.py
+      - laeutils/core/settings/fields.py
+      - laeutils/core/settings/planners.py
+      - laeutils/core/settings/planning.py
+      - laeutils/core/settings/reconstruction.py
+      - laeutils/core/settings/world.py
+      - laeutils/core/settled.py
+      - laeutils/core/shipped.py
+      - laeutils/pipeline/__init__.py
+      - laeutils/pipeline/notebook.py
+      - laeutils/pipeline/runtime.py
       - laeutils/reconstruction/__init__.py
       - laeutils/reconstruction/api.py
       - laeutils/reconstruction/evaluation.py
@@ -140,18 +153,11 @@ stages:
       - laeutils/reporting/__init__.py
       - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
+      - laeutils/reporting/plots.py
       - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
-      - laeutils/runtime.py
-      - laeutils/settings/__init__.py
-      - laeutils/settings/fields.py
-      - laeutils/settings/planners.py
-      - laeutils/settings/planning.py
-      - laeutils/settings/reconstruction.py
-      - laeutils/settings/world.py
-      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -196,16 +202,25 @@ stages:
       - data/recmae
       - docs/paper_reported.yaml
       - laeutils/__init__.py
-      - laeutils/checkpoint.py
-      - laeutils/device.py
-      - laeutils/io.py
-      - laeutils/settled.py
-      - laeutils/names.py
-      - laeutils/notebook.py
-      - laeutils/params.py
-      - laeutils/paths.py
-      - laeutils/plots.py
-      - laeutils/progress.py
+      - laeutils/core/__init__.py
+      - laeutils/core/checkpoint.py
+      - laeutils/core/device.py
+      - laeutils/core/io.py
+      - laeutils/core/names.py
+      - laeutils/core/params.py
+      - laeutils/core/paths.py
+      - laeutils/core/progress.py
+      - laeutils/core/settings/__init__.py
+      - laeutils/core/settings/fields.py
+      - laeutils/core/settings/planners.py
+      - laeutils/core/settings/planning.py
+      - laeutils/core/settings/reconstruction.py
+      - laeutils/core/settings/world.py
+      - laeutils/core/settled.py
+      - laeutils/core/shipped.py
+      - laeutils/pipeline/__init__.py
+      - laeutils/pipeline/notebook.py
+      - laeutils/pipeline/runtime.py
       - laeutils/reconstruction/__init__.py
       - laeutils/reconstruction/ae.py
       - laeutils/reconstruction/api.py
@@ -221,18 +236,11 @@ stages:
       - laeutils/reporting/__init__.py
       - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
+      - laeutils/reporting/plots.py
       - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
-      - laeutils/runtime.py
-      - laeutils/settings/__init__.py
-      - laeutils/settings/fields.py
-      - laeutils/settings/planners.py
-      - laeutils/settings/planning.py
-      - laeutils/settings/reconstruction.py
-      - laeutils/settings/world.py
-      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -292,18 +300,27 @@ stages:
       - data/dataset
       - data/recmae
       - laeutils/__init__.py
-      - laeutils/checkpoint.py
-      - laeutils/device.py
-      - laeutils/io.py
-      - laeutils/settled.py
-      - laeutils/names.py
-      - laeutils/notebook.py
-      - laeutils/params.py
-      - laeutils/paths.py
+      - laeutils/core/__init__.py
+      - laeutils/core/checkpoint.py
+      - laeutils/core/device.py
+      - laeutils/core/io.py
+      - laeutils/core/names.py
+      - laeutils/core/params.py
+      - laeutils/core/paths.py
+      - laeutils/core/progress.py
+      - laeutils/core/settings/__init__.py
+      - laeutils/core/settings/fields.py
+      - laeutils/core/settings/planners.py
+      - laeutils/core/settings/planning.py
+      - laeutils/core/settings/reconstruction.py
+      - laeutils/core/settings/world.py
+      - laeutils/core/settled.py
+      - laeutils/core/shipped.py
+      - laeutils/pipeline/__init__.py
+      - laeutils/pipeline/notebook.py
+      - laeutils/pipeline/runtime.py
       - laeutils/planning/__init__.py
       - laeutils/planning/sensors.py
-      - laeutils/plots.py
-      - laeutils/progress.py
       - laeutils/reconstruction/__init__.py
       - laeutils/reconstruction/api.py
       - laeutils/reconstruction/evaluation.py
@@ -317,18 +334,11 @@ stages:
       - laeutils/reporting/__init__.py
       - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
+      - laeutils/reporting/plots.py
       - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
-      - laeutils/runtime.py
-      - laeutils/settings/__init__.py
-      - laeutils/settings/fields.py
-      - laeutils/settings/planners.py
-      - laeutils/settings/planning.py
-      - laeutils/settings/reconstruction.py
-      - laeutils/settings/world.py
-      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -371,15 +381,26 @@ stages:
       - data/recmae
       - data/planning_rec
       - laeutils/__init__.py
-      - laeutils/checkpoint.py
-      - laeutils/deps.py
-      - laeutils/device.py
-      - laeutils/io.py
-      - laeutils/settled.py
-      - laeutils/names.py
-      - laeutils/notebook.py
-      - laeutils/params.py
-      - laeutils/paths.py
+      - laeutils/core/__init__.py
+      - laeutils/core/checkpoint.py
+      - laeutils/core/deps.py
+      - laeutils/core/device.py
+      - laeutils/core/io.py
+      - laeutils/core/names.py
+      - laeutils/core/params.py
+      - laeutils/core/paths.py
+      - laeutils/core/progress.py
+      - laeutils/core/settings/__init__.py
+      - laeutils/core/settings/fields.py
+      - laeutils/core/settings/planners.py
+      - laeutils/core/settings/planning.py
+      - laeutils/core/settings/reconstruction.py
+      - laeutils/core/settings/world.py
+      - laeutils/core/settled.py
+      - laeutils/core/shipped.py
+      - laeutils/pipeline/__init__.py
+      - laeutils/pipeline/notebook.py
+      - laeutils/pipeline/runtime.py
       - laeutils/planning/__init__.py
       - laeutils/planning/cache.py
       - laeutils/planning/env.py
@@ -389,8 +410,6 @@ stages:
       - laeutils/planning/rewards.py
       - laeutils/planning/sensors.py
       - laeutils/planning/yardsticks.py
-      - laeutils/plots.py
-      - laeutils/progress.py
       - laeutils/reconstruction/__init__.py
       - laeutils/reconstruction/api.py
       - laeutils/reconstruction/interpolators.py
@@ -402,17 +421,10 @@ stages:
       - laeutils/reconstruction/training.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/files.py
+      - laeutils/reporting/plots.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
-      - laeutils/runtime.py
-      - laeutils/settings/__init__.py
-      - laeutils/settings/fields.py
-      - laeutils/settings/planners.py
-      - laeutils/settings/planning.py
-      - laeutils/settings/reconstruction.py
-      - laeutils/settings/world.py
-      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -457,15 +469,26 @@ stages:
         - data/recmae
         - data/planning_rec
         - laeutils/__init__.py
-        - laeutils/checkpoint.py
-        - laeutils/deps.py
-        - laeutils/device.py
-        - laeutils/io.py
-        - laeutils/settled.py
-        - laeutils/names.py
-        - laeutils/notebook.py
-        - laeutils/params.py
-        - laeutils/paths.py
+        - laeutils/core/__init__.py
+        - laeutils/core/checkpoint.py
+        - laeutils/core/deps.py
+        - laeutils/core/device.py
+        - laeutils/core/io.py
+        - laeutils/core/names.py
+        - laeutils/core/params.py
+        - laeutils/core/paths.py
+        - laeutils/core/progress.py
+        - laeutils/core/settings/__init__.py
+        - laeutils/core/settings/fields.py
+        - laeutils/core/settings/planners.py
+        - laeutils/core/settings/planning.py
+        - laeutils/core/settings/reconstruction.py
+        - laeutils/core/settings/world.py
+        - laeutils/core/settled.py
+        - laeutils/core/shipped.py
+        - laeutils/pipeline/__init__.py
+        - laeutils/pipeline/notebook.py
+        - laeutils/pipeline/runtime.py
         - laeutils/planning/__init__.py
         - laeutils/planning/cache.py
         - laeutils/planning/diagnostics.py
@@ -481,8 +504,6 @@ stages:
         - laeutils/planning/sensors.py
         - laeutils/planning/trainer.py
         - laeutils/planning/yardsticks.py
-        - laeutils/plots.py
-        - laeutils/progress.py
         - laeutils/reconstruction/__init__.py
         - laeutils/reconstruction/api.py
         - laeutils/reconstruction/interpolators.py
@@ -496,17 +517,10 @@ stages:
         - laeutils/reporting/files.py
         - laeutils/reporting/paper.py
         - laeutils/reporting/planning.py
+        - laeutils/reporting/plots.py
         - laeutils/reporting/show.py
         - laeutils/reporting/takeaways.py
         - laeutils/reporting/text.py
-        - laeutils/runtime.py
-        - laeutils/settings/__init__.py
-        - laeutils/settings/fields.py
-        - laeutils/settings/planners.py
-        - laeutils/settings/planning.py
-        - laeutils/settings/reconstruction.py
-        - laeutils/settings/world.py
-        - laeutils/shipped.py
         - laeutils/world/__init__.py
         - laeutils/world/channel.py
         - laeutils/world/dataset.py
@@ -557,15 +571,26 @@ stages:
       - results/metrics/planning_heuristics.json
       - docs/paper_reported.yaml
       - laeutils/__init__.py
-      - laeutils/checkpoint.py
-      - laeutils/deps.py
-      - laeutils/device.py
-      - laeutils/io.py
-      - laeutils/settled.py
-      - laeutils/names.py
-      - laeutils/notebook.py
-      - laeutils/params.py
-      - laeutils/paths.py
+      - laeutils/core/__init__.py
+      - laeutils/core/checkpoint.py
+      - laeutils/core/deps.py
+      - laeutils/core/device.py
+      - laeutils/core/io.py
+      - laeutils/core/names.py
+      - laeutils/core/params.py
+      - laeutils/core/paths.py
+      - laeutils/core/progress.py
+      - laeutils/core/settings/__init__.py
+      - laeutils/core/settings/fields.py
+      - laeutils/core/settings/planners.py
+      - laeutils/core/settings/planning.py
+      - laeutils/core/settings/reconstruction.py
+      - laeutils/core/settings/world.py
+      - laeutils/core/settled.py
+      - laeutils/core/shipped.py
+      - laeutils/pipeline/__init__.py
+      - laeutils/pipeline/notebook.py
+      - laeutils/pipeline/runtime.py
       - laeutils/planning/__init__.py
       - laeutils/planning/cache.py
       - laeutils/planning/diagnostics.py
@@ -581,8 +606,6 @@ stages:
       - laeutils/planning/sensors.py
       - laeutils/planning/trainer.py
       - laeutils/planning/yardsticks.py
-      - laeutils/plots.py
-      - laeutils/progress.py
       - laeutils/reconstruction/__init__.py
       - laeutils/reconstruction/api.py
       - laeutils/reconstruction/interpolators.py
@@ -597,17 +620,10 @@ stages:
       - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/planning.py
+      - laeutils/reporting/plots.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
-      - laeutils/runtime.py
-      - laeutils/settings/__init__.py
-      - laeutils/settings/fields.py
-      - laeutils/settings/planners.py
-      - laeutils/settings/planning.py
-      - laeutils/settings/reconstruction.py
-      - laeutils/settings/world.py
-      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -645,15 +661,27 @@ stages:
       - data/planning_rec
       - docs/paper_reported.yaml
       - laeutils/__init__.py
-      - laeutils/checkpoint.py
-      - laeutils/deps.py
-      - laeutils/device.py
-      - laeutils/io.py
-      - laeutils/settled.py
-      - laeutils/names.py
-      - laeutils/notebook.py
-      - laeutils/params.py
-      - laeutils/paths.py
+      - laeutils/core/__init__.py
+      - laeutils/core/checkpoint.py
+      - laeutils/core/deps.py
+      - laeutils/core/device.py
+      - laeutils/core/io.py
+      - laeutils/core/names.py
+      - laeutils/core/params.py
+      - laeutils/core/paths.py
+      - laeutils/core/progress.py
+      - laeutils/core/settings/__init__.py
+      - laeutils/core/settings/fields.py
+      - laeutils/core/settings/planners.py
+      - laeutils/core/settings/planning.py
+      - laeutils/core/settings/reconstruction.py
+      - laeutils/core/settings/world.py
+      - laeutils/core/settled.py
+      - laeutils/core/shipped.py
+      - laeutils/pipeline/__init__.py
+      - laeutils/pipeline/jobs.py
+      - laeutils/pipeline/notebook.py
+      - laeutils/pipeline/runtime.py
       - laeutils/planning/__init__.py
       - laeutils/planning/ablations.py
       - laeutils/planning/cache.py
@@ -661,7 +689,6 @@ stages:
       - laeutils/planning/diffusion.py
       - laeutils/planning/env.py
       - laeutils/planning/evaluation.py
-      - laeutils/planning/jobs.py
       - laeutils/planning/maddpg.py
       - laeutils/planning/networks.py
       - laeutils/planning/planners.py
@@ -672,8 +699,6 @@ stages:
       - laeutils/planning/sensors.py
       - laeutils/planning/trainer.py
       - laeutils/planning/yardsticks.py
-      - laeutils/plots.py
-      - laeutils/progress.py
       - laeutils/reconstruction/__init__.py
       - laeutils/reconstruction/ae.py
       - laeutils/reconstruction/api.py
@@ -693,17 +718,10 @@ stages:
       - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/planning.py
+      - laeutils/reporting/plots.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
-      - laeutils/runtime.py
-      - laeutils/settings/__init__.py
-      - laeutils/settings/fields.py
-      - laeutils/settings/planners.py
-      - laeutils/settings/planning.py
-      - laeutils/settings/reconstruction.py
-      - laeutils/settings/world.py
-      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -742,15 +760,26 @@ stages:
       - results/planners           # their learning curves
       - docs/paper_reported.yaml
       - laeutils/__init__.py
-      - laeutils/checkpoint.py
-      - laeutils/deps.py
-      - laeutils/device.py
-      - laeutils/io.py
-      - laeutils/settled.py
-      - laeutils/names.py
-      - laeutils/notebook.py
-      - laeutils/params.py
-      - laeutils/paths.py
+      - laeutils/core/__init__.py
+      - laeutils/core/checkpoint.py
+      - laeutils/core/deps.py
+      - laeutils/core/device.py
+      - laeutils/core/io.py
+      - laeutils/core/names.py
+      - laeutils/core/params.py
+      - laeutils/core/paths.py
+      - laeutils/core/progress.py
+      - laeutils/core/settings/__init__.py
+      - laeutils/core/settings/fields.py
+      - laeutils/core/settings/planners.py
+      - laeutils/core/settings/planning.py
+      - laeutils/core/settings/reconstruction.py
+      - laeutils/core/settings/world.py
+      - laeutils/core/settled.py
+      - laeutils/core/shipped.py
+      - laeutils/pipeline/__init__.py
+      - laeutils/pipeline/notebook.py
+      - laeutils/pipeline/runtime.py
       - laeutils/planning/__init__.py
       - laeutils/planning/ablations.py
       - laeutils/planning/cache.py
@@ -767,8 +796,6 @@ stages:
       - laeutils/planning/sensors.py
       - laeutils/planning/trainer.py
       - laeutils/planning/yardsticks.py
-      - laeutils/plots.py
-      - laeutils/progress.py
       - laeutils/reconstruction/__init__.py
       - laeutils/reconstruction/api.py
       - laeutils/reconstruction/interpolators.py
@@ -783,17 +810,10 @@ stages:
       - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
       - laeutils/reporting/planning.py
+      - laeutils/reporting/plots.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
-      - laeutils/runtime.py
-      - laeutils/settings/__init__.py
-      - laeutils/settings/fields.py
-      - laeutils/settings/planners.py
-      - laeutils/settings/planning.py
-      - laeutils/settings/reconstruction.py
-      - laeutils/settings/world.py
-      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -836,16 +856,25 @@ stages:
       - docs/paper_reported.yaml
       - results/metrics/reconstruction.json   # Kriging and TPS of Table II: the levels the curves are compared with
       - laeutils/__init__.py
-      - laeutils/checkpoint.py
-      - laeutils/device.py
-      - laeutils/io.py
-      - laeutils/settled.py
-      - laeutils/names.py
-      - laeutils/notebook.py
-      - laeutils/params.py
-      - laeutils/paths.py
-      - laeutils/plots.py
-      - laeutils/progress.py
+      - laeutils/core/__init__.py
+      - laeutils/core/checkpoint.py
+      - laeutils/core/device.py
+      - laeutils/core/io.py
+      - laeutils/core/names.py
+      - laeutils/core/params.py
+      - laeutils/core/paths.py
+      - laeutils/core/progress.py
+      - laeutils/core/settings/__init__.py
+      - laeutils/core/settings/fields.py
+      - laeutils/core/settings/planners.py
+      - laeutils/core/settings/planning.py
+      - laeutils/core/settings/reconstruction.py
+      - laeutils/core/settings/world.py
+      - laeutils/core/settled.py
+      - laeutils/core/shipped.py
+      - laeutils/pipeline/__init__.py
+      - laeutils/pipeline/notebook.py
+      - laeutils/pipeline/runtime.py
       - laeutils/reconstruction/__init__.py
       - laeutils/reconstruction/api.py
       - laeutils/reconstruction/evaluation.py
@@ -859,18 +888,11 @@ stages:
       - laeutils/reporting/figures.py
       - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
+      - laeutils/reporting/plots.py
       - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
-      - laeutils/runtime.py
-      - laeutils/settings/__init__.py
-      - laeutils/settings/fields.py
-      - laeutils/settings/planners.py
-      - laeutils/settings/planning.py
-      - laeutils/settings/reconstruction.py
-      - laeutils/settings/world.py
-      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -906,16 +928,25 @@ stages:
       - data/ae
       - results/metrics/reconstruction.json   # the main runs' Table II rows (checked) and Kriging / TPS
       - laeutils/__init__.py
-      - laeutils/checkpoint.py
-      - laeutils/device.py
-      - laeutils/io.py
-      - laeutils/settled.py
-      - laeutils/names.py
-      - laeutils/notebook.py
-      - laeutils/params.py
-      - laeutils/paths.py
-      - laeutils/plots.py
-      - laeutils/progress.py
+      - laeutils/core/__init__.py
+      - laeutils/core/checkpoint.py
+      - laeutils/core/device.py
+      - laeutils/core/io.py
+      - laeutils/core/names.py
+      - laeutils/core/params.py
+      - laeutils/core/paths.py
+      - laeutils/core/progress.py
+      - laeutils/core/settings/__init__.py
+      - laeutils/core/settings/fields.py
+      - laeutils/core/settings/planners.py
+      - laeutils/core/settings/planning.py
+      - laeutils/core/settings/reconstruction.py
+      - laeutils/core/settings/world.py
+      - laeutils/core/settled.py
+      - laeutils/core/shipped.py
+      - laeutils/pipeline/__init__.py
+      - laeutils/pipeline/notebook.py
+      - laeutils/pipeline/runtime.py
       - laeutils/reconstruction/__init__.py
       - laeutils/reconstruction/ae.py
       - laeutils/reconstruction/api.py
@@ -933,18 +964,11 @@ stages:
       - laeutils/reporting/figures.py
       - laeutils/reporting/files.py
       - laeutils/reporting/paper.py
+      - laeutils/reporting/plots.py
       - laeutils/reporting/reconstruction.py
       - laeutils/reporting/show.py
       - laeutils/reporting/takeaways.py
       - laeutils/reporting/text.py
-      - laeutils/runtime.py
-      - laeutils/settings/__init__.py
-      - laeutils/settings/fields.py
-      - laeutils/settings/planners.py
-      - laeutils/settings/planning.py
-      - laeutils/settings/reconstruction.py
-      - laeutils/settings/world.py
-      - laeutils/shipped.py
       - laeutils/world/__init__.py
       - laeutils/world/channel.py
       - laeutils/world/dataset.py
@@ -977,21 +1001,22 @@ stages:
     cmd: python -m laeutils.reporting.summary
     deps:
       - laeutils/__init__.py
-      - laeutils/io.py
-      - laeutils/settled.py
-      - laeutils/names.py
-      - laeutils/params.py
-      - laeutils/paths.py
+      - laeutils/core/__init__.py
+      - laeutils/core/io.py
+      - laeutils/core/names.py
+      - laeutils/core/params.py
+      - laeutils/core/paths.py
+      - laeutils/core/settings/__init__.py
+      - laeutils/core/settings/fields.py
+      - laeutils/core/settings/planners.py
+      - laeutils/core/settings/planning.py
+      - laeutils/core/settings/reconstruction.py
+      - laeutils/core/settings/world.py
+      - laeutils/core/settled.py
       - laeutils/reporting/__init__.py
       - laeutils/reporting/summary.py
       - laeutils/reporting/text.py
       - laeutils/reporting/verdicts.py
-      - laeutils/settings/__init__.py
-      - laeutils/settings/fields.py
-      - laeutils/settings/planners.py
-      - laeutils/settings/planning.py
-      - laeutils/settings/reconstruction.py
-      - laeutils/settings/world.py
       - results/metrics
       - results/comparison    # reconstruction.md (notebook 04), planning.md (notebook 08)
       - studies/teacher_distillation/results/distil.json   # the distillation study's verdict (a committed result)

@@ -1,6 +1,6 @@
 # Parameter profiles. `paper` holds every parameter at the paper's value (Table I and Sec. V);
 # `cpu` and `smoke` override only what they must. Activate one with
-#   python -m laeutils.params use cpu        (or: make profile PROFILE=cpu)
+#   python -m laeutils.core.params use cpu        (or: make profile PROFILE=cpu)
 # which rewrites params.yaml, the file DVC tracks; `dvc repro` then reruns exactly the stages
 # whose parameters changed. See docs/parameters.md for every key.
 paper:

@@ -6,7 +6,7 @@ run `-j J` at a time on this machine.
 
 Sequential: the wall time of the ablation's train_planner stages as `dvc repro` ran them one after another
 (results/timings/07_planner_<run>.json: training and evaluation, 2 threads). Parallel: queues the same
-configurations with another seed (python -m laeutils.queue), runs `dvc queue start -j J` with LAE_THREADS =
+configurations with another seed (python -m laeutils.pipeline.queue), runs `dvc queue start -j J` with LAE_THREADS =
 cores / J, and times until the queue is empty; each experiment also reruns what depends on its run (notebooks
 08, 10, the summary: seconds, their results cached) and checks out the workspace. The experiments stay in
 `dvc exp show` (seed --seed of every configuration). Writes results/benchmarks/ablation_queue.json.
@@ -20,8 +20,8 @@ import time
 
 from harness import parser, save, setup
 
-from laeutils import io
-from laeutils.queue import ablation_runs, commands
+from laeutils.core import io
+from laeutils.pipeline.queue import ablation_runs, commands
 
 
 def main(argv=None) -> None:

@@ -4,7 +4,7 @@ shipped checkpoints and cached results).
     .venv/bin/python benchmarks/fresh_repro.py [--keep DIR] [--scratch] [--studies]
 
 Clones the committed HEAD into a temporary folder (or DIR, kept afterwards), times `make env` there (a new
-.venv) and `make repro` (the default profile, the Makefile's threads and jobs), then runs `python -m laeutils.verify`
+.venv) and `make repro` (the default profile, the Makefile's threads and jobs), then runs `python -m laeutils.pipeline.verify`
 in the clone: the regenerated results against the committed ones, and lists what the run changed in the clone
 (`changed`; `changed_outside_timings`: all but dvc.lock and the timing folders, issue 43 item 7).
 Writes results/benchmarks/fresh_repro.json: the
@@ -35,9 +35,9 @@ from pathlib import Path
 
 from harness import timed  # benchmarks/ is on sys.path when run as a script
 
-from laeutils import io
-from laeutils.device import cpu_record
-from laeutils.paths import project_root
+from laeutils.core import io
+from laeutils.core.device import cpu_record
+from laeutils.core.paths import project_root
 
 
 def wall_times(timings: Path) -> dict:
@@ -56,8 +56,9 @@ def pool_phases(timings: Path) -> dict:
 
 
 def verify(clone: Path) -> tuple[int, str]:
-    """`python -m laeutils.verify` in the clone, the rebuilt results against the committed ones: exit status, last line."""
-    res = subprocess.run([str(clone / ".venv" / "bin" / "python"), "-m", "laeutils.verify"], cwd=clone,
+    """`python -m laeutils.pipeline.verify` in the clone, the rebuilt results against the committed ones: exit status,
+    last line."""
+    res = subprocess.run([str(clone / ".venv" / "bin" / "python"), "-m", "laeutils.pipeline.verify"], cwd=clone,
                          capture_output=True, text=True)
     return res.returncode, (res.stdout.strip().splitlines() or [""])[-1]
 

@@ -10,7 +10,7 @@ results/benchmarks/ with the machine it was measured on. No benchmark imports an
     save("env.json", {...})               # results/benchmarks/env.json, atomically, with "machine" added
 
 The machine record says what makes a timing comparable: the CPU's model and SIMD flags (AVX2 only, AVX-512,
-AVX-512 bf16, AMX: bf16 is native on the last two and emulated elsewhere, `laeutils.device.cpu_record`), the cores,
+AVX-512 bf16, AMX: bf16 is native on the last two and emulated elsewhere, `laeutils.core.device.cpu_record`), the cores,
 the threads torch used, and the torch and Python versions. A timing without it cannot be read against another.
 """
 from __future__ import annotations
@@ -24,10 +24,11 @@ from pathlib import Path
 
 import torch
 
-from laeutils import io, runtime
-from laeutils import params as P
-from laeutils.device import cpu_record
-from laeutils.paths import project_root, rel
+from laeutils.core import io
+from laeutils.core import params as P
+from laeutils.core.device import cpu_record
+from laeutils.core.paths import project_root, rel
+from laeutils.pipeline import runtime
 from laeutils.world import dataset as D
 
 

@@ -7,7 +7,7 @@ a forward does not depend on the weights, so no checkpoint is needed):
 
 - environment slot-steps/s (8 episodes stepped together, Random moves) with the RecMAE reward, before
   (nn.TransformerEncoderLayer's fused inference fast path, main before this change) and after (the regular
-  path, `laeutils.device.without_mha_fastpath`), at r_patch 0 (the deterministic reward) and 0.75, and in bf16;
+  path, `laeutils.core.device.without_mha_fastpath`), at r_patch 0 (the deterministic reward) and 0.75, and in bf16;
 - the largest difference between the before and after reconstructions (dBm);
 - training slot-steps/s of MADP and MADDPG-CNN on that reward, and a cProfile summary of one training iteration.
 
@@ -26,7 +26,7 @@ import numpy as np
 import torch
 from harness import parser, save, setup
 
-from laeutils import io
+from laeutils.core import io
 from laeutils.planning.env import CartographyVecEnv
 from laeutils.planning.maddpg import MADDPGConfig
 from laeutils.planning.planners import RandomMoves

@@ -33,9 +33,9 @@ import numpy as np
 import torch
 from harness import machine, parser, save, setup, split
 
-from laeutils import runtime
-from laeutils.paths import project_root, rel
-from laeutils.progress import bar
+from laeutils.core.paths import project_root, rel
+from laeutils.core.progress import bar
+from laeutils.pipeline import runtime
 from laeutils.reconstruction import evaluation as E
 from laeutils.reconstruction.ae import AEReconstructor, CompletionAE, ae_input, train_ae
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks

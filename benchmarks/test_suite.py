@@ -27,9 +27,9 @@ from pathlib import Path
 
 from harness import timed
 
-from laeutils import io
-from laeutils.device import cpu_record
-from laeutils.paths import project_root
+from laeutils.core import io
+from laeutils.core.device import cpu_record
+from laeutils.core.paths import project_root
 
 
 def per_test(junit: Path) -> list[dict]:

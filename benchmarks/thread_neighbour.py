@@ -18,11 +18,11 @@ import time
 
 from harness import parser, save, setup
 
-from laeutils.paths import project_root
+from laeutils.core.paths import project_root
 
 JOB = """
 import time, torch
-from laeutils import params as P
+from laeutils.core import params as P
 from laeutils.reconstruction.recmae import RecMAE
 from laeutils.reconstruction.recmae_fit import recmae_loss
 torch.set_num_threads({threads})

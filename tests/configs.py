@@ -1,6 +1,6 @@
 """Planner configs for tests: the cpu profile's `planner_training` (what a run of the main pipeline trains with),
 MADP's variant and seed 0, with a test's own values on top."""
-from laeutils.params import resolve_profile
+from laeutils.core.params import resolve_profile
 from laeutils.planning.maddpg import MADDPGConfig
 
 CPU_TRAINING = resolve_profile("cpu")["planner_training"]

@@ -5,8 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from laeutils import params as P
-from laeutils import runtime
+from laeutils.core import params as P
+from laeutils.pipeline import runtime
 from tests.smoke import THREADS, DvcSmoke, SmokeChain
 
 # The suite, its kernels and its subprocesses on one thread each: the DVC smoke build runs beside them on the
@@ -22,7 +22,7 @@ def smoke_params():
 
 @pytest.fixture
 def project(tmp_path, monkeypatch):
-    """A project root (dvc.yaml) as cwd, its pipeline folder data/, shipping on (laeutils.shipped)."""
+    """A project root (dvc.yaml) as cwd, its pipeline folder data/, shipping on (laeutils.core.shipped)."""
     (tmp_path / "dvc.yaml").write_text("stages: {}\n")
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("LAE_SHIPPED", "1")

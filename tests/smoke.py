@@ -10,8 +10,8 @@ from pathlib import Path
 
 import papermill as pm
 
-from laeutils.params import resolve_profile
-from laeutils.paths import project_root
+from laeutils.core.params import resolve_profile
+from laeutils.core.paths import project_root
 
 ROOT = project_root(Path(__file__).parent)
 NOTEBOOKS = sorted((ROOT / "notebooks").glob("[0-9][0-9]_*.ipynb"))
@@ -104,10 +104,10 @@ class DvcSmoke:
         try:
             project_copy(self.repo, skip=("results/",))
             sh("git init -q && git config user.name test && git config user.email test@example.invalid && "
-               f"{sys.executable} -m laeutils.params use smoke --out params.yaml && git add -A && git commit -qm copy",
+               f"{sys.executable} -m laeutils.core.params use smoke --out params.yaml && git add -A && git commit -qm copy",
                self.repo)
             # as `make repro` runs it (one worker: the suite has the other core), then the studies
-            sh(f"{sys.executable} -m laeutils.pool repro --jobs 1 && dvc repro --quiet", self.repo, timeout=2400)
+            sh(f"{sys.executable} -m laeutils.pipeline.pool repro --jobs 1 && dvc repro --quiet", self.repo, timeout=2400)
             sh("git add -A && git commit -qm 'smoke pipeline'", self.repo)
             shutil.copytree(self.repo / "results", self.results)
         except BaseException as e:  # noqa: BLE001 (handed to the test that waits for the build)
@@ -143,10 +143,10 @@ SEED_EXPERIMENTS = ("madp-u1-s0", "madp-sp4-s0")  # seed 1 of each, queued and r
 
 
 def run_seed_experiments(repo: Path, timeout: float = 1800) -> None:
-    """Queues seed 1 of SEED_EXPERIMENTS (`python -m laeutils.queue`), each reproducing up to the ablations
+    """Queues seed 1 of SEED_EXPERIMENTS (`python -m laeutils.pipeline.queue`), each reproducing up to the ablations
     stage, and runs them with `dvc queue start -j 2` (two 1-thread experiments on the two cores), until none
     is queued or running."""
-    sh(f"{sys.executable} -m laeutils.queue --seeds 1 --runs {' '.join(SEED_EXPERIMENTS)} --stage ablations", repo)
+    sh(f"{sys.executable} -m laeutils.pipeline.queue --seeds 1 --runs {' '.join(SEED_EXPERIMENTS)} --stage ablations", repo)
     sh("dvc queue start -j 2", repo)
     deadline = time.time() + timeout
     while time.time() < deadline:

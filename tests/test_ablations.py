@@ -171,7 +171,7 @@ def test_without_the_oracle_and_the_floor_the_rows_metrics_and_report_leave_them
 
 @pytest.mark.parametrize("bad", [["greedy", "static"], ["random", "random"], ["random", "genie"]])
 def test_ablation_yardsticks_must_hold_random_once_and_name_known_ones(smoke_params, bad):
-    from laeutils.params import ParamError, validate
+    from laeutils.core.params import ParamError, validate
 
     params = copy.deepcopy(smoke_params)
     params["ablations"]["yardsticks"] = bad

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from laeutils.checkpoint import load_checkpoint
+from laeutils.core.checkpoint import load_checkpoint
 from laeutils.reconstruction.ae import AEReconstructor, CompletionAE, ae_input, train_ae
 from laeutils.reconstruction.learned import Normaliser
 

@@ -6,7 +6,7 @@ import shutil
 import numpy as np
 import pytest
 
-from laeutils import shipped
+from laeutils.core import shipped
 from laeutils.planning import cache as C
 from laeutils.planning.cache import Cache
 
@@ -32,7 +32,7 @@ def test_the_cache_keeps_compute_times_and_finish_counts_them_from_scratch(tmp_p
     import json
     import time
 
-    from laeutils import runtime
+    from laeutils.pipeline import runtime
 
     cache = Cache(tmp_path / "c")
     cache.get({"what": "random", "reward": "tps", "x": 1}, lambda: time.sleep(0.2) or {"v": 1})
@@ -60,8 +60,8 @@ def test_the_cache_key_follows_the_import_closure(tmp_path):
     hand-kept list went stale)."""
     import shutil
 
-    from laeutils import deps
-    from laeutils.paths import project_root
+    from laeutils.core import deps
+    from laeutils.core.paths import project_root
 
     root = tmp_path / "copy"
     shutil.copytree(project_root() / "laeutils", root / "laeutils", ignore=shutil.ignore_patterns("__pycache__"))
@@ -83,9 +83,33 @@ def test_the_cache_key_follows_the_import_closure(tmp_path):
     assert deps.source_digest(modules, root) == before
 
 
+def test_moving_a_module_keeps_the_code_digest(tmp_path):
+    """Issue 42 item 1: a module moved to another subpackage, its importers following, computes what it did, so
+    the digest (and the shipped results keyed on it) stays; its code changed does not."""
+    import re
+    import shutil
+
+    from laeutils.core import deps
+    from laeutils.core.paths import project_root
+
+    root = tmp_path / "copy"
+    shutil.copytree(project_root() / "laeutils", root / "laeutils", ignore=shutil.ignore_patterns("__pycache__"))
+    modules = ("laeutils.planning.ablations",)
+    before = deps.source_digest(modules, root)
+    assert "laeutils/reconstruction/masks.py" in deps.closure([f"import {m}" for m in modules], root)
+    shutil.move(root / "laeutils/reconstruction/masks.py", root / "laeutils/world/masks.py")
+    for f in (root / "laeutils").rglob("*.py"):
+        f.write_text(re.sub(r"\blaeutils\.reconstruction\.masks\b", "laeutils.world.masks", f.read_text()))
+    assert "laeutils/world/masks.py" in deps.closure([f"import {m}" for m in modules], root)
+    assert deps.source_digest(modules, root) == before
+    moved = root / "laeutils/world/masks.py"
+    moved.write_text(moved.read_text() + "\n_EDITED = 1\n")
+    assert deps.source_digest(modules, root) != before
+
+
 def test_the_code_digest_ignores_docstrings_comments_and_layout_not_code():
     """Issue 42 item 1: documenting or reflowing code keeps the shipped results; changing what it computes does not."""
-    from laeutils.deps import code_of
+    from laeutils.core.deps import code_of
 
     base = 'def f(x):\n    return x + 1\n'
     same = ('"""A module."""\n# a comment\n\n\ndef f(x):  # why\n    """Add one."""\n'
@@ -172,7 +196,7 @@ def test_cache_for_reads_the_shipped_results_unless_they_are_switched_off(tmp_pa
 def test_a_yardsticks_code_digest_ignores_the_trainer_and_a_policys_does_not(tmp_path):
     """Editing maddpg.py (the learned planners) leaves the heuristics' and yardsticks' results cached; editing the
     environment or the stage module recomputes them; a saved policy's result follows the trainer too."""
-    from laeutils.paths import project_root
+    from laeutils.core.paths import project_root
 
     root = tmp_path / "copy"
     shutil.copytree(project_root() / "laeutils", root / "laeutils", ignore=shutil.ignore_patterns("__pycache__"))
@@ -189,7 +213,7 @@ def test_a_yardsticks_code_digest_ignores_the_trainer_and_a_policys_does_not(tmp
 
     trainer = edited("laeutils/planning/maddpg.py")
     assert trainer["oracle"] == before["oracle"] and trainer["policy"] != before["policy"]
-    from laeutils import deps
+    from laeutils.core import deps
 
     inside = deps.closure([f"import {m}" for m in C.YARDSTICK_CODE], root)
     assert set(C.NOT_COMPUTING) <= set(inside), "a name in NOT_COMPUTING is no file of the closure (stale list)"
@@ -208,8 +232,8 @@ STAGE_MODULES = {"planning": "laeutils.planning.evaluation", "planners": "laeuti
 def test_every_shipped_cached_result_was_computed_by_the_code_of_this_commit():
     """A shipped yardstick or evaluation whose code digest is not this code's is refused, and the stage computes it
     again (hours, for the oracle and the floor): an edit to a file of the closure, a docstring included, must come
-    with a rerun and `python -m laeutils.shipped freeze`, or be left out of the digest (cache.NOT_COMPUTING)."""
-    from laeutils.paths import project_root
+    with a rerun and `python -m laeutils.core.shipped freeze`, or be left out of the digest (cache.NOT_COMPUTING)."""
+    from laeutils.core.paths import project_root
 
     folder = project_root() / shipped.FOLDER
     files = [f for f in sorted(folder.glob("**/*.json")) if f.name != "MANIFEST.json"]

@@ -1,4 +1,4 @@
-"""The pool on a Dask cluster (`python -m laeutils.pool PHASE --scheduler ADDRESS`): a LocalCluster of two
+"""The pool on a Dask cluster (`python -m laeutils.pipeline.pool PHASE --scheduler ADDRESS`): a LocalCluster of two
 one-thread worker processes computes notebook 06's smoke yardsticks with the same results as the local pool
 (verify's tolerances), survives a worker killed mid-job, and names an unfit worker before any job runs."""
 import os
@@ -10,9 +10,9 @@ import time
 import pytest
 from distributed import Client, LocalCluster
 
-from laeutils import pool, verify
-from laeutils.io import load_json
-from laeutils.params import ParamError
+from laeutils.core.io import load_json
+from laeutils.core.params import ParamError
+from laeutils.pipeline import pool, verify
 from laeutils.planning import protocol
 
 INPUTS = ("dataset", "recmae", "planning_rec")  # what notebook 06's jobs read (notebooks 02, 03 and 05's outputs)

@@ -1,13 +1,13 @@
 import numpy as np
 import pytest
 
-from laeutils.io import sha256_file
+from laeutils.core.io import sha256_file
 from laeutils.world import dataset as D
 
 
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory):
-    from laeutils.params import resolve_profile
+    from laeutils.core.params import resolve_profile
 
     p = resolve_profile("smoke")
     p["dataset"].update(train_episodes=2, test_episodes=2, slots_per_episode=2)
@@ -55,7 +55,7 @@ def test_train_and_test_share_no_seed(tiny):
 
 def test_episode_prefix_is_stable():
     """Adding episodes never changes the existing ones (seeds are per episode)."""
-    from laeutils.params import resolve_profile
+    from laeutils.core.params import resolve_profile
 
     p = resolve_profile("smoke")
     p["dataset"]["slots_per_episode"] = 1

@@ -9,7 +9,7 @@ import pkgutil
 import pytest
 
 import laeutils
-from laeutils import params as P
+from laeutils.core import params as P
 
 CPU = P.resolve_profile("cpu")
 # constructor argument -> parameter key, where the names differ

@@ -1,13 +1,13 @@
-"""laeutils.device: the device setting, and OnDevice (a model called on its device, bf16 autocast per forward)."""
+"""laeutils.core.device: the device setting, and OnDevice (a model called on its device, bf16 autocast per forward)."""
 import warnings
 
 import numpy as np
 import pytest
 import torch
 
-from laeutils import device as D
-from laeutils import params as P
-from laeutils.checkpoint import load_checkpoint, save_checkpoint
+from laeutils.core import device as D
+from laeutils.core import params as P
+from laeutils.core.checkpoint import load_checkpoint, save_checkpoint
 from laeutils.reconstruction.training import TrainConfig, fit, saved_config
 
 
@@ -155,7 +155,7 @@ def test_training_and_the_learned_reconstructors_run_on_the_device_they_are_give
 
 
 def test_setup_resolves_the_device_into_the_stage_and_finish_records_it(tmp_path, monkeypatch):
-    from laeutils import runtime
+    from laeutils.pipeline import runtime
 
     monkeypatch.setenv("LAE_DEVICE", "cpu")
     stage = runtime.setup({"profile": "smoke", "params_path": None, "out_dir": str(tmp_path / "r"),
@@ -165,7 +165,7 @@ def test_setup_resolves_the_device_into_the_stage_and_finish_records_it(tmp_path
 
 
 def test_cpu_record_names_the_model_and_the_simd_flags_that_decide_float_speed(tmp_path):
-    from laeutils.device import cpu_record
+    from laeutils.core.device import cpu_record
 
     f = tmp_path / "cpuinfo"
     f.write_text("processor\t: 0\nmodel name\t: Some CPU 9000\nflags\t\t: fpu sse2 avx2 avx512f amx_tile amx_bf16\n")

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import torch
 
-from laeutils import io
+from laeutils.core import io
 from laeutils.reporting import files
 from laeutils.world import dataset as D
 
@@ -21,7 +21,7 @@ DATA = Path(__file__).parent / "data"
 # --- the dataset loader --------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def ds(tmp_path_factory):
-    from laeutils.params import resolve_profile
+    from laeutils.core.params import resolve_profile
 
     p = resolve_profile("smoke")
     p["dataset"].update(train_episodes=2, test_episodes=1, slots_per_episode=2)
@@ -165,7 +165,7 @@ def test_training_with_zero_samples_is_refused(tmp_path):
 def test_random_checkpoint_corruptions_never_load_silently(tmp_path):
     """40 random 8-byte corruptions: each is refused, or (bytes the loader never reads: zip padding and
     metadata) loads exactly the original tensors and values. None loads changed weights."""
-    from laeutils.checkpoint import CheckpointError, load_checkpoint, state_digest
+    from laeutils.core.checkpoint import CheckpointError, load_checkpoint, state_digest
 
     _tiny_fit(tmp_path)
     good = (tmp_path / "ckpt.pt").read_bytes()
@@ -212,7 +212,7 @@ def test_checkpoints_written_before_the_layout_move_still_load():
 
 
 def test_a_checkpoint_of_another_model_or_unfinished_is_refused(tmp_path):
-    from laeutils.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+    from laeutils.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
     from laeutils.reconstruction.ae import AEReconstructor
     from laeutils.reconstruction.recmae_fit import RecMAEReconstructor
 

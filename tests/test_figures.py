@@ -5,7 +5,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from laeutils import plots  # noqa: E402
+from laeutils.reporting import plots  # noqa: E402
 
 
 def test_fig_ex1_error_panels_print_the_frame_mse_by_hand():
@@ -40,7 +40,7 @@ def test_fig_ablation_keeps_its_legend_off_the_data():
 
 
 def test_the_trajectory_panel_shows_slots_spread_from_the_first_to_the_last():
-    from laeutils.plots import shown_slots
+    from laeutils.reporting.plots import shown_slots
 
     assert shown_slots(10) == [0, 3, 6, 9], "as notebook 06 showed them at n_T = 10"
     assert shown_slots(3) == [0, 1, 2] and shown_slots(1) == [0], "never a slot past the episode"
@@ -50,7 +50,7 @@ def test_the_trajectory_panel_shows_slots_spread_from_the_first_to_the_last():
 
 
 def test_a_planner_has_one_colour_by_slug_or_by_name():
-    from laeutils import names
+    from laeutils.core import names
 
     assert names.colour_of("MADP") == names.COLOURS["madp"] == names.colour_of("MADP (trained on stage1)")
     assert names.colour_of("Present-field oracle (ground truth)") == names.COLOURS["present_oracle"]

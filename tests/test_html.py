@@ -3,7 +3,7 @@ import re
 
 import nbformat
 
-from laeutils import html
+from laeutils.pipeline import html
 
 
 def test_pages_render_math_from_the_local_mathjax_and_load_nothing_remote(tmp_path):

@@ -3,7 +3,7 @@ a module, and a function-level import is a pool worker's job runner (planning/jo
 must stay lazy, each with its reason."""
 import ast
 
-from laeutils.paths import project_root
+from laeutils.core.paths import project_root
 
 ROOT = project_root()
 PKG = ROOT / "laeutils"
@@ -28,21 +28,21 @@ def test_no_private_name_crosses_a_module():
 
 # (file, function) -> why its import stays inside the function
 LAZY = {
-    ("laeutils/runtime.py", "configure"): "torch: after the thread count is set, before torch starts its pools",
-    ("laeutils/runtime.py", "setup"): "device and plots bring torch and matplotlib: after configure",
-    ("laeutils/pool.py", "_one"): "a spawned worker: runtime after the thread environment is set",
-    ("laeutils/pool.py", "_executor"): "distributed: only with --scheduler",
-    ("laeutils/pool.py", "_as_dask_worker"): "distributed: only on a Dask worker",
-    ("laeutils/progress.py", "bar"): "tqdm's notebook or terminal bar, chosen at the call",
-    ("laeutils/notebook.py", "clean"): "nbformat: only when a notebook is written",
-    ("laeutils/notebook.py", "main"): "papermill's command line: the stage entry point",
-    ("laeutils/html.py", "mathjax_source"): "jupyter_server_mathjax: only for make html",
-    ("laeutils/html.py", "convert"): "nbconvert: only for make html",
-    ("laeutils/plots.py", "show_compact"): "IPython: only inside a notebook",
+    ("laeutils/pipeline/runtime.py", "configure"): "torch: after the thread count is set, before torch starts its pools",
+    ("laeutils/pipeline/runtime.py", "setup"): "device and plots bring torch and matplotlib: after configure",
+    ("laeutils/pipeline/pool.py", "_one"): "a spawned worker: runtime after the thread environment is set",
+    ("laeutils/pipeline/pool.py", "_executor"): "distributed: only with --scheduler",
+    ("laeutils/pipeline/pool.py", "_as_dask_worker"): "distributed: only on a Dask worker",
+    ("laeutils/core/progress.py", "bar"): "tqdm's notebook or terminal bar, chosen at the call",
+    ("laeutils/pipeline/notebook.py", "clean"): "nbformat: only when a notebook is written",
+    ("laeutils/pipeline/notebook.py", "main"): "papermill's command line: the stage entry point",
+    ("laeutils/pipeline/html.py", "mathjax_source"): "jupyter_server_mathjax: only for make html",
+    ("laeutils/pipeline/html.py", "convert"): "nbconvert: only for make html",
+    ("laeutils/reporting/plots.py", "show_compact"): "IPython: only inside a notebook",
     ("laeutils/reporting/show.py", "show_markdown"): "IPython: only inside a notebook",
     ("laeutils/planning/env.py", "__init__"): "gymnasium: its spaces only when the environment is built",
     ("laeutils/reconstruction/kriging.py", "_solve"): "pykrige: only for the cross-check",
-    ("laeutils/queue.py", "ablation_runs"): "the planning stack (torch) only when the ablation's runs are queued",
+    ("laeutils/pipeline/queue.py", "ablation_runs"): "the planning stack (torch) only when the ablation's runs are queued",
 }
 
 
@@ -53,5 +53,5 @@ def test_function_level_imports_are_the_lazy_ones_or_worker_entry_points():
             if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)):
                 if any(isinstance(n, (ast.Import, ast.ImportFrom)) for n in ast.walk(fn)):
                     found.add((path, fn.name))
-    jobs = {f for f in found if f[0] == "laeutils/planning/jobs.py"}  # each job runs in a pool worker
+    jobs = {f for f in found if f[0] == "laeutils/pipeline/jobs.py"}  # each job runs in a pool worker
     assert found - jobs == set(LAZY), f"new: {sorted(found - jobs - set(LAZY))}; gone: {sorted(set(LAZY) - found)}"

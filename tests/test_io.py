@@ -4,7 +4,7 @@ import os
 import numpy as np
 import pytest
 
-from laeutils import io
+from laeutils.core import io
 from laeutils.reporting import files
 
 
@@ -52,7 +52,7 @@ def test_metrics_are_written_at_six_significant_digits(tmp_path):
     written the same."""
     import numpy as np
 
-    from laeutils.io import NonFiniteResultError, save_metrics, significant
+    from laeutils.core.io import NonFiniteResultError, save_metrics, significant
 
     obj = {"madp": 134.37246421530386, "rho_3": [1.5615238831838374, 0.000123456789], "seeds": 3, "ok": True,
            "name": "x", "none": None, "f32": np.float32(0.36531552), "zero": 0.0, "arr": np.array([2.0 / 3.0])}

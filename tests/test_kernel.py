@@ -8,9 +8,9 @@ import papermill as pm
 import pytest
 from jupyter_client.kernelspec import KernelSpecManager
 
-from laeutils import kernel
+from laeutils.pipeline import kernel
 
-CELL = ("import os\nos.environ['LAE_PROGRESS'] = 'text'\nfrom laeutils.progress import bar\n"
+CELL = ("import os\nos.environ['LAE_PROGRESS'] = 'text'\nfrom laeutils.core.progress import bar\n"
         "for _ in bar(range(3), desc='counted slots', mininterval=0):\n    pass\n"
         "import sys, time\nsys.__stderr__.flush()\ntime.sleep(1.0)\nprint('done')")
 
@@ -55,9 +55,10 @@ def test_a_stage_log_is_one_bar_per_line_without_kernel_warnings(tmp_path):
 
     root = Path(__file__).parent.parent
     nb_cmd = yaml.safe_load((root / "dvc.yaml").read_text())["vars"][0]["nb"]
-    assert "laeutils.notebook" in nb_cmd and "-k laeutils-pipeline" in nb_cmd
+    assert "laeutils.pipeline.notebook" in nb_cmd and "-k laeutils-pipeline" in nb_cmd
     env = {**__import__("os").environ, "LAE_PROGRESS": "text"}
-    cmd = [sys.executable, "-m", "laeutils.notebook", "--progress-bar", "--log-level", "WARNING", "-k", "laeutils-pipeline",
+    cmd = [sys.executable, "-m", "laeutils.pipeline.notebook", "--progress-bar", "--log-level", "WARNING",
+           "-k", "laeutils-pipeline",
            "-p", "out_dir", str(tmp_path / "results"), "-p", "data_dir", str(tmp_path / "data"), "-p", "profile", "smoke",
            str(root / "notebooks" / "02_dataset.ipynb"), str(tmp_path / "02.ipynb")]
     res = subprocess.run(cmd, cwd=root, env=env, capture_output=True, text=True, timeout=600)

@@ -1,11 +1,13 @@
 """The package's layers, as an import contract checked through indirect imports (issue 42 item 4).
 
-    foundations   paths, io, settled, device, progress, settings, params,  import no other layer
+    core/         paths, io, settled, device, progress, settings, params,  import no other layer
                   names, deps, checkpoint, shipped
-    science       world <- reconstruction <- planning                    the foundations, the science before
-    reporting     reporting/, plots                                      the foundations and the science
-    pipeline      pool, queue, status, verify, kernel, notebook, html,   anything
-                  runtime, dvc_plots
+    science       world/ <- reconstruction/ <- planning/                 core and the science before
+    reporting/    text, files, plots, figures, summary, ...              core and the science
+    pipeline/     jobs, pool, queue, status, verify, kernel, notebook,   anything
+                  html, runtime, dvc_plots
+
+Each layer is a folder of the package (issue 42 item 4), so a module's layer is the first name of its path.
 
 Every import counts, at module level or inside a function (a worker's entry point still runs it). The edges that
 break the contract today are listed in KNOWN, each with the change that removes it; the test fails when a new one
@@ -16,13 +18,13 @@ from pathlib import Path
 ROOT = Path(__file__).parent.parent
 PKG = ROOT / "laeutils"
 
-FOUNDATIONS = {"paths", "io", "settled", "device", "progress", "settings", "params", "names", "deps", "shipped", "checkpoint"}
+FOUNDATIONS = {"core"}
 SCIENCE = ("world", "reconstruction", "planning")  # each may import the ones before it
-PIPELINE = {"pool", "queue", "status", "verify", "kernel", "notebook", "html", "runtime", "dvc_plots"}
-REPORTING = {"reporting", "plots"}
+PIPELINE = {"pipeline"}
+REPORTING = {"reporting"}
 
 # (importer, imported): what breaks the contract on main, and what would mend it. Mended: io -> reporting (the
-# table and figure writers moved to reporting/files.py), shipped -> reconstruction (laeutils/checkpoint.py).
+# table and figure writers moved to reporting/files.py), shipped -> reconstruction (laeutils/core/checkpoint.py).
 KNOWN: dict[tuple[str, str], str] = {}
 
 
@@ -98,12 +100,13 @@ def _without_known(graph: dict) -> dict:
 def test_every_module_is_in_a_layer():
     layered = FOUNDATIONS | set(SCIENCE) | PIPELINE | REPORTING
     assert {_unit(m) for m in MODULES} - {""} <= layered, {_unit(m) for m in MODULES} - {""} - layered
+    assert not [p.name for p in PKG.glob("*.py") if p.name != "__init__.py"], "a module outside the layers' folders"
 
 
 def test_the_import_graph_is_read():
     assert "laeutils.reconstruction.recmae" in GRAPH["laeutils.planning.rewards"] | _reach(
         "laeutils.planning.rewards", GRAPH)
-    assert "laeutils.io" in GRAPH["laeutils.planning.env"]
+    assert "laeutils.core.io" in GRAPH["laeutils.planning.env"]
 
 
 def test_no_import_breaks_the_layers_directly_or_indirectly_beyond_the_known_edges():

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 import torch
 
-from laeutils import shipped
-from laeutils.checkpoint import CheckpointError, load_checkpoint
+from laeutils.core import shipped
+from laeutils.core.checkpoint import CheckpointError, load_checkpoint
 from laeutils.reconstruction import scaling as S
 
 

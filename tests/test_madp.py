@@ -328,7 +328,7 @@ def test_an_interrupted_run_resumes_bit_identically(tmp_path, head):
 
 
 def test_a_resume_checkpoint_of_other_settings_or_corrupt_is_refused(tmp_path):
-    from laeutils.checkpoint import CheckpointError
+    from laeutils.core.checkpoint import CheckpointError
     from laeutils.planning.trainer import Trainer
 
     ckpt = tmp_path / "resume.pt"
@@ -350,7 +350,7 @@ def test_curve_rows_have_every_column_even_before_the_first_update():
 
 
 def test_a_resume_checkpoint_of_another_reward_is_refused_or_restarted(tmp_path):
-    from laeutils.checkpoint import CheckpointError
+    from laeutils.core.checkpoint import CheckpointError
     from laeutils.planning.trainer import Trainer
 
     ckpt, old, new = tmp_path / "resume.pt", {"reward_identity": {"sha": "a"}}, {"reward_identity": {"sha": "b"}}

@@ -14,7 +14,7 @@ import nbformat
 import papermill as pm
 import pytest
 
-from laeutils import params as P
+from laeutils.core import params as P
 from laeutils.reporting.summary import STUDY_STAGES
 from tests.smoke import NOTEBOOKS, run_notebook
 
@@ -169,7 +169,7 @@ def test_the_committed_executed_notebooks_show_tables_not_reprs_and_no_stderr():
 
 # --- executed copies without run-to-run noise (issue 43 item 7) ------------------------------------------------------
 def _volatile(nb: dict) -> list[str]:
-    from laeutils.notebook import INJECTED_ID, VOLATILE
+    from laeutils.pipeline.notebook import INJECTED_ID, VOLATILE
 
     found = [f"notebook {k}" for k in VOLATILE if k in nb["metadata"].get("papermill", {})]
     for i, c in enumerate(nb["cells"]):
@@ -180,7 +180,7 @@ def _volatile(nb: dict) -> list[str]:
 
 
 def test_strip_volatile_drops_the_run_times_and_keeps_everything_else():
-    from laeutils.notebook import strip_volatile
+    from laeutils.pipeline.notebook import strip_volatile
 
     nb = {"metadata": {"papermill": {"duration": 3.2, "start_time": "t0", "end_time": "t1", "parameters": {"a": 1},
                                      "version": "2.6.0"}, "kernelspec": {"name": "k"}},
@@ -209,7 +209,7 @@ def test_the_notebook_runner_is_papermill_and_writes_a_copy_that_a_rerun_leaves_
     copies = []
     for i in range(2):
         out = tmp_path / f"out{i}.ipynb"
-        subprocess.run([sys.executable, "-m", "laeutils.notebook", "--log-level", "WARNING", "-k", "python3",
+        subprocess.run([sys.executable, "-m", "laeutils.pipeline.notebook", "--log-level", "WARNING", "-k", "python3",
                         "-p", "x", "41", str(src), str(out)], check=True, capture_output=True, timeout=300)
         copies.append(out.read_text().replace(out.name, "OUT"))
     executed = json.loads(copies[0])

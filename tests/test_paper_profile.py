@@ -9,8 +9,8 @@ and the test still checks that the profile asks for bf16."""
 import numpy as np
 import torch
 
-from laeutils import params as P
-from laeutils.device import OnDevice, native_bf16
+from laeutils.core import params as P
+from laeutils.core.device import OnDevice, native_bf16
 from laeutils.reconstruction.learned import Normaliser
 from laeutils.reconstruction.recmae import RecMAE, model_config
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor, recmae_loss

@@ -3,7 +3,7 @@ import copy
 import pytest
 import yaml
 
-from laeutils import params as P
+from laeutils.core import params as P
 
 
 @pytest.mark.parametrize("profile", P.PROFILES)
@@ -245,7 +245,7 @@ def test_settings_and_ablation_parameters_are_checked(smoke_params):
 
 
 def test_lae_threads_overrides_run_threads_and_a_bad_value_is_named(smoke_params, monkeypatch):
-    from laeutils.runtime import threads_for
+    from laeutils.pipeline.runtime import threads_for
 
     monkeypatch.delenv("LAE_THREADS", raising=False)
     assert threads_for(smoke_params) == smoke_params["run"]["threads"]

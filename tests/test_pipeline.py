@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from laeutils.deps import closure, notebook_sources
-from laeutils.paths import project_root
-from laeutils.status import STUDIES  # the stages `make studies` runs
+from laeutils.core.deps import closure, notebook_sources
+from laeutils.core.paths import project_root
+from laeutils.pipeline.status import STUDIES  # the stages `make studies` runs
 
 ROOT = project_root(Path(__file__).parent)
 DVC = yaml.safe_load((ROOT / "dvc.yaml").read_text())
@@ -57,8 +57,8 @@ def test_every_notebook_has_a_stage_that_runs_it():
 def test_stage_depends_on_every_module_its_notebook_imports(name):
     stage = STAGES[name]
     nb = _notebook(stage)
-    if nb is not None:  # the notebook's code, and what runs it (laeutils.notebook: papermill, then the clean copy)
-        sources = notebook_sources(nb) + ["import laeutils.notebook"]
+    if nb is not None:  # the notebook's code, and what runs it (laeutils.pipeline.notebook: papermill, then the clean copy)
+        sources = notebook_sources(nb) + ["import laeutils.pipeline.notebook"]
     else:  # a python -m stage
         module = re.search(r"python -m (\S+)", stage["cmd"]).group(1)
         sources = [f"import {module}"]
@@ -85,7 +85,7 @@ def test_the_closure_follows_imports_inside_modules(tmp_path):
 
 
 def test_every_planner_run_is_a_stage_and_every_stage_a_run():
-    from laeutils import params as P
+    from laeutils.core import params as P
 
     foreach = DVC["stages"]["train_planner"]["foreach"]
     assert foreach == "${planner_runs}"
@@ -204,7 +204,7 @@ def _upstream(stages: dict, targets) -> set[str]:
 def test_make_repro_runs_every_stage_but_the_studies_and_make_studies_runs_those():
     """pool.REPRO's `dvc repro` targets reach every stage of the main pipeline (notebook 01, read by no stage, by
     name); the rest are the studies, which `make studies` names."""
-    from laeutils.pool import REPRO
+    from laeutils.pipeline.pool import REPRO
 
     raw = yaml.safe_load((ROOT / "dvc.yaml").read_text())["stages"]
     stages = {}

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from laeutils.checkpoint import load_checkpoint, save_checkpoint
+from laeutils.core.checkpoint import load_checkpoint, save_checkpoint
 from laeutils.planning import runs as R
 from laeutils.world import dataset as D
 
@@ -39,8 +39,7 @@ def test_the_pool_trains_the_policies_the_stage_would_and_the_stage_reuses_them(
     """Two runs in two 1-thread worker processes give bit for bit the policies of a 1-thread in-process training;
     train_run (what notebook 07 calls) then reuses them, and the evaluation the pool cached is the one notebook 07
     computes."""
-    from laeutils import pool, runtime
-    from laeutils.planning import jobs
+    from laeutils.pipeline import jobs, pool, runtime
 
     smoke.run_through("07_planner_training")
     names = [RUN, "cnn-stage1-s0"]

@@ -51,9 +51,9 @@ def test_a_line_plot_of_several_columns_colours_each_column(tmp_path):
 
 
 def test_make_plots_draws_every_declared_plot_to_png_offline(tmp_path, monkeypatch):
-    """`make plots` (laeutils.dvc_plots): every plot of dvc.yaml has data in the committed results, and vl-convert
+    """`make plots` (laeutils.pipeline.dvc_plots): every plot of dvc.yaml has data in the committed results, and vl-convert
     draws them without a browser or a network (two drawn here, the whole set by `make plots`)."""
-    from laeutils import dvc_plots
+    from laeutils.pipeline import dvc_plots
 
     monkeypatch.chdir(ROOT)
     specs = dvc_plots.shown(ROOT)
@@ -72,7 +72,7 @@ def test_make_plots_draws_every_declared_plot_to_png_offline(tmp_path, monkeypat
 
 
 def test_dvc_plots_refuses_a_scale_that_draws_nothing(tmp_path):
-    from laeutils import dvc_plots
+    from laeutils.pipeline import dvc_plots
 
     with pytest.raises(ValueError, match="scale=0 is not allowed: expected a positive factor"):
         dvc_plots.render({}, tmp_path, scale=0)

@@ -1,6 +1,6 @@
-"""The pool (`laeutils.pool`, jobs of `laeutils.planning.jobs`) computes what the stages would, so that they only
+"""The pool (`laeutils.pipeline.pool`, jobs of `laeutils.pipeline.jobs`) computes what the stages would, so that they only
 read it: checked on the smoke pipeline's outputs (fixture `smoke`) and on the DVC smoke build (`smoke_dvc`),
-which runs `python -m laeutils.pool repro` as `make repro` does."""
+which runs `python -m laeutils.pipeline.pool repro` as `make repro` does."""
 import json
 import re
 import shutil
@@ -8,9 +8,9 @@ import shutil
 import numpy as np
 import pytest
 
-from laeutils import pool
-from laeutils.params import ParamError
-from laeutils.planning import ablations, evaluation, jobs, protocol
+from laeutils.core.params import ParamError
+from laeutils.pipeline import jobs, pool
+from laeutils.planning import ablations, evaluation, protocol
 from laeutils.planning.cache import cache_for
 from laeutils.planning.evaluation import with_planning
 from laeutils.world import dataset as D
@@ -55,7 +55,7 @@ def test_the_jobs_leave_notebooks_06_and_10_nothing_to_compute(smoke, smoke_para
 def test_the_study_jobs_leave_notebooks_09_and_11_nothing_to_compute(smoke, smoke_params, tmp_path):
     """`make studies`' pool phases: notebook 09's loop then reads every result from the cache, and notebook 11's
     trainings find each run finished (its checkpoint untouched)."""
-    from laeutils.planning.jobs import SETTINGS_REWARDS
+    from laeutils.pipeline.jobs import SETTINGS_REWARDS
     from laeutils.reconstruction import scaling as S
 
     smoke.run_through("05_planning_reconstructor")
@@ -107,7 +107,7 @@ def test_a_failed_job_is_named_once_the_others_have_finished(smoke_params, tmp_p
 
 
 def test_the_longest_jobs_start_first(smoke_params):
-    from laeutils.params import resolve_profile
+    from laeutils.core.params import resolve_profile
 
     cpu = resolve_profile("cpu")
     todo = pool.phase_jobs(cpu, "planning")
@@ -145,7 +145,7 @@ def test_the_makespan_is_worked_out_longest_first():
 def test_the_summary_counts_the_pool_s_jobs_on_its_workers(tmp_path):
     """A stage's from-scratch time holds its pooled work one job at a time; the main pipeline's replaces that sum
     by the pool phase's makespan, and its this-run time adds the phase's wall time (values in s, by hand)."""
-    from laeutils.io import save_json
+    from laeutils.core.io import save_json
     from laeutils.reporting import summary
 
     for stem, wall, scratch in (("03_recmae_training", 60.0, 3060.0), ("04_baselines", 120.0, 2520.0)):
@@ -183,7 +183,7 @@ def test_a_worker_stops_when_the_pool_s_process_dies(tmp_path):
     script = tmp_path / "parent.py"
     script.write_text(
         "import multiprocessing as mp, os, time\n"
-        "from laeutils.pool import _die_with_parent\n"
+        "from laeutils.pipeline.pool import _die_with_parent\n"
         "def child(path):\n"
         "    _die_with_parent()\n"
         "    open(path, 'w').write(str(os.getpid()))\n"
@@ -210,7 +210,7 @@ def test_a_worker_stops_when_the_pool_s_process_dies(tmp_path):
 def test_a_worker_prints_no_progress_bars(monkeypatch, capfd):
     """The pool's workers run their jobs without bars: after the initializer's _quiet_bars, even a bar that its
     caller did not disable (the reconstruction API's, for a batch of >= 50 slots) writes nothing."""
-    from laeutils.progress import bar
+    from laeutils.core.progress import bar
 
     monkeypatch.setenv("LAE_PROGRESS", "text")  # monkeypatch restores the variable after the test
     pool._quiet_bars()

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import yaml
 
-from laeutils.paths import project_root
+from laeutils.core.paths import project_root
 from laeutils.reporting import summary
 
 ROOT = project_root(Path(__file__).parent)

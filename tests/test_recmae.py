@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 import torch
 
-from laeutils.checkpoint import load_checkpoint
+from laeutils.core.checkpoint import load_checkpoint
 from laeutils.reconstruction import recmae as R
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor, model_input, recmae_loss, train_recmae

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from laeutils.checkpoint import CheckpointError
+from laeutils.core.checkpoint import CheckpointError
 from laeutils.reconstruction import recmae_residual as RT
 from laeutils.reconstruction.interpolators import TPSReconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks

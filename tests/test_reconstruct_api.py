@@ -4,7 +4,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from laeutils import params as P
+from laeutils.core import params as P
 from laeutils.reconstruction.api import Reconstructor, metrics, validate_inputs
 from laeutils.reconstruction.masks import evaluation_masks, expand_time, n_sensed, random_sensor_masks
 

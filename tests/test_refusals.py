@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import torch
 
-from laeutils import io, shipped
-from laeutils.params import ParamError
+from laeutils.core import io, shipped
+from laeutils.core.params import ParamError
 from laeutils.planning import cache as C
 from laeutils.planning.cache import Cache
 from laeutils.reporting import files
@@ -83,7 +83,7 @@ def test_freeze_keeps_a_shipped_file_that_data_no_longer_holds_unless_pruned(pro
 # --- 3. a warm-up threshold the replay buffer never reaches --------------------------------------------------------
 @pytest.mark.parametrize("key", ["actor_starts", "learning_starts"])
 def test_a_warm_up_beyond_the_buffer_is_refused_in_the_file_and_in_the_dataclass(params, key):
-    from laeutils.params import validate
+    from laeutils.core.params import validate
     from tests.configs import planner_config
 
     params["planner_training"][key] = params["planner_training"]["buffer_size"] + 1
@@ -161,7 +161,7 @@ def test_the_environment_refuses_nan_maps_and_a_nan_reward_offset():
 def test_a_saved_config_with_a_removed_experiment_on_is_refused_and_with_it_off_reads_as_today():
     from dataclasses import asdict
 
-    from laeutils.checkpoint import CheckpointError
+    from laeutils.core.checkpoint import CheckpointError
     from laeutils.planning.trainer import REMOVED_FIELDS, saved_config
     from tests.configs import planner_config
 
@@ -189,7 +189,7 @@ def test_a_listed_but_missing_shipped_checkpoint_is_named_before_training(projec
 
 # --- 11. the pool given a job its profile does not define ----------------------------------------------------------
 def test_the_pool_refuses_an_unknown_planner_run_by_name_before_starting(params, tmp_path):
-    from laeutils import pool
+    from laeutils.pipeline import pool
 
     with pytest.raises(ValueError, match=r"'no-such-run',\) is not an entry of planner_runs"):
         pool.run_all(params, [("planner", "no-such-run")], tmp_path, tmp_path)
@@ -199,7 +199,7 @@ def test_the_pool_refuses_an_unknown_planner_run_by_name_before_starting(params,
 
 # --- 12. verify: a metrics file that is not JSON, an unknown ref ------------------------------------------------------
 def test_verify_names_a_metrics_file_that_is_not_json_and_an_unknown_ref(tmp_path, capsys):
-    from laeutils import verify
+    from laeutils.pipeline import verify
 
     (tmp_path / "new").mkdir()
     (tmp_path / "old").mkdir()
@@ -213,7 +213,7 @@ def test_verify_names_a_metrics_file_that_is_not_json_and_an_unknown_ref(tmp_pat
 
 # --- 13. status: text before DVC's JSON ----------------------------------------------------------------------------
 def test_status_reads_dvc_json_after_a_warning_and_names_text_without_it():
-    from laeutils.status import dvc_json
+    from laeutils.pipeline.status import dvc_json
 
     assert dvc_json('WARNING: something\n{"dataset": [{"changed deps": {}}]}') == {"dataset": [{"changed deps": {}}]}
     assert dvc_json("") == {}
@@ -230,7 +230,7 @@ def test_save_table_with_a_row_missing_a_column_writes_nothing(tmp_path):
 
 # --- 15, 16. degenerate inputs to the diagnostics and the thread count ---------------------------------------------
 def test_rollout_stats_of_no_slots_and_configure_with_a_bool_are_refused():
-    from laeutils import runtime
+    from laeutils.pipeline import runtime
     from laeutils.planning.diagnostics import rollout_stats
 
     empty = np.zeros((0, 2, 1, 2))
@@ -257,7 +257,7 @@ def test_every_key_refuses_a_generated_bad_value_by_name_in_the_file_and_the_obj
     """For every key of the section, each generated bad value is refused by validate (the parameter file) naming
     'section.key'; a planner_training key also by MADDPGConfig built directly, and a planning key the environment
     takes also by CartographyVecEnv built directly: both call params.check_values, the one copy of the rules."""
-    from laeutils.params import SCHEMA, SECTIONS, hints, validate
+    from laeutils.core.params import SCHEMA, SECTIONS, hints, validate
     from laeutils.planning.maddpg import MADDPGConfig
     from tests.configs import planner_config
 

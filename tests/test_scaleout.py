@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from laeutils import queue
-from laeutils.params import resolve_profile
+from laeutils.core.params import resolve_profile
+from laeutils.pipeline import queue
 from tests.smoke import sh
 
 

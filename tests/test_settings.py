@@ -1,4 +1,4 @@
-"""laeutils.settings: one source per setting. The annotations are the type checks, the field metadata the rules
+"""laeutils.core.settings: one source per setting. The annotations are the type checks, the field metadata the rules
 and docs/parameters.md, and no config dataclass carries a default that could drift from the profiles."""
 import dataclasses
 import importlib
@@ -8,8 +8,8 @@ import pkgutil
 import pytest
 
 import laeutils
-from laeutils import params as P
-from laeutils import settings as S
+from laeutils.core import params as P
+from laeutils.core import settings as S
 
 
 @pytest.mark.parametrize("value, tp, ok", [
@@ -80,7 +80,7 @@ def test_maddpg_config_extends_the_planner_training_keys_by_the_variant_and_seed
 
 def test_the_committed_parameter_docs_are_generated_from_the_fields():
     path = P.project_root() / P.DOC
-    assert P.docs_text(path.read_text()) == path.read_text(), "run `python -m laeutils.params docs`"
+    assert P.docs_text(path.read_text()) == path.read_text(), "run `python -m laeutils.core.params docs`"
 
 
 def test_the_docs_show_each_profiles_value():

@@ -1,4 +1,4 @@
-"""Result files that change only when their result does (laeutils.settled, io.write_settled; issue 43 item 7)."""
+"""Result files that change only when their result does (laeutils.core.settled, io.write_settled; issue 43 item 7)."""
 import io as _io
 import subprocess
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from laeutils import io, settled
+from laeutils.core import io, settled
 
 
 @pytest.mark.parametrize("x, y, same", [

@@ -1,10 +1,10 @@
-"""Shipped checkpoints (laeutils.shipped): adopted only when committed unchanged and trained with the active settings."""
+"""Shipped checkpoints (laeutils.core.shipped): adopted only when committed unchanged and trained with the active settings."""
 from __future__ import annotations
 
 import pytest
 import torch
 
-from laeutils import shipped
+from laeutils.core import shipped
 from laeutils.reconstruction.training import TrainConfig, fit
 
 
@@ -72,7 +72,7 @@ def test_a_shipped_file_changed_after_it_was_committed_is_refused(project, capsy
     f = project / "checkpoints" / "m" / "checkpoint.pt"
     state = torch.load(f, weights_only=True)
     state["model"]["bias"] += 1.0  # a consistent, re-digested checkpoint: only the manifest can tell
-    from laeutils.checkpoint import save_checkpoint
+    from laeutils.core.checkpoint import save_checkpoint
     save_checkpoint(f, {k: v for k, v in state.items() if k != "sha256"})
     _, _, calls = _train(project / "data" / "m" / "checkpoint.pt", _cfg())
     assert calls > 0
@@ -127,8 +127,8 @@ def test_policy_mismatch_names_what_differs():
 
 
 def test_the_committed_manifest_lists_exactly_the_shipped_files_with_their_sha256():
-    from laeutils.io import load_json, sha256_file
-    from laeutils.paths import project_root
+    from laeutils.core.io import load_json, sha256_file
+    from laeutils.core.paths import project_root
 
     root = project_root() / shipped.FOLDER
     if not (root / shipped.MANIFEST).is_file():
@@ -202,7 +202,7 @@ def test_a_lean_finished_run_ships_without_its_optimiser_and_is_adopted_without_
 
 
 def test_an_unfinished_checkpoint_without_its_optimiser_is_refused_by_name(tmp_path):
-    from laeutils.checkpoint import DIGEST_KEY, CheckpointError, load_checkpoint, save_checkpoint
+    from laeutils.core.checkpoint import DIGEST_KEY, CheckpointError, load_checkpoint, save_checkpoint
 
     ckpt, model = tmp_path / "c.pt", torch.nn.Linear(3, 1)
     x = torch.randn(8, 3)

@@ -1,5 +1,5 @@
-"""`make status` (laeutils.status): dvc status --json summarised by stage and reason."""
-from laeutils import status as S
+"""`make status` (laeutils.pipeline.status): dvc status --json summarised by stage and reason."""
+from laeutils.pipeline import status as S
 
 STATUS = {  # the shape `dvc status --json` prints
     "recmae": [{"changed deps": {"laeutils/reconstruction/training.py": "modified",

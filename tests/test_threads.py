@@ -3,7 +3,7 @@ import numpy as np
 import scipy.linalg  # noqa: F401 (loads scipy's BLAS, a pool of its own)
 import torch
 
-from laeutils import runtime
+from laeutils.pipeline import runtime
 
 
 def test_configure_sets_every_pool_to_one_thread():

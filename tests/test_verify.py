@@ -4,7 +4,7 @@ import shutil
 
 import pytest
 
-from laeutils import verify as V
+from laeutils.pipeline import verify as V
 from tests.smoke import NOTEBOOKS
 
 
@@ -97,7 +97,7 @@ def test_the_per_run_planner_metrics_are_compared(tmp_path):
 
 
 def test_the_committed_planner_metrics_are_read_from_git():
-    from laeutils.paths import project_root
+    from laeutils.core.paths import project_root
 
     got = V.load_git("HEAD", "results/metrics", project_root())
     assert "reconstruction.json" in got and any(k.startswith("planners/") for k in got)

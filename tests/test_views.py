@@ -3,7 +3,7 @@ import json
 import subprocess
 from pathlib import Path
 
-from laeutils import status
+from laeutils.pipeline import status
 from laeutils.reporting.summary import compact
 
 ROOT = Path(__file__).parent.parent
@@ -18,7 +18,7 @@ def test_make_help_fits_120_columns():
 def test_make_status_is_at_most_40_lines_of_120_columns():
     every = {f"train_planner@run-{i}": ["code", "outputs missing"] for i in range(23)}
     every |= {s: ["params", "notebook"] for s in ("recmae", "baselines", "planning", "ablations", *status.STUDIES)}
-    shown = status.render(status.classify({s: [{"changed deps": {"laeutils/io.py": "modified"}}] for s in every}))
+    shown = status.render(status.classify({s: [{"changed deps": {"laeutils/core/io.py": "modified"}}] for s in every}))
     view = shown + "\n\n" + compact(ROOT / "results")
     lines = view.splitlines()
     assert len(lines) <= 40 and max(map(len, lines)) <= 120, (len(lines), max(lines, key=len))

@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from laeutils.params import ABLATION_YARDSTICKS, run_episodes
-from laeutils.paths import input_dir
+from laeutils.core.params import ABLATION_YARDSTICKS, run_episodes
+from laeutils.core.paths import input_dir
 from laeutils.planning.cache import Cache, file_digest, spec_for
 from laeutils.planning.evaluation import floor_of, read_curve, with_planning
 from laeutils.planning.planners import GreedyInformative, RandomMoves, StaticOnly, evaluate_planner

@@ -10,7 +10,7 @@ notebooks 06, 09 and 10 (hours of reconstructions from scratch), keyed by everyt
 The maps enter a spec by their fingerprint (shape, each slot's mean in dBm, each episode's std in dB), compared
 within shipped.REL_TOL, not by a digest of their bytes: the dataset generated on another CPU differs in its last
 float32 digits (numpy's AVX-512 and AVX2 kernels), and a digest refused every result computed elsewhere. The code
-enters as the sha256 of the import closure it runs (`laeutils.deps`: each file's syntax tree without docstrings
+enters as the sha256 of the import closure it runs (`laeutils.core.deps`: each file's syntax tree without docstrings
 or comments, as Python 3.11 parses it, so documenting or reflowing code keeps the results, shipped ones included):
 a heuristic's or yardstick's result that of `laeutils.planning.evaluation` (planners, yardsticks, environment,
 reward reconstructors) and of the stage module that computes it; a saved policy's also the learned planners'
@@ -18,7 +18,7 @@ reward reconstructors) and of the stage module that computes it; a saved policy'
 are left out. An edit to the trainer or a new
 parameter leaves the yardsticks cached.
 
-Shipped results (`checkpoints/<name>/*.json`, `python -m laeutils.shipped freeze`) are read only where their
+Shipped results (`checkpoints/<name>/*.json`, `python -m laeutils.core.shipped freeze`) are read only where their
 sha256 is the manifest's; a result read from there is also written to `folder`, so a freeze of data/ keeps it.
 `LAE_SHIPPED=0` reads none (`make repro-scratch`).
 """
@@ -33,19 +33,20 @@ from pathlib import Path
 
 import numpy as np
 
-from laeutils import deps, shipped
-from laeutils.io import UnreadableFileError, load_json, plain, save_json, sha256_file
-from laeutils.paths import input_dir, pipeline_copy, project_root, rel
+from laeutils.core import deps, shipped
+from laeutils.core.io import UnreadableFileError, load_json, plain, save_json, sha256_file
+from laeutils.core.paths import input_dir, pipeline_copy, project_root, rel
 from laeutils.planning.rewards import CHECKPOINTS
 
 YARDSTICK_CODE = ("laeutils.planning.evaluation",)  # what a heuristic's or a yardstick's result runs
 POLICY_CODE = ("laeutils.planning.runs",)           # what a saved policy's evaluation runs beside it
 # files of those closures that validate, name, log or store but compute no result: an edit to them (a new
 # parameter's rule, a progress bar) keeps the cached results; the values they check enter the spec itself
-NOT_COMPUTING = ("laeutils/params.py", "laeutils/deps.py", "laeutils/progress.py", "laeutils/shipped.py",
-                 "laeutils/io.py", "laeutils/settled.py", "laeutils/checkpoint.py", "laeutils/paths.py", "laeutils/planning/cache.py",
-                 *(f"laeutils/settings/{m}.py" for m in ("__init__", "fields", "world", "reconstruction", "planning",
-                                                           "planners")))
+NOT_COMPUTING = (*(f"laeutils/core/{m}.py" for m in ("params", "deps", "progress", "shipped", "io", "settled", "checkpoint",
+                                                     "paths")),
+                 "laeutils/planning/cache.py",
+                 *(f"laeutils/core/settings/{m}.py" for m in ("__init__", "fields", "world", "reconstruction", "planning",
+                                                                "planners")))
 
 
 @functools.lru_cache(maxsize=64)

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from laeutils.io import atomic_write_text
+from laeutils.core.io import atomic_write_text
 
 SATURATED = 0.99          # |a| above this: the tanh is saturated (its derivative < 0.02)
 FLAG_SATURATED = 0.5      # a share of saturated actions above this is flagged

@@ -28,8 +28,8 @@ import functools
 
 import numpy as np
 
-from laeutils.io import plain
-from laeutils.params import check_values
+from laeutils.core.io import plain
+from laeutils.core.params import check_values
 from laeutils.planning.sensors import apply_moves, footprint_mask, static_grid
 from laeutils.reconstruction.api import Reconstructor
 

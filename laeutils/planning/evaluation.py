@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from laeutils.names import PLANNERS
-from laeutils.params import run_episodes
+from laeutils.core.names import PLANNERS
+from laeutils.core.params import run_episodes
 from laeutils.planning.cache import maps_fingerprint, spec_for
 from laeutils.planning.planners import GreedyInformative, Lawnmower, RandomMoves, StaticOnly, evaluate_planner
 from laeutils.planning.rewards import make_env

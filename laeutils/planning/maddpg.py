@@ -35,14 +35,14 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from laeutils.core.settings import PlannerLearning, nonneg, one_of, section, setting
 from laeutils.planning.networks import ACTOR_HEADS, ENCODERS, Actor, Critic
-from laeutils.settings import PlannerLearning, nonneg, one_of, section, setting
 
 
 @section
 class MADDPGConfig(PlannerLearning):
     """One planner's hyperparameters: the `planner_training` keys that decide its training (`PlannerLearning`, their
-    types, rules and meanings in laeutils.settings and docs/parameters.md) and the planner's variant and seed. Built
+    types, rules and meanings in laeutils.core.settings and docs/parameters.md) and the planner's variant and seed. Built
     from the parameters by `laeutils.planning.runs.config_for`, or with `of(params["planner_training"], ...)`."""
 
     encoder: str = setting(one_of(tuple(ENCODERS)), f"one of {list(ENCODERS)}", "–", "paper",

@@ -9,9 +9,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.ndimage import distance_transform_edt
 
+from laeutils.core.progress import bar
 from laeutils.planning.env import CartographyVecEnv
 from laeutils.planning.sensors import footprint_mask
-from laeutils.progress import bar
 
 
 class Planner:
@@ -95,7 +95,7 @@ class GreedyInformative(Planner):
     the footprints of the last K slots, and the footprints the UAVs before it just chose), so UAVs
     spread out and do not pick the same cell. Ties go to the smallest move."""
 
-    name = "Greedy"  # farthest from sensed (laeutils.names)
+    name = "Greedy"  # farthest from sensed (laeutils.core.names)
     slug = "greedy"
 
     def act(self, env, obs, rng):

@@ -1,4 +1,4 @@
-"""What notebook 06 evaluates, named once: the notebook and the pool's jobs (`laeutils.planning.jobs`) read it.
+"""What notebook 06 evaluates, named once: the notebook and the pool's jobs (`laeutils.pipeline.jobs`) read it.
 
     planning_rewards(params)    the reward reconstructors the heuristics are evaluated under: `planning.rewards`
                                 and tps (the thin-plate spline, seconds)

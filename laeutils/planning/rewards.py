@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from laeutils.device import device_for
-from laeutils.params import REWARD_RECONSTRUCTORS
-from laeutils.paths import input_dir
+from laeutils.core.device import device_for
+from laeutils.core.params import REWARD_RECONSTRUCTORS
+from laeutils.core.paths import input_dir
 from laeutils.planning.env import CartographyVecEnv
 from laeutils.reconstruction.api import Reconstructor
 from laeutils.reconstruction.interpolators import TPSReconstructor

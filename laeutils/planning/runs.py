@@ -22,11 +22,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from laeutils import shipped
-from laeutils.checkpoint import CheckpointError, save_checkpoint
-from laeutils.io import load_json, sha256_file
-from laeutils.params import run_episodes
-from laeutils.paths import input_dir, rel, seed_from_pipeline
+from laeutils.core import shipped
+from laeutils.core.checkpoint import CheckpointError, save_checkpoint
+from laeutils.core.io import load_json, sha256_file
+from laeutils.core.params import run_episodes
+from laeutils.core.paths import input_dir, rel, seed_from_pipeline
 from laeutils.planning.cache import cache_for, file_digest
 from laeutils.planning.diagnostics import curve_rows  # noqa: F401 (notebook 07)
 from laeutils.planning.evaluation import KEPT, cached
@@ -116,7 +116,7 @@ def train_run(params: dict, name: str, data: Path, progress: bool = True, live_l
 
     A finished policy there with the same run, settings and reward checkpoint (reward_identity) is reused (no
     retraining: like the reconstructors' persisted checkpoints; delete the folder to retrain), and so is a shipped
-    one (`laeutils.shipped`) when there is none; a run by hand
+    one (`laeutils.core.shipped`) when there is none; a run by hand
     (data = scratch/data) starts from a copy of the pipeline's. An interrupted run resumes from
     data/planner_checkpoints/<name>/resume.pt if it was written against the same reward checkpoint (else it
     starts afresh); the file is dropped once the policy is saved (it holds the replay buffer: hundreds of MB).

@@ -15,14 +15,14 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from laeutils.checkpoint import DIGEST_KEY, CheckpointError, save_checkpoint, state_digest
-from laeutils.paths import rel
+from laeutils.core.checkpoint import DIGEST_KEY, CheckpointError, save_checkpoint, state_digest
+from laeutils.core.paths import rel
+from laeutils.core.progress import bar
 from laeutils.planning.diagnostics import discounted_returns, rollout_stats, value_stats, write_csv
 from laeutils.planning.maddpg import MADDPG, MADDPGConfig, schedules
 from laeutils.planning.networks import pool
 from laeutils.planning.planners import Planner
 from laeutils.planning.replay import ReplayBuffer
-from laeutils.progress import bar
 
 # fields added to MADDPGConfig after policies were saved, at the value that reproduces the training before them
 ADDED_FIELDS = {"pretanh_free": 0.0}  # 0: the penalty on the whole square, as before the field

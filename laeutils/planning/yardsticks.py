@@ -28,10 +28,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from laeutils.core.progress import bar
 from laeutils.planning.env import CartographyVecEnv
 from laeutils.planning.planners import Planner
 from laeutils.planning.sensors import local_moves
-from laeutils.progress import bar
 
 
 def _greedy(env: CartographyVecEnv, start: np.ndarray, candidates_for, truth: np.ndarray,

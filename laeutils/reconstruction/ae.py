@@ -16,8 +16,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from laeutils.checkpoint import load_checkpoint
-from laeutils.device import OnDevice
+from laeutils.core.checkpoint import load_checkpoint
+from laeutils.core.device import OnDevice
 from laeutils.reconstruction.api import Reconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
 from laeutils.reconstruction.training import TrainConfig, check_complete, fit

@@ -13,7 +13,7 @@ import re
 
 import numpy as np
 
-from laeutils.progress import bar
+from laeutils.core.progress import bar
 from laeutils.reconstruction.masks import expand_time
 
 # Sensed values outside this range (dBm) are rejected: no received power of a phone is above +60 dBm

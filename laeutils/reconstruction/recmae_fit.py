@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from laeutils.checkpoint import load_checkpoint
-from laeutils.device import OnDevice, without_mha_fastpath
-from laeutils.io import sha256_file
+from laeutils.core.checkpoint import load_checkpoint
+from laeutils.core.device import OnDevice, without_mha_fastpath
+from laeutils.core.io import sha256_file
 from laeutils.reconstruction.api import Reconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks
 from laeutils.reconstruction.recmae import RecMAE, model_config, patchify, shared_token_masks, unpatchify

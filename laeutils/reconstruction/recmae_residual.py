@@ -22,8 +22,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from laeutils.checkpoint import load_checkpoint
-from laeutils.device import OnDevice
+from laeutils.core.checkpoint import load_checkpoint
+from laeutils.core.device import OnDevice
 from laeutils.reconstruction.api import Reconstructor, cell_centres_xy
 from laeutils.reconstruction.interpolators import TPSReconstructor
 from laeutils.reconstruction.learned import Normaliser, random_pixel_masks

@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from laeutils import shipped
-from laeutils.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from laeutils.paths import rel
+from laeutils.core import shipped
+from laeutils.core.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from laeutils.core.paths import rel
 from laeutils.reconstruction import evaluation as E
 from laeutils.reconstruction.learned import Normaliser
 from laeutils.reconstruction.recmae import model_config

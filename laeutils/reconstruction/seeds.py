@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from laeutils.checkpoint import load_checkpoint
-from laeutils.paths import input_dir
+from laeutils.core.checkpoint import load_checkpoint
+from laeutils.core.paths import input_dir
 from laeutils.reconstruction import evaluation as E
 from laeutils.reconstruction.ae import AEReconstructor, train_ae
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor, train_recmae

@@ -20,15 +20,15 @@ from typing import Callable
 
 import torch
 
-from laeutils import device as D
-from laeutils import shipped
-from laeutils.checkpoint import DIGEST_KEY, CheckpointError, load_checkpoint, save_checkpoint
-from laeutils.paths import rel
-from laeutils.progress import bar as progress_bar
-from laeutils.settings import Training
+from laeutils.core import device as D
+from laeutils.core import shipped
+from laeutils.core.checkpoint import DIGEST_KEY, CheckpointError, load_checkpoint, save_checkpoint
+from laeutils.core.paths import rel
+from laeutils.core.progress import bar as progress_bar
+from laeutils.core.settings import Training
 
 TrainConfig = Training
-"""The optimiser settings of one training run: the keys every trained model's section shares (laeutils.settings),
+"""The optimiser settings of one training run: the keys every trained model's section shares (laeutils.core.settings),
 checked when built; `TrainConfig.of(params[section])` takes them from a section."""
 
 
@@ -93,7 +93,7 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
     `meta` (plain values: model config, normalisation...) is stored in the checkpoint; a checkpoint with another
     TrainConfig or meta (`shipped.same`: floats within its REL_TOL) is never continued: on_mismatch="raise" stops
     with an error, "restart" starts afresh (the pipeline's choice: a changed parameter means a new run).
-    A missing checkpoint is first sought among the shipped ones (`laeutils.shipped`: same settings only).
+    A missing checkpoint is first sought among the shipped ones (`laeutils.core.shipped`: same settings only).
     `stop_after_epochs` ends the call early (as an interruption would), after checkpointing.
     desc labels the progress bar (e.g. "RecMAE epochs"). loss_fn receives the model wrapped in
     `device.OnDevice` (on `device`, with cfg.precision): tensors in and out on the CPU.
@@ -123,7 +123,7 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
         start, history = state["epoch"], state["history"]
         if "optimizer" in state:
             opt.load_state_dict(state["optimizer"])
-        elif start < cfg.epochs:  # a finished run shipped without it (laeutils.shipped.LEAN) never resumes
+        elif start < cfg.epochs:  # a finished run shipped without it (laeutils.core.shipped.LEAN) never resumes
             raise CheckpointError(f"{rel(checkpoint)} holds epoch {start} of {cfg.epochs} but no optimiser state, so "
                                   "its training cannot resume: delete it to train from scratch")
         if DIGEST_KEY not in state:  # a checkpoint from before digests: add one, the tensors are unchanged

@@ -4,7 +4,7 @@ from __future__ import annotations
 import matplotlib.pyplot as plt
 import numpy as np
 
-from laeutils import plots
+from laeutils.reporting import plots
 from laeutils.world import channel as C
 
 

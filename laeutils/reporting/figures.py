@@ -1,5 +1,5 @@
 """The paper's figures of stage 2 (Figs. ex2_1, ex2_2, ex2_3; notebooks 08-10) and the studies' (11, 12). Apart
-from laeutils.plots (maps and training curves, which the training notebooks draw), so that editing a figure here
+from laeutils.reporting.plots (maps and training curves, which the training notebooks draw), so that editing a figure here
 never reruns a training stage."""
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import numpy as np
 from matplotlib.lines import Line2D
 from matplotlib.ticker import FuncFormatter, ScalarFormatter
 
-from laeutils import names
-from laeutils.plots import planner_curves
+from laeutils.core import names
+from laeutils.reporting.plots import planner_curves
 
-_KIND_MARKER = {"learned": "o", "heuristic": "s", "yardstick": "D"}  # colour: the planner's (laeutils.names)
+_KIND_MARKER = {"learned": "o", "heuristic": "s", "yardstick": "D"}  # colour: the planner's (laeutils.core.names)
 
 
 def _row_kind(row: dict) -> str:

@@ -1,6 +1,6 @@
 """The results' tables and figures as files: rows as CSV and Markdown (and LaTeX), a matplotlib figure as PNG (and
 PDF) without time stamps, each written atomically unless it holds the result already there within float rounding
-(laeutils.io.write_settled) and shown by the path relative to the project
+(laeutils.core.io.write_settled) and shown by the path relative to the project
 root. A table whose rows hold NaN or ±inf is refused, naming the row and the column."""
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import csv
 import io as _io
 from pathlib import Path
 
-from laeutils.io import NonFiniteResultError, check_finite, write_settled
-from laeutils.paths import rel
+from laeutils.core.io import NonFiniteResultError, check_finite, write_settled
+from laeutils.core.paths import rel
 from laeutils.reporting.text import cell, md_table
 
 
@@ -32,7 +32,7 @@ class Written(list):
 def save_figure(fig, path: str | Path, pdf: bool = False) -> list[Path]:
     """Save a matplotlib figure as PNG (and PDF) atomically, without time stamps; return the paths
     (relative to the project root when inside it). A PNG within float rounding of the one there is kept
-    (laeutils.io.write_settled), and the PDF with it: one figure, judged on its pixels."""
+    (laeutils.core.io.write_settled), and the PDF with it: one figure, judged on its pixels."""
     path = Path(path).with_suffix(".png")
     kept = None
     for suffix, meta in ((".png", {"Software": None}), (".pdf", {"CreationDate": None, "Producer": None}))[: 2 if pdf else 1]:

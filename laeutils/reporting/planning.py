@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from laeutils.names import PLANNERS
+from laeutils.core.names import PLANNERS
 from laeutils.planning.evaluation import YARDSTICKS, mean_std
 from laeutils.planning.yardsticks import MIN_ROOM, room_share
 from laeutils.reporting.paper import paper_fig_ex2_1

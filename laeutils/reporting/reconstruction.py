@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from laeutils import io
+from laeutils.core import io
 from laeutils.reporting.files import save_table
 from laeutils.reporting.paper import reduction
 from laeutils.reporting.text import md_table, verdict

@@ -19,10 +19,10 @@ import json
 import textwrap
 from pathlib import Path
 
-from laeutils import names
-from laeutils import params as P
-from laeutils.io import atomic_write_text, load_json, significant, write_settled
-from laeutils.paths import project_root, rel
+from laeutils.core import names
+from laeutils.core import params as P
+from laeutils.core.io import atomic_write_text, load_json, significant, write_settled
+from laeutils.core.paths import project_root, rel
 from laeutils.reporting import verdicts
 from laeutils.reporting.text import minutes, num
 
@@ -53,7 +53,7 @@ def _jsons(results: Path, sub: str) -> dict:
 
 
 def pool_phases(results: Path, studies: bool = False) -> list[dict]:
-    """results/timings/pool/<phase>.json of the last `make repro` (laeutils.pool), or with `studies`
+    """results/timings/pool/<phase>.json of the last `make repro` (laeutils.pipeline.pool), or with `studies`
     results/studies/timings/pool/<phase>.json of the last `make studies`."""
     folder = Path(results) / (f"{STUDIES}/timings" if studies else "timings") / "pool"
     phases = [load_json(p) for p in sorted(folder.glob("*.json"))]
@@ -341,7 +341,7 @@ def run_times(results: str | Path) -> str:
         lines.append(f"- `make repro`: {(r['env_s'] + r['repro_s']) / 60:.1f} min on a fresh clone with 2 cores (`make env` "
                      f"{r['env_s'] / 60:.1f} + `make repro` {r['repro_s'] / 60:.1f} min; {_simd(r.get('cpu'))}), "
                      + (f"{computed} shipped results recomputed, " if computed is not None else "")
-                     + f"and `python -m laeutils.verify` then finds {r['verify_last_line']} "
+                     + f"and `python -m laeutils.pipeline.verify` then finds {r['verify_last_line']} "
                      "(`results/benchmarks/fresh_repro.json`).")
     scratch = bench / "fresh_repro_scratch.json"
     if scratch.is_file():

@@ -13,12 +13,12 @@ import csv
 from pathlib import Path
 from typing import Callable
 
-from laeutils.io import load_json
-from laeutils.names import PLANNERS, RECONSTRUCTORS
-from laeutils.paths import results_input
+from laeutils.core.io import load_json
+from laeutils.core.names import PLANNERS, RECONSTRUCTORS
+from laeutils.core.paths import results_input
 from laeutils.reporting.text import num
 
-NAMES = {**RECONSTRUCTORS, **PLANNERS}  # laeutils.names: one name per method everywhere
+NAMES = {**RECONSTRUCTORS, **PLANNERS}  # laeutils.core.names: one name per method everywhere
 
 
 def _rho_keys(d: dict) -> list[str]:

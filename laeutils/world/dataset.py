@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from laeutils.io import load_json, save_json, save_npy, sha256_file
-from laeutils.params import grid_shape
-from laeutils.progress import bar
+from laeutils.core.io import load_json, save_json, save_npy, sha256_file
+from laeutils.core.params import grid_shape
+from laeutils.core.progress import bar
 from laeutils.world.channel import ChannelModel
 from laeutils.world.mobility import Crossroad
 from laeutils.world.shadowing import GudmundsonField

@@ -23,8 +23,8 @@ import time
 
 import numpy as np
 
-from laeutils import io
-from laeutils.paths import input_dir, project_root
+from laeutils.core import io
+from laeutils.core.paths import input_dir, project_root
 from laeutils.planning.networks import pool
 from laeutils.planning.planners import Planner, evaluate_planner
 from laeutils.planning.rewards import make_env

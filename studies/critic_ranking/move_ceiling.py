@@ -32,9 +32,10 @@ import numpy as np
 import torch
 from scipy.ndimage import distance_transform_edt
 
-from laeutils import io, runtime
-from laeutils import params as P
-from laeutils.paths import input_dir, project_root
+from laeutils.core import io
+from laeutils.core import params as P
+from laeutils.core.paths import input_dir, project_root
+from laeutils.pipeline import runtime
 from laeutils.planning.networks import Critic, pool
 from laeutils.planning.planners import Planner, RandomMoves, evaluate_planner
 from laeutils.planning.rewards import make_env

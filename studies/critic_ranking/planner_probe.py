@@ -17,9 +17,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from laeutils import io, runtime
-from laeutils import params as P
-from laeutils.paths import input_dir, project_root
+from laeutils.core import io
+from laeutils.core import params as P
+from laeutils.core.paths import input_dir, project_root
+from laeutils.pipeline import runtime
 from laeutils.planning.maddpg import MADDPG, MADDPGConfig
 from laeutils.planning.networks import pool
 from laeutils.planning.planners import Planner, evaluate_planner

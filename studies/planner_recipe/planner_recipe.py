@@ -28,9 +28,10 @@ import time
 import numpy as np
 import yaml
 
-from laeutils import io, runtime
-from laeutils import params as P
-from laeutils.paths import project_root
+from laeutils.core import io
+from laeutils.core import params as P
+from laeutils.core.paths import project_root
+from laeutils.pipeline import runtime
 from laeutils.planning.diagnostics import collapse_flags
 from laeutils.planning.planners import RandomMoves, StaticOnly, evaluate_planner
 from laeutils.planning.rewards import make_env

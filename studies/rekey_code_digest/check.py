@@ -22,12 +22,13 @@ import tempfile
 import time
 from pathlib import Path
 
-from laeutils import runtime, shipped
-from laeutils.device import cpu_record
-from laeutils.io import load_json, save_json
-from laeutils.params import load
-from laeutils.paths import project_root
-from laeutils.planning import jobs as J
+from laeutils.core import shipped
+from laeutils.core.device import cpu_record
+from laeutils.core.io import load_json, save_json
+from laeutils.core.params import load
+from laeutils.core.paths import project_root
+from laeutils.pipeline import jobs as J
+from laeutils.pipeline import runtime
 
 SAMPLES = {"first": (("ablation", 16, 4, "stage1", "random"), ("ablation", 16, 4, "stage1", "static"),
                      ("ablation", None, 4, "stage1", "greedy"), ("planning", "quadrants", "tps"),

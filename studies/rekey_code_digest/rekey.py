@@ -1,12 +1,14 @@
 """Re-key the shipped cached results after a change of their code that computes the same results (docs note:
 studies/rekey_code_digest/README.md, which lists each re-keying and how a sample was recomputed to check it).
 
-    .venv/bin/python -m studies.rekey_code_digest.rekey --old-ref REF [--old-rule bytes|ast] [--dry-run]
+    .venv/bin/python -m studies.rekey_code_digest.rekey --old-ref REF [--old-rule bytes|paths|ast] [--dry-run]
 
 A shipped result (checkpoints/**/*.json) stores the code digest of the closure that computed it. For each of the
 four (result kind, stage module) pairs, this computes the digest the closure had at --old-ref, the commit whose
-code computed the shipped set (under --old-rule: `bytes`, the file bytes, the rule before issue 42 item 1; `ast`,
-laeutils.deps.code_of, today's), and the one the working tree has now. A result whose stored digest is the old
+code computed the shipped set (under --old-rule: `bytes`, the file bytes, the rule before issue 42 item 1; `paths`,
+each file's path and syntax tree, the rule until the package's layers became folders; `ast`, today's
+laeutils.core.deps.source_digest: the syntax trees alone, imports of laeutils as the names they bind), and the one
+the working tree has now. A result whose stored digest is the old
 one gets the new one and the file name the current Cache.key gives its spec; a result with any other digest is
 left as it is and listed (it was stale already).
 The manifest entries of the renamed files follow; nothing else is touched.
@@ -25,9 +27,9 @@ import tarfile
 import tempfile
 from pathlib import Path
 
-from laeutils import deps, shipped
-from laeutils.io import load_json, save_json, sha256_file
-from laeutils.paths import project_root, rel
+from laeutils.core import deps, shipped
+from laeutils.core.io import load_json, save_json, sha256_file
+from laeutils.core.paths import project_root, rel
 from laeutils.planning import cache as C
 
 STAGE_MODULES = ("laeutils.planning.evaluation", "laeutils.planning.ablations")
@@ -46,13 +48,22 @@ def _cache_lists(tree: Path) -> dict[str, tuple]:
 
 
 def old_digest(what: str, stage_module: str, tree: Path, rule: str) -> str:
-    """cache.source_digest of the tree at --old-ref: under rule "ast" today's (syntax trees), under "bytes" the
-    closure's files' bytes, then the stage module's."""
-    if rule == "ast":  # with the old tree's own lists of what a result runs and what computes nothing
+    """cache.source_digest of the tree at --old-ref: under rule "ast" today's (syntax trees), under "paths" the
+    closure's paths and syntax trees with their imports, under "bytes" the closure's files' bytes, then the stage
+    module's."""
+    if rule in ("ast", "paths"):  # with the old tree's own lists of what a result runs and what computes nothing
         lists = _cache_lists(tree)
         modules = lists["YARDSTICK_CODE"] + (lists["POLICY_CODE"] if what == "policy" else ())
-        h = hashlib.sha256(deps.source_digest(modules, tree, lists["NOT_COMPUTING"]).encode())
-        h.update(deps.code_of((tree / Path(*stage_module.split("."))).with_suffix(".py").read_text()).encode())
+        stage_file = (tree / Path(*stage_module.split("."))).with_suffix(".py")
+        if rule == "ast":
+            h = hashlib.sha256(deps.source_digest(modules, tree, lists["NOT_COMPUTING"]).encode())
+            h.update(deps.code_of(stage_file.read_text()).encode())
+            return h.hexdigest()
+        inner = hashlib.sha256()
+        for rel_path in (p for p in deps.closure([f"import {m}" for m in modules], tree) if p not in lists["NOT_COMPUTING"]):
+            inner.update(rel_path.encode() + b"\0" + _paths_code_of((tree / rel_path).read_text()).encode() + b"\0")
+        h = hashlib.sha256(inner.hexdigest().encode())
+        h.update(_paths_code_of(stage_file.read_text()).encode())
         return h.hexdigest()
     modules = C.YARDSTICK_CODE + (C.POLICY_CODE if what == "policy" else ())
     inner = hashlib.sha256()
@@ -61,6 +72,18 @@ def old_digest(what: str, stage_module: str, tree: Path, rule: str) -> str:
     h = hashlib.sha256(inner.hexdigest().encode())
     h.update((tree / Path(*stage_module.split("."))).with_suffix(".py").read_bytes())
     return h.hexdigest()
+
+
+def _paths_code_of(text: str) -> str:
+    """deps.code_of under the "paths" rule: the syntax tree without docstrings, its imports as written."""
+    tree = ast.parse(text)
+    for node in ast.walk(tree):
+        body = getattr(node, "body", None)
+        if (isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and body
+                and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                and isinstance(body[0].value.value, str)):
+            node.body = body[1:] or [ast.Pass()]
+    return ast.dump(tree, include_attributes=False)
 
 
 def checkout(ref: str, root: Path, into: Path) -> Path:
@@ -75,8 +98,9 @@ def checkout(ref: str, root: Path, into: Path) -> Path:
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--old-ref", required=True, help="the commit whose code computed the shipped results")
-    ap.add_argument("--old-rule", choices=("bytes", "ast"), default="ast",
-                    help="how the digest was computed at --old-ref (bytes: before issue 42 item 1)")
+    ap.add_argument("--old-rule", choices=("bytes", "paths", "ast"), default="ast",
+                    help="how the digest was computed at --old-ref (bytes: before issue 42 item 1; paths: before the "
+                         "layers' folders)")
     ap.add_argument("--dry-run", action="store_true", help="list what would be renamed, write nothing")
     a = ap.parse_args(argv)
     root = project_root()

@@ -19,9 +19,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from laeutils.device import cpu_record
-from laeutils.io import save_json
-from laeutils.paths import project_root
+from laeutils.core.device import cpu_record
+from laeutils.core.io import save_json
+from laeutils.core.paths import project_root
 from studies.rekey_code_digest.rekey import checkout
 
 SPEEDS = ("charts/slot_steps_per_s", "charts/updates_per_s")
@@ -33,12 +33,12 @@ sys.path.insert(0, sys.argv[1])
 import numpy as np, torch, yaml
 import laeutils
 assert Path(laeutils.__file__).resolve().is_relative_to(Path(sys.argv[1]).resolve()), laeutils.__file__
-from laeutils import runtime
+from laeutils.pipeline import runtime
 from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import config_for, run_params
 try:
-    from laeutils.checkpoint import state_digest  # the checkpoints' own digest, in both trees
-except ImportError:  # a tree before laeutils/checkpoint.py
+    from laeutils.core.checkpoint import state_digest  # the checkpoints' own digest, in both trees
+except ImportError:  # a tree before laeutils/core/checkpoint.py
     from laeutils.reconstruction.training import state_digest
 from laeutils.world import dataset as D
 try:

@@ -24,10 +24,11 @@ import time
 import numpy as np
 import torch
 
-from laeutils import io, runtime
-from laeutils import params as P
-from laeutils.device import OnDevice
-from laeutils.paths import project_root
+from laeutils.core import io
+from laeutils.core import params as P
+from laeutils.core.device import OnDevice
+from laeutils.core.paths import project_root
+from laeutils.pipeline import runtime
 from laeutils.planning.rewards import make_env
 from laeutils.reconstruction.recmae import unpatchify
 from laeutils.reconstruction.recmae_fit import RecMAEReconstructor, model_input

@@ -38,9 +38,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from laeutils import params as P
-from laeutils import runtime
-from laeutils.paths import input_dir, project_root, rel
+from laeutils.core import params as P
+from laeutils.core.paths import input_dir, project_root, rel
+from laeutils.core.progress import bar
+from laeutils.pipeline import runtime
 from laeutils.planning.maddpg import MADDPG
 from laeutils.planning.networks import pool
 from laeutils.planning.planners import Planner, evaluate_planner
@@ -48,7 +49,6 @@ from laeutils.planning.rewards import make_env
 from laeutils.planning.runs import config_for, run_params
 from laeutils.planning.trainer import LearnedPlanner, Trainer, coords_of
 from laeutils.planning.yardsticks import OpenLoop, PresentFieldOracle, search_open_loop
-from laeutils.progress import bar
 from laeutils.reporting.text import md_table, num
 from laeutils.world import dataset as D
 
