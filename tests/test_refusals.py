@@ -191,9 +191,9 @@ def test_a_listed_but_missing_shipped_checkpoint_is_named_before_training(projec
 def test_the_pool_refuses_an_unknown_planner_run_by_name_before_starting(params, tmp_path):
     from laeutils.pipeline import pool
 
-    with pytest.raises(ValueError, match=r"'no-such-run',\) is not an entry of planner_runs"):
+    with pytest.raises(ValueError, match=r"'no-such-run' is not an entry of planner_runs"):
         pool.run_all(params, [("planner", "no-such-run")], tmp_path, tmp_path)
-    with pytest.raises(ValueError, match="expected a tuple whose first item is one of"):
+    with pytest.raises(ValueError, match="expected a Job or a key whose first item is one of"):
         pool.run_all(params, [("trainer", "x")], tmp_path, tmp_path)
 
 

@@ -61,7 +61,7 @@ def closure(sources: list[str], root: str | Path) -> list[str]:
     return sorted(str(_module_file(root, m).relative_to(root)) for m in seen)
 
 
-def _strip_docstrings(tree: ast.AST) -> ast.AST:
+def without_docstrings(tree: ast.AST) -> ast.AST:
     """`tree` without the docstrings of its module, classes and functions (a lone string first in their body)."""
     for node in ast.walk(tree):
         body = getattr(node, "body", None)
@@ -78,7 +78,7 @@ def code_of(text: str) -> str:
     come from (where a module lives is the closure's business, not its code's). Two files with the same code_of
     run the same code, wherever the modules they import live."""
     bound = _PackageImports()
-    tree = bound.visit(_strip_docstrings(ast.parse(text)))
+    tree = bound.visit(without_docstrings(ast.parse(text)))
     return ast.dump(tree, include_attributes=False) + repr(sorted(bound.names))
 
 

@@ -76,14 +76,7 @@ def old_digest(what: str, stage_module: str, tree: Path, rule: str) -> str:
 
 def _paths_code_of(text: str) -> str:
     """deps.code_of under the "paths" rule: the syntax tree without docstrings, its imports as written."""
-    tree = ast.parse(text)
-    for node in ast.walk(tree):
-        body = getattr(node, "body", None)
-        if (isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and body
-                and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
-                and isinstance(body[0].value.value, str)):
-            node.body = body[1:] or [ast.Pass()]
-    return ast.dump(tree, include_attributes=False)
+    return ast.dump(deps.without_docstrings(ast.parse(text)), include_attributes=False)
 
 
 def checkout(ref: str, root: Path, into: Path) -> Path:
