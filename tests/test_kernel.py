@@ -67,3 +67,7 @@ def test_a_stage_log_is_one_bar_per_line_without_kernel_warnings(tmp_path):
     assert max(map(len, lines)) <= 200, max(lines, key=len)[:300]
     assert not [ln for ln in lines if "IPKernelApp" in ln or "without encryption" in ln]
     assert any("dataset: train episodes" in ln for ln in lines)  # the bars are there, one per line
+    # papermill ran into a sibling, which the cleaned copy replaced under the name it was asked for
+    assert not list(tmp_path.glob(".*.running.ipynb"))
+    meta = __import__("json").loads((tmp_path / "02.ipynb").read_text())["metadata"]["papermill"]
+    assert meta["output_path"] == str(tmp_path / "02.ipynb") and "start_time" not in meta

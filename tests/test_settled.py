@@ -131,3 +131,28 @@ def test_a_figure_pdf_follows_its_png(tmp_path):
     save_figure(fig, tmp_path / "f", pdf=True)                    # a new line: both written
     assert (tmp_path / "f.pdf").read_bytes().startswith(b"%PDF-")
     plt.close(fig)
+
+
+def test_an_executed_notebook_that_shows_the_same_outputs_is_kept(tmp_path):
+    """laeutils.pipeline.notebook.clean: papermill's copy, stripped of its timings, replaces OUT only when its
+    outputs moved beyond float rounding."""
+    import json
+
+    from laeutils.pipeline.notebook import clean
+
+    def executed(mse: str, **papermill) -> dict:
+        out = {"output_type": "stream", "name": "stdout", "text": [f"RecMAE at ρ 10 %: {mse} dB²\n"]}
+        cell = {"cell_type": "code", "execution_count": 1, "id": "c1", "metadata": {}, "outputs": [out],
+                "source": ["print(mse)"]}
+        return {"cells": [cell], "metadata": {"papermill": {"output_path": "x", **papermill}}, "nbformat": 4,
+                "nbformat_minor": 5}
+
+    out, running = tmp_path / "03.ipynb", tmp_path / ".03.running.ipynb"
+    running.write_text(json.dumps(executed("2.4452", start_time="t0", duration=3.0)))
+    assert clean(running, out)
+    first = out.read_bytes()
+    running.write_text(json.dumps(executed("2.4451", start_time="t1", duration=4.0)))
+    assert not clean(running, out) and out.read_bytes() == first        # float rounding: kept
+    running.write_text(json.dumps(executed("2.5100", start_time="t2", duration=4.0)))
+    assert clean(running, out) and b"2.5100" in out.read_bytes()          # a change: written
+    assert json.loads(out.read_text())["metadata"]["papermill"] == {"output_path": str(out)}
