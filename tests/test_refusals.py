@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -157,18 +158,33 @@ def test_the_environment_refuses_nan_maps_and_a_nan_reward_offset():
     assert _env(_maps(), n_uavs=np.int64(1)).n_uavs == 1, "a numpy integer is an integer"
 
 
-# --- 7. a policy trained with an experiment that left the package (issue 42 item 2) -----------------------------------
-def test_a_saved_config_with_a_removed_experiment_on_is_refused_and_with_it_off_reads_as_today():
+# --- 7. a policy saved by other code: a field of an experiment that left the package, or one added since ---------
+def test_a_saved_config_with_other_fields_than_today_is_refused_by_name():
     from dataclasses import asdict
 
     from laeutils.core.checkpoint import CheckpointError
-    from laeutils.planning.trainer import REMOVED_FIELDS, saved_config
+    from laeutils.planning.trainer import saved_config
     from tests.configs import planner_config
 
     today = asdict(planner_config())
-    assert saved_config({**today, **REMOVED_FIELDS}) == today  # the shipped policies were saved with these, off
-    with pytest.raises(CheckpointError, match=r"\{'counterfactual_moves': 4\}.*studies/critic_ranking"):
-        saved_config({**today, **REMOVED_FIELDS, "counterfactual_moves": 4})
+    assert saved_config(today) == today
+    with pytest.raises(CheckpointError, match=r"fields MADDPGConfig lacks: \['critic'\].*retrain it"):
+        saved_config({**today, "critic": "mlp"})
+    with pytest.raises(CheckpointError, match=r"without \['pretanh_free'\]"):
+        saved_config({k: v for k, v in today.items() if k != "pretanh_free"})
+
+
+def test_every_shipped_policy_holds_today_s_config_fields():
+    """The shipped policies were re-saved with today's fields (studies/rekey_code_digest/resave_policies.py), so
+    the trainer reads them with no shim for fields added or removed since they were trained."""
+    import torch
+
+    from laeutils.planning.trainer import saved_config
+
+    policies = sorted((Path(__file__).parent.parent / "checkpoints" / "planners").glob("*/policy.pt"))
+    assert len(policies) >= 20
+    for pt in policies:
+        saved_config(torch.load(pt, map_location="cpu", weights_only=True)["config"])
 
 
 # --- 8. a file the manifest lists but that is missing -----------------------------------------------------------------

@@ -117,13 +117,9 @@ def test_policy_mismatch_names_what_differs():
     assert "config.episodes: 10 shipped, 20 active" in policy_mismatch(state, run, planner_config(episodes=20), reward)
     assert "reward.checkpoint_sha256" in policy_mismatch(state, run, cfg, {**reward, "checkpoint_sha256": "cd"})
     assert "episode 10 of 10" in policy_mismatch({**state, "finished": False}, run, cfg, reward)
-    # a policy saved before a field existed matches while that field is at its default (the earlier training)
-    # a policy saved before a field existed matches a config whose field reproduces the training before it
-    plain = planner_config(episodes=10, pretanh_free=0.0)
-    older = {**state, "config": {k: v for k, v in asdict(plain).items() if k != "pretanh_free"}}
-    assert policy_mismatch(older, run, plain, reward) is None
-    assert "config.pretanh_free: 0.0 shipped, 1.0 active" in policy_mismatch(
-        older, run, planner_config(episodes=10, pretanh_free=1.0), reward)
+    # a policy saved before a field existed was trained by other code: named, never reused
+    older = {**state, "config": {k: v for k, v in asdict(cfg).items() if k != "pretanh_free"}}
+    assert "without ['pretanh_free']" in policy_mismatch(older, run, cfg, reward)
 
 
 def test_the_committed_manifest_lists_exactly_the_shipped_files_with_their_sha256():

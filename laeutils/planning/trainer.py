@@ -8,6 +8,7 @@ The agent and its hyperparameters are `maddpg.py`, the replay buffer `replay.py`
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -24,32 +25,24 @@ from laeutils.planning.networks import pool
 from laeutils.planning.planners import Planner
 from laeutils.planning.replay import ReplayBuffer
 
-# fields added to MADDPGConfig after policies were saved, at the value that reproduces the training before them
-ADDED_FIELDS = {"pretanh_free": 0.0}  # 0: the penalty on the whole square, as before the field
-# fields of experiments moved out of the package (studies/critic_ranking), at the value that turned them off: a
-# checkpoint saved with them there trained as the config without them does
-REMOVED_FIELDS = {"critic": "mlp", "glimpse_radius": 6, "actor_glimpse": False, "counterfactual_moves": 0}
-
 
 def saved_config(saved: dict) -> dict:
-    """A checkpoint's config as the fields of MADDPGConfig: the fields added since it was written at the values of
-    the training before them, the removed ones dropped. A removed field at another value than the one that turned
-    its experiment off raises CheckpointError (that run used code the package no longer has)."""
-    other = {k: v for k, v in saved.items() if k in REMOVED_FIELDS and v != REMOVED_FIELDS[k]}
-    if other:
-        raise CheckpointError(f"this checkpoint was trained with {other}: an experiment no longer in laeutils "
-                              "(studies/critic_ranking/README.md says where its code is)")
-    kept = {k: v for k, v in saved.items() if k not in REMOVED_FIELDS}
-    return {**{k: v for k, v in ADDED_FIELDS.items() if k not in kept}, **kept}
-
-
+    """A checkpoint's config, checked to hold exactly MADDPGConfig's fields. A field today's config lacks (an
+    experiment that left the package, `studies/`) or one it has that the checkpoint lacks (saved before the field)
+    raises CheckpointError naming them: that checkpoint was trained by other code, so it is neither resumed nor
+    reused."""
+    fields = {f.name for f in dataclasses.fields(MADDPGConfig)}
+    unknown, missing = sorted(set(saved) - fields), sorted(fields - set(saved))
+    if unknown or missing:
+        words = [f"fields MADDPGConfig lacks: {unknown}"] * bool(unknown) + [f"without {missing}"] * bool(missing)
+        raise CheckpointError(f"this checkpoint was saved by other code (its config has {'; '.join(words)}): "
+                              "retrain it (delete it and rerun its stage)")
+    return dict(saved)
 
 
 def coords_of(env) -> np.ndarray:
     """The UAVs' cells as coordinates in [0, 1]: positions [n, M, 2] / (grid size − 1), float32."""
     return (np.asarray(env.positions, np.float32) / (np.asarray(env.shape, np.float32) - 1)).astype(np.float32)
-
-
 
 
 class Trainer:

@@ -173,8 +173,7 @@ class PlannerTraining(PlannerLearning):
     only the episode count, the two schedules and T; every other value is ours, chosen small enough for 2 CPU cores
     (measured: `benchmarks/madp_throughput.py`, `results/benchmarks/madp.json`).
 
-    The critic experiments of issue 24 (`critic: glimpse`, `glimpse_radius`, `actor_glimpse`,
-    `counterfactual_moves`) left the package with their findings: `studies/critic_ranking/README.md`.
+    The critic experiments of issue 24 left the package, their keys with them, for `studies/critic_ranking/`.
     """
 
     name: ClassVar[str] = 'planner_training'
