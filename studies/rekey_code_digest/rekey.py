@@ -88,6 +88,37 @@ def checkout(ref: str, root: Path, into: Path) -> Path:
     return into
 
 
+def rekey_results(ship: Path, manifest: dict, field: str, mapping: dict[str, str], dry_run: bool) -> tuple[int, list]:
+    """Give every shipped cached result whose spec[field] is a key of `mapping` the value it maps to, under the file
+    name the current Cache.key gives its spec; `manifest` (edited in place, sorted) follows. -> (how many, the
+    results whose spec has `field` at a value `mapping` lacks)."""
+    renamed, others = 0, []
+    for f in sorted(ship.glob("**/*.json")):
+        if f.name == shipped.MANIFEST:
+            continue
+        stored = load_json(f)
+        spec = stored["spec"]
+        if field not in spec:
+            continue
+        if spec[field] not in mapping:
+            others.append(rel(f))
+            continue
+        spec[field] = mapping[spec[field]]
+        new = f.with_name(f"{spec['what']}-{spec['reward']}-{C.Cache.key(spec)[:20]}.json")
+        old_sub, new_sub = f.relative_to(ship).as_posix(), new.relative_to(ship).as_posix()
+        print(f"{old_sub} -> {new.name}")
+        renamed += 1
+        if dry_run:
+            continue
+        save_json(new, stored)
+        if new != f:
+            f.unlink()
+        del manifest["files"][old_sub]
+        manifest["files"][new_sub] = {"sha256": sha256_file(new), "bytes": new.stat().st_size}
+    manifest["files"] = dict(sorted(manifest["files"].items()))
+    return renamed, others
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--old-ref", required=True, help="the commit whose code computed the shipped results")
@@ -102,29 +133,8 @@ def main(argv=None) -> None:
         tree = checkout(a.old_ref, root, Path(tmp))
         mapping = {old_digest(w, m, tree, a.old_rule): C.source_digest(w, m) for w in ("policy", "other") for m in STAGE_MODULES}
     manifest = load_json(ship / shipped.MANIFEST)
-    renamed, stale = 0, []
-    for f in sorted(ship.glob("**/*.json")):
-        if f.name == shipped.MANIFEST:
-            continue
-        stored = load_json(f)
-        spec = stored["spec"]
-        if spec["source"] not in mapping:
-            stale.append(rel(f))
-            continue
-        spec["source"] = mapping[spec["source"]]
-        new = f.with_name(f"{spec['what']}-{spec['reward']}-{C.Cache.key(spec)[:20]}.json")
-        old_sub, new_sub = f.relative_to(ship).as_posix(), new.relative_to(ship).as_posix()
-        print(f"{old_sub} -> {new.name}")
-        renamed += 1
-        if a.dry_run:
-            continue
-        save_json(new, stored)
-        if new != f:
-            f.unlink()
-        del manifest["files"][old_sub]
-        manifest["files"][new_sub] = {"sha256": sha256_file(new), "bytes": new.stat().st_size}
+    renamed, stale = rekey_results(ship, manifest, "source", mapping, a.dry_run)
     if not a.dry_run:
-        manifest["files"] = dict(sorted(manifest["files"].items()))
         save_json(ship / shipped.MANIFEST, manifest)
     print(f"{renamed} re-keyed, {len(stale)} left as they were (another code's digest): {stale[:5]}")
 

@@ -20,8 +20,8 @@ from laeutils.core import shipped
 from laeutils.core.checkpoint import save_checkpoint
 from laeutils.core.io import load_json, save_json, sha256_file
 from laeutils.core.paths import project_root, rel
-from laeutils.planning import cache as C
 from laeutils.planning.trainer import load_verified, saved_config
+from studies.rekey_code_digest.rekey import rekey_results
 
 
 def resave(ship, dry_run: bool) -> dict[str, str]:
@@ -54,29 +54,11 @@ def main(argv=None) -> None:
         for sub, entry in manifest["files"].items():
             if entry["sha256"] == old and not a.dry_run:
                 manifest["files"][sub] = {"sha256": new, "bytes": (ship / sub).stat().st_size}
-    renamed = 0
-    for f in sorted(ship.glob("**/*.json")):
-        if f.name == shipped.MANIFEST:
-            continue
-        stored = load_json(f)
-        spec = stored["spec"]
-        if spec.get("policy") not in mapping:
-            continue
-        spec["policy"] = mapping[spec["policy"]]
-        new = f.with_name(f"{spec['what']}-{spec['reward']}-{C.Cache.key(spec)[:20]}.json")
-        old_sub, new_sub = f.relative_to(ship).as_posix(), new.relative_to(ship).as_posix()
-        print(f"{old_sub} -> {new.name}")
-        renamed += 1
-        if a.dry_run:
-            continue
-        save_json(new, stored)
-        if new != f:
-            f.unlink()
-        del manifest["files"][old_sub]
-        manifest["files"][new_sub] = {"sha256": sha256_file(new), "bytes": new.stat().st_size}
+    renamed, stale = rekey_results(ship, manifest, "policy", mapping, a.dry_run)
     if not a.dry_run:
         save_json(ship / shipped.MANIFEST, manifest)
-    print(f"{len(mapping)} policies re-saved, {renamed} cached results re-keyed")
+    print(f"{len(mapping)} policies re-saved, {renamed} cached results re-keyed, {len(stale)} under another policy's "
+          f"sha256 left as they were: {stale[:5]}")
 
 
 if __name__ == "__main__":
