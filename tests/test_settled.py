@@ -62,6 +62,19 @@ def test_same_image_within_pixel_levels():
     assert not settled.same_image(_png(img), _png(img[:, :29]))
 
 
+def test_a_notebook_image_split_into_lines_is_compared_as_one_image():
+    import base64
+
+    img = np.random.default_rng(1).integers(40, 200, size=(20, 30, 3))
+    lines = lambda pixels: [chunk + "\n" for chunk in _wrap(base64.b64encode(_png(pixels)).decode(), 76)]  # noqa: E731
+    assert settled.same_json({"image/png": lines(img)}, {"image/png": lines(img + 2)})
+    assert not settled.same_json({"image/png": lines(img)}, {"image/png": lines(img + 40)})
+
+
+def _wrap(text: str, width: int) -> list[str]:
+    return [text[i:i + width] for i in range(0, len(text), width)]
+
+
 def test_same_by_suffix_and_undecodable_files():
     assert settled.same(b'{"a": 1.00001}', b'{"a": 1.0}', ".json")
     assert settled.same(b"x,1.2345\n", b"x,1.2346\n", ".csv")

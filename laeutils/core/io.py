@@ -76,11 +76,16 @@ def check_finite(obj, where: str = "") -> None:
 
 def save_json(path: str | Path, obj) -> None:
     """Strict JSON: a NaN or ±inf anywhere raises NonFiniteResultError naming its key (nothing is written)."""
+    atomic_write_text(path, _strict_json(path, obj))
+
+
+def _strict_json(path: str | Path, obj) -> str:
+    """`obj` as the JSON text of the file `path`; a NaN or ±inf raises NonFiniteResultError naming file and key."""
     try:
         check_finite(obj)
     except NonFiniteResultError as e:
         raise NonFiniteResultError(f"refusing to write {Path(path).name}: {e}") from None
-    atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, default=_json_default, allow_nan=False) + "\n")
+    return json.dumps(obj, indent=2, default=_json_default, allow_nan=False) + "\n"
 
 
 METRIC_DIGITS = 6  # significant digits of a metrics file: the tightest tolerance `laeutils.pipeline.verify` applies is 1e-4
@@ -106,11 +111,7 @@ def save_metrics(path: str | Path, obj, digits: int = METRIC_DIGITS) -> None:
     """A metrics file (results/metrics/, results/planners/<run>/metrics.json, the studies'): save_json's strict
     JSON with every float at `digits` significant digits, kept as it is when it holds the same result within float
     rounding (write_settled), so that a rebuild on another CPU leaves the file as it was."""
-    try:
-        check_finite(obj)
-    except NonFiniteResultError as e:
-        raise NonFiniteResultError(f"refusing to write {Path(path).name}: {e}") from None
-    write_settled(path, json.dumps(significant(obj, digits), indent=2, default=_json_default, allow_nan=False) + "\n")
+    write_settled(path, _strict_json(path, significant(obj, digits)))
 
 
 def write_settled(path: str | Path, data: bytes | str, keep: bool | None = None) -> bool:

@@ -104,13 +104,13 @@ def _unit(token: str) -> float | None:
 
 def same_json(a, b, key: str = "") -> bool:
     """Nested JSON values equal but for floats within REL and strings within `same_text` (images as images)."""
+    if key in _IMAGE_KEYS:  # base64 as one string, or as nbformat's list of lines
+        return same_image(base64.b64decode("".join(a)), base64.b64decode("".join(b)))
     if isinstance(a, dict) and isinstance(b, dict):
         return list(a) == list(b) and all(same_json(a[k], b[k], k) for k in a)
     if isinstance(a, list) and isinstance(b, list):
         return len(a) == len(b) and all(same_json(x, y, key) for x, y in zip(a, b))
     if isinstance(a, str) and isinstance(b, str):
-        if key in _IMAGE_KEYS:
-            return same_image(base64.b64decode("".join(a)), base64.b64decode("".join(b)))
         return same_text(a, b)
     if isinstance(a, bool) or isinstance(b, bool) or not all(isinstance(v, (int, float)) for v in (a, b)):
         return type(a) is type(b) and a == b

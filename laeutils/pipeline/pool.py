@@ -105,11 +105,6 @@ def _as_dask_worker(root: str) -> None:
         os.chdir(root)  # one job at a time per worker (check_cluster): the cwd is this job's
 
 
-def _init_worker() -> None:
-    """A local worker's initializer: _die_with_parent (each job quiets its bars, `_one`)."""
-    _die_with_parent()
-
-
 def _one(params: dict, job: J.Job, data: str, results: str, threads: int, root: str | None = None) -> dict:
     """One job in a worker process: threads and seed as its notebook sets them, then jobs.run. `root`: the
     client's project folder, where a Dask worker works (started elsewhere, it would find no project or another)."""
@@ -177,7 +172,7 @@ def _executor(jobs: int, scheduler: str | None, data: Path, root: Path, retries:
     """(executor, its workers): `jobs` local spawned processes, or the Dask cluster at `scheduler` (its workers
     checked by check_cluster; a job that raises is tried `retries` more times)."""
     if scheduler is None:
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"), initializer=_init_worker) as ex:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=mp.get_context("spawn"), initializer=_die_with_parent) as ex:
             yield ex, jobs
         return
     from distributed import Client  # 0.9 s to import, and only a cluster run needs it
