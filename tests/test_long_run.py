@@ -67,7 +67,7 @@ def test_a_shipped_long_run_is_adopted_with_its_snapshots_without_training(param
     again = S.train_long_run(params, maps, folder, d, 3, [1], progress=False)
     assert {p.name: content(p) for p in again} == before
     assert "optimizer" not in load_checkpoint(again[-1])
-    assert capsys.readouterr().out.count("adopted the shipped") == 2  # the snapshot and the finished run
+    assert capsys.readouterr().out.count("is the shipped") == 2  # the snapshot and the finished run
     state = torch.load(project / "checkpoints" / "recmae_scaling" / again[0].name, weights_only=True)
     assert "not of 'd99_e3.pt' at 1" in S._snapshot_mismatch(state, "d99_e3.pt", 1, {})
 

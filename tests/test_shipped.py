@@ -53,7 +53,24 @@ def test_a_shipped_checkpoint_with_the_same_settings_is_adopted_without_training
     model, again, calls = _train(project / "scratch" / "data" / "m" / "checkpoint.pt", _cfg())
     assert calls == 0, "an adopted checkpoint is finished: no epoch runs"
     assert again == history
-    assert "adopted the shipped checkpoints/m/checkpoint.pt" in capsys.readouterr().out
+    line = "scratch/data/m/checkpoint.pt is the shipped checkpoints/m/checkpoint.pt (same settings): no training"
+    assert line in capsys.readouterr().out.splitlines()
+
+
+def test_a_rerun_over_an_adopted_checkpoint_prints_what_the_adoption_printed(project, capsys):
+    """A second run in the same checkout finds the adopted file in place: it says the same line (so its executed
+    notebook is the fresh clone's), and says nothing once the file is no longer the shipped one."""
+    _shipped_project(project)
+    path = project / "data" / "m" / "checkpoint.pt"
+    _train(path, _cfg())
+    first = capsys.readouterr().out
+    _, _, calls = _train(path, _cfg())
+    assert calls == 0 and capsys.readouterr().out == first and "is the shipped" in first
+    state = torch.load(path, weights_only=True)
+    from laeutils.core.checkpoint import save_checkpoint
+    save_checkpoint(path, {**{k: v for k, v in state.items() if k != "sha256"}, "history": state["history"] + [0.0]})
+    _train(path, _cfg())
+    assert "is the shipped" not in capsys.readouterr().out, "a file trained here is not called the shipped one"
 
 
 @pytest.mark.parametrize("change", [{"cfg": {"lr": 2e-2}}, {"cfg": {"epochs": 4}}, {"meta": {"model": {"d": 4}}}])
@@ -166,7 +183,7 @@ def test_a_normaliser_from_another_cpu_is_the_same_setting_a_changed_one_is_not(
     _, again, calls = _train(project / "data" / "m" / "checkpoint.pt", _cfg(), here)
     out = capsys.readouterr().out
     if adopted:
-        assert calls == 0 and again == history and "adopted the shipped" in out
+        assert calls == 0 and again == history and "is the shipped" in out
         assert "another configuration" not in out
     else:
         assert calls > 0 and "meta.normaliser:" in out and "training from scratch" in out

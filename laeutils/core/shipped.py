@@ -15,7 +15,8 @@ and else says why and trains from scratch. An adopted checkpoint is the finished
 would write, so the stage resumes at its last epoch and goes straight to evaluation.
 
     counterpart(path)         checkpoints/<sub> for a path <data>/<sub> below a folder named `data`, or None
-    adopt(path, mismatch)     copy the shipped counterpart to `path` when it matches (-> True), else False
+    adopt(path, mismatch)     copy the shipped counterpart to `path` when it matches (-> True: `path` holds it),
+                              else False
     freeze(data, root)        copy data/'s finished checkpoints (and the planning stages' cached results, which
                               laeutils.planning.cache reads where their spec matches) into checkpoints/ and write
                               the manifest
@@ -121,13 +122,20 @@ def listed_but_missing(src: Path) -> bool:
 
 
 def adopt(path: Path, mismatch: Callable[[dict], str | None], root: Path | None = None) -> bool:
-    """Before training into the missing file `path`: copy its shipped counterpart there if the manifest's
+    """Before training into `path`: copy its shipped counterpart there if `path` is missing, the manifest's
     sha256 holds and mismatch(state) is None (state: the shipped file, loaded with weights_only=True).
-    Prints what it did and why; -> whether it adopted the file."""
+    Prints what it did and why, and prints the same line when `path` already holds that shipped file (an
+    adoption by an earlier run), so that a rerun in the same checkout writes the same notebook as a fresh
+    clone. -> whether `path` now holds the shipped file of the active settings."""
     path = Path(path)
-    if path.exists() or not enabled():
+    if not enabled():
         return False
     src = counterpart(path, root)
+    if path.exists():
+        if src is not None and src.is_file() and is_copy(path, root) and not mismatch(_load(src)):
+            _say_adopted(path, src)
+            return True
+        return False
     if src is None or not src.is_file():
         if src is not None:
             listed_but_missing(src)
@@ -135,14 +143,22 @@ def adopt(path: Path, mismatch: Callable[[dict], str | None], root: Path | None 
     if not verified(src):
         print(f"shipped {rel(src)} is not the committed file (sha256 differs from {FOLDER}/{MANIFEST}): not used")
         return False
-    why = mismatch(torch.load(src, map_location="cpu", weights_only=True))
+    why = mismatch(_load(src))
     if why:
         print(f"shipped {rel(src)} was trained with other settings ({why}): training from scratch")
         return False
     with open(src, "rb") as fin, atomic_open(path, "wb") as fout:
         shutil.copyfileobj(fin, fout)
-    print(f"adopted the shipped {rel(src)} (same settings): no training")
+    _say_adopted(path, src)
     return True
+
+
+def _load(src: Path) -> dict:
+    return torch.load(src, map_location="cpu", weights_only=True)
+
+
+def _say_adopted(path: Path, src: Path) -> None:
+    print(f"{rel(path)} is the shipped {rel(src)} (same settings): no training")
 
 
 def is_copy(path: Path, root: Path | None = None) -> bool:

@@ -96,7 +96,7 @@ def train_long_run(params: dict, train_maps_dbm: np.ndarray, folder: Path, embed
     final = checkpoint_path(folder, embed_dim, epochs)
     out = [snapshot_path(folder, embed_dim, epochs, at) for at in sorted(snapshots)]
     for at, snap in zip(sorted(snapshots), out):
-        if snap.exists() or shipped.adopt(snap, lambda s, at=at: _snapshot_mismatch(s, final.name, at, expected)):
+        if shipped.adopt(snap, lambda s, at=at: _snapshot_mismatch(s, final.name, at, expected)) or snap.exists():
             continue
         done = load_checkpoint(final)["epoch"] if final.exists() else 0
         if done > at:
