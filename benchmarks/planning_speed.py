@@ -1,6 +1,7 @@
-"""Where the planning loop spends its time, and what the attention path buys (issue 25 item 2).
+"""Where the planning loop spends its time, what the attention path buys (issue 25 item 2), and how fast the
+reward's reconstruction can be on this core (issue 45 item 3).
 
-    .venv/bin/python benchmarks/planning_speed.py [--threads 1] [--iterations 3]
+    .venv/bin/python benchmarks/planning_speed.py [--threads 1] [--iterations 3]     (after make repro: data/dataset)
 
 Measures, in one run and at the given thread count, with a cpu-profile RecMAE of random weights (the cost of
 a forward does not depend on the weights, so no checkpoint is needed):
@@ -9,13 +10,20 @@ a forward does not depend on the weights, so no checkpoint is needed):
   (nn.TransformerEncoderLayer's fused inference fast path, main before this change) and after (the regular
   path, `laeutils.core.device.without_mha_fastpath`), at r_patch 0 (the deterministic reward) and 0.75, and in bf16;
 - the largest difference between the before and after reconstructions (dBm);
-- training slot-steps/s of MADP and MADDPG-CNN on that reward, and a cProfile summary of one training iteration.
+- training slot-steps/s of MADP and MADDPG-CNN on that reward, and a cProfile summary of one training iteration;
+- the floor (`floor`): the FLOPs of one slot's reconstruction with every token kept (r_patch 0, counted by hand,
+  and by torch's FlopCounterMode, which does not count the CPU's flash attention), the rate this core reaches on
+  a large fp32 matmul and on the forward's attention, and so the fastest environment the arithmetic allows; then
+  the levers that remain, each on the shipped stage-1 RecMAE and the test maps, with the largest change of the
+  errors E_t (dB²) over the same moves: the math attention backend, torch.compile, bf16 autocast.
 
-Writes results/benchmarks/planning_speed.json and results/benchmarks/planning_profile.txt.
+Writes results/benchmarks/planning_speed.json and results/benchmarks/planning_profile.txt (the operators of one
+reward reconstruction, and the functions of one MADP training iteration).
 """
 from __future__ import annotations
 
 import contextlib
+import copy
 import cProfile
 import io as sysio
 import json
@@ -24,7 +32,9 @@ import time
 
 import numpy as np
 import torch
-from harness import parser, save, setup
+from harness import parser, save, setup, split
+from torch.nn.attention import SDPBackend, sdpa_kernel
+from torch.utils.flop_counter import FlopCounterMode
 
 from laeutils.core import io
 from laeutils.planning.env import CartographyVecEnv
@@ -32,8 +42,10 @@ from laeutils.planning.maddpg import MADDPGConfig
 from laeutils.planning.planners import RandomMoves
 from laeutils.planning.trainer import Trainer
 from laeutils.reconstruction import recmae_fit
+from laeutils.reconstruction.api import Reconstructor
 from laeutils.reconstruction.learned import Normaliser
 from laeutils.reconstruction.recmae import RecMAE
+from laeutils.reconstruction.recmae_fit import model_input
 
 
 @contextlib.contextmanager
@@ -58,6 +70,108 @@ def env_rate(env, iterations: int, rng) -> float:
             obs, _, _ = env.step(planner.act(env, obs, rng))
             steps += 8
     return steps / (time.perf_counter() - t0)
+
+
+def forward_flops(model: RecMAE) -> dict:
+    """FLOPs (multiply-adds count 2) of one slot's forward with all N tokens kept, per part:
+    embed 2·N·(C·P)·D, per block linear 2·N·D·(3D + D + 2·r·D) and attention 2·2·N²·D (QKᵀ and AV), head 2·N·D·P."""
+    n, d, p = model.n_tokens, model.embed.out_channels, int(np.prod(model.patch))
+    blocks = len(model.encoder) + len(model.decoder)
+    hidden = model.encoder[0].linear1.out_features
+    linear = blocks * 2 * n * d * (4 * d + 2 * hidden)
+    return {"embed": 2 * n * model.embed.in_channels * p * d, "blocks_linear": linear,
+            "blocks_attention": blocks * 4 * n * n * d, "head": 2 * n * d * p}
+
+
+def per_call_s(fn, repeats: int) -> float:
+    fn()
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        fn()
+    return (time.perf_counter() - t0) / repeats
+
+
+def env_errors(params, maps, rec, norm, steps_rng_seed: int = 0) -> tuple[np.ndarray, float]:
+    """E_t [8, n_T] (dB²) of 8 test episodes under the same Random moves, and the slot-steps/s it ran at."""
+    env, planner, rng = CartographyVecEnv.from_params(params, maps, rec, norm), RandomMoves(), np.random.default_rng(steps_rng_seed)
+    t0 = time.perf_counter()
+    obs = env.reset(np.arange(8))
+    planner.reset(env, rng)
+    while not env.done:
+        obs, _, _ = env.step(planner.act(env, obs, rng))
+    return env.errors.copy(), 8 * (env.n_slots - 1) / (time.perf_counter() - t0)
+
+
+def floor(params: dict, root, repeats: int) -> tuple[dict, str]:
+    """The arithmetic floor of the deterministic stage-1 reward on this core, and the levers measured against it."""
+    rec = recmae_fit.RecMAEReconstructor.from_checkpoint(root / "checkpoints" / "recmae" / "checkpoint.pt", r_patch=0.0,
+                                                        batch_size=params["evaluation"]["batch_size"])
+    model, norm = rec.model, (rec.norm.mean_dbm, rec.norm.std_db)
+    maps = np.asarray(split(root, "test", params).maps[:8], np.float32)
+    x = model_input(torch.from_numpy((maps[0, :8] - norm[0]) / norm[1]), torch.rand(8, *maps.shape[-2:]) < 0.05)
+    flops = forward_flops(model)
+    total = sum(flops.values())
+    out = {"model": {"tokens": model.n_tokens, "dim": model.embed.out_channels,
+                     "blocks": len(model.encoder) + len(model.decoder), "batch": 8},
+           "flops_per_slot": {**flops, "total": total}}
+    with torch.inference_mode(), recmae_fit.without_mha_fastpath():
+        with FlopCounterMode(display=False) as fc:
+            model(x, 0.0)
+        out["flop_counter_per_slot"] = fc.get_total_flops() / 8
+        forward_s = per_call_s(lambda: model(x, 0.0), repeats) / 8
+        a = torch.randn(2048, 2048)
+        b = torch.randn(8, model.encoder[0].self_attn.num_heads, model.n_tokens,
+                        model.embed.out_channels // model.encoder[0].self_attn.num_heads)
+        matmul = 2 * 2048 ** 3 / per_call_s(lambda: a @ a, 3)
+        attention = 4 * b.shape[0] * b.shape[1] * b.shape[2] ** 2 * b.shape[3] / per_call_s(
+            lambda: torch.nn.functional.scaled_dot_product_attention(b, b, b), repeats)
+        bf16 = 2 * 2048 ** 3 / per_call_s(lambda: a.bfloat16() @ a.bfloat16(), 3)
+        with torch.profiler.profile() as prof:
+            model(x, 0.0)
+    out["forward_ms_per_slot"] = forward_s * 1e3
+    out["achieved_gflops"] = total / forward_s / 1e9
+    out["core_gflops"] = {"fp32_matmul_2048": matmul / 1e9, "fp32_attention_of_the_forward": attention / 1e9,
+                          "bf16_matmul_2048": bf16 / 1e9}
+    at_peak = flops["blocks_attention"] / attention + (total - flops["blocks_attention"]) / matmul
+    out["fastest_forward_ms_per_slot"] = at_peak * 1e3  # every FLOP at the rate this core reaches on its kind
+    out["fastest_env_slot_steps_per_s"] = 1 / at_peak  # the environment's other work counted as free
+    env_errors(params, maps, rec, norm)  # warm-up
+    ref, rate = env_errors(params, maps, rec, norm)
+    out["levers"] = {"none (fp32, the pipeline's)": {"env_slot_steps_per_s": rate, "max_abs_diff_error_db2": 0.0}}
+
+    out["env_without_reconstruction_ms_per_slot_step"] = 1e3 / env_errors(params, maps, ZeroReconstructor(), norm)[1]
+
+    def lever(name, make_rec, context=contextlib.nullcontext):
+        with context():
+            t0 = time.perf_counter()
+            env_errors(params, maps, make_rec(), norm)  # warm-up (and compilation)
+            first = time.perf_counter() - t0
+            errors, rate = env_errors(params, maps, make_rec(), norm)
+        out["levers"][name] = {"env_slot_steps_per_s": rate, "max_abs_diff_error_db2": float(np.abs(errors - ref).max()),
+                               "first_episodes_s": first}
+
+    lever("math attention backend", lambda: rec, lambda: sdpa_kernel(SDPBackend.MATH))
+    compiled = copy_of(rec, model=torch.compile(model))
+    lever("torch.compile (inductor)", lambda: compiled)
+    lever("bf16 autocast", lambda: copy_of(rec, precision="bf16"))
+    table = prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=12)
+    return out, table
+
+
+class ZeroReconstructor(Reconstructor):
+    """0 dBm everywhere: what the environment costs without its reward's reconstruction."""
+
+    name = "zeros"
+
+    def _reconstruct(self, observed, mask):
+        return np.zeros_like(observed)
+
+
+def copy_of(rec, **changes):
+    new = copy.copy(rec)
+    for k, v in changes.items():
+        setattr(new, k, v)
+    return new
 
 
 def main(argv=None):
@@ -115,10 +229,13 @@ def main(argv=None):
             buf = sysio.StringIO()
             pstats.Stats(prof, stream=buf).sort_stats("tottime").print_stats(20)
             stats = buf.getvalue()
+    out["floor"], ops = floor(params, root, args.iterations)
     save("planning_speed.json", out)
     prof_path = root / "results" / "benchmarks" / "planning_profile.txt"
     lines = [ln.replace(str(root) + "/", "") for ln in stats.splitlines() if ln.strip()]
-    io.atomic_write_text(prof_path, "# cProfile of one MADP training iteration (benchmarks/planning_speed.py), "
+    io.atomic_write_text(prof_path, "# The operators of one reward reconstruction (torch.profiler; 8 slots, the "
+                         "shipped stage-1 RecMAE, r_patch 0), benchmarks/planning_speed.py\n" + ops.strip() + "\n\n"
+                         "# cProfile of one MADP training iteration (benchmarks/planning_speed.py), "
                          f"{args.threads} thread(s), RecMAE reward at r_patch {params['planning']['reward_r_patch']}\n"
                          + "\n".join(ln for ln in lines if "site-packages" not in ln or "{" in ln) + "\n")
     print(json.dumps(out, indent=2))

@@ -66,3 +66,34 @@ def test_no_benchmark_imports_another_and_each_has_a_make_line():
             continue
         assert _imports(script) & set(scripts) <= {"harness"}, f"{name} imports {_imports(script) & set(scripts)}"
         assert f"benchmarks/{name}.py" in makefile, f"no make target runs benchmarks/{name}.py"
+
+
+def test_the_floor_counts_the_forwards_flops_by_hand_as_torch_counts_the_rest():
+    """benchmarks/planning_speed.py's floor: the hand count of RecMAE's forward (all tokens kept) equals torch's
+    FlopCounterMode on everything but the attention, which the counter does not count on the CPU; the attention is
+    4·N²·D per block (QKᵀ and AV, 2 FLOPs per multiply-add), worked out here for N = 8, D = 8, 3 blocks."""
+    import sys
+
+    import torch
+    from torch.utils.flop_counter import FlopCounterMode
+
+    from laeutils.core.device import without_mha_fastpath
+    from laeutils.reconstruction.recmae import RecMAE
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        spec = importlib.util.spec_from_file_location("planning_speed", ROOT / "benchmarks" / "planning_speed.py")
+        bench = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(bench)
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    model = RecMAE(frames=4, size=(8, 8), patch=(2, 4, 4), dim=8, encoder_layers=2, decoder_layers=1, heads=2,
+                   mlp_ratio=2.0).eval()
+    flops = bench.forward_flops(model)
+    assert model.n_tokens == 8 and flops["blocks_attention"] == 3 * 4 * 8 * 8 * 8
+    assert flops["embed"] == 2 * 8 * (2 * 32) * 8 and flops["head"] == 2 * 8 * 8 * 32
+    assert flops["blocks_linear"] == 3 * 2 * 8 * 8 * (4 * 8 + 2 * 16)
+    x = torch.randn(3, 2, 4, 8, 8)
+    with torch.inference_mode(), without_mha_fastpath(), FlopCounterMode(display=False) as fc:
+        model(x, 0.0)  # the regular path, as the pipeline's reconstructions (the fused one is not counted)
+    assert fc.get_total_flops() == 3 * (flops["embed"] + flops["blocks_linear"] + flops["head"])
