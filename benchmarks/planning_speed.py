@@ -15,7 +15,9 @@ a forward does not depend on the weights, so no checkpoint is needed):
   and by torch's FlopCounterMode, which does not count the CPU's flash attention), the rate this core reaches on
   a large fp32 matmul and on the forward's attention, and so the fastest environment the arithmetic allows; then
   the levers that remain, each on the shipped stage-1 RecMAE and the test maps, with the largest change of the
-  errors E_t (dB²) over the same moves: the math attention backend, torch.compile, bf16 autocast.
+  errors E_t (dB²) over the same moves: the math attention backend, torch.compile, bf16 autocast; and the
+  environment's rate with cheaper reward models (`cheaper_rewards`, random weights: fewer tokens or blocks, or
+  Algorithm 1's shared patch mask), what the targets would need.
 
 Writes results/benchmarks/planning_speed.json and results/benchmarks/planning_profile.txt (the operators of one
 reward reconstruction, and the functions of one MADP training iteration).
@@ -72,15 +74,43 @@ def env_rate(env, iterations: int, rng) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def forward_flops(model: RecMAE) -> dict:
-    """FLOPs (multiply-adds count 2) of one slot's forward with all N tokens kept, per part:
-    embed 2·N·(C·P)·D, per block linear 2·N·D·(3D + D + 2·r·D) and attention 2·2·N²·D (QKᵀ and AV), head 2·N·D·P."""
+def forward_flops(model: RecMAE, r_patch: float = 0.0) -> dict:
+    """FLOPs (multiply-adds count 2) of one slot's forward, per part: embed 2·N·(C·P)·D; per block linear
+    2·t·D·(3D + D + 2·hidden) and attention 2·2·t²·D (QKᵀ and AV), with t the encoder's kept tokens
+    (N − round(r_patch·N)) or the decoder's N; head 2·N·D·P."""
     n, d, p = model.n_tokens, model.embed.out_channels, int(np.prod(model.patch))
-    blocks = len(model.encoder) + len(model.decoder)
     hidden = model.encoder[0].linear1.out_features
-    linear = blocks * 2 * n * d * (4 * d + 2 * hidden)
-    return {"embed": 2 * n * model.embed.in_channels * p * d, "blocks_linear": linear,
-            "blocks_attention": blocks * 4 * n * n * d, "head": 2 * n * d * p}
+    blocks = [n - int(round(r_patch * n))] * len(model.encoder) + [n] * len(model.decoder)
+    return {"embed": 2 * n * model.embed.in_channels * p * d, "blocks_linear": sum(2 * t * d * (4 * d + 2 * hidden) for t in blocks),
+            "blocks_attention": sum(4 * t * t * d for t in blocks), "head": 2 * n * d * p}
+
+
+CHEAPER = {  # what would reach issue 45's 200: variant -> (recmae keys changed, inference patch-mask ratio)
+    "the pipeline's (tubelets 2 x 8 x 8, 512 tokens, 4 + 2 blocks)": ({}, 0.0),
+    "tubelets 4 x 8 x 8 (256 tokens)": ({"patch_size": [4, 8, 8]}, 0.0),
+    "tubelets 2 x 16 x 16 (128 tokens)": ({"patch_size": [2, 16, 16]}, 0.0),
+    "2 + 1 blocks": ({"encoder_layers": 2, "decoder_layers": 1}, 0.0),
+    "Algorithm 1's patch mask, one shared draw (r_patch 0.75)": ({}, 0.75),
+}
+
+
+def cheaper_rewards(params: dict, maps: np.ndarray) -> list[dict]:
+    """The environment's and MADP training's rates with cheaper reward models of random weights (a forward costs the same whatever its
+    weights: none is trained, and none of their errors is a result), and each one's FLOPs per slot."""
+    rows = []
+    for name, (change, r_patch) in CHEAPER.items():
+        p = copy.deepcopy(params)
+        p["recmae"].update(change)
+        model = RecMAE.from_params(p)
+        rec = recmae_fit.RecMAEReconstructor(model, Normaliser(-80.0, 10.0), r_patch=r_patch,
+                                             batch_size=params["evaluation"]["batch_size"])
+        env_errors(params, maps, rec, (-80.0, 10.0))  # warm-up
+        rows.append({"variant": name, "tokens": model.n_tokens, "r_patch": r_patch,
+                     "mflop_per_slot": sum(forward_flops(model, r_patch).values()) / 1e6,
+                     "env_slot_steps_per_s": env_errors(params, maps, rec, (-80.0, 10.0))[1],
+                     "madp_training_slot_steps_per_s": training_rate(
+                         params, CartographyVecEnv.from_params(params, maps, rec, (-80.0, 10.0)), "madp", 2)[0]})
+    return rows
 
 
 def per_call_s(fn, repeats: int) -> float:
@@ -154,6 +184,7 @@ def floor(params: dict, root, repeats: int) -> tuple[dict, str]:
     compiled = copy_of(rec, model=torch.compile(model))
     lever("torch.compile (inductor)", lambda: compiled)
     lever("bf16 autocast", lambda: copy_of(rec, precision="bf16"))
+    out["cheaper_rewards"] = cheaper_rewards(params, maps)
     table = prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=12)
     return out, table
 
@@ -172,6 +203,23 @@ def copy_of(rec, **changes):
     for k, v in changes.items():
         setattr(new, k, v)
     return new
+
+
+PLANNERS = {"madp": ("attention", "diffusion"), "cnn": ("cnn", "deterministic")}  # planner: (encoder, actor head)
+
+
+def training_rate(params: dict, env, planner: str, iterations: int) -> tuple[float, Trainer]:
+    """Training slot-steps/s of `planner` on `env` (8 episodes per iteration, after one warm-up iteration that
+    fills the replay buffer past learning_starts), and the trainer."""
+    encoder, head = PLANNERS[planner]
+    cfg = MADDPGConfig.of(params["planner_training"], episodes=8 * (iterations + 2), n_envs=8, learning_starts=64,
+                          encoder=encoder, actor_head=head, seed=0)
+    tr = Trainer(env, np.arange(8), cfg)
+    tr.run_iteration()
+    t0 = time.perf_counter()
+    for _ in range(iterations):
+        tr.run_iteration()
+    return iterations * 8 * (env.n_slots - 1) / (time.perf_counter() - t0), tr
 
 
 def main(argv=None):
@@ -213,16 +261,8 @@ def main(argv=None):
     env = env_for(params["planning"]["reward_r_patch"])
     out["training_slot_steps_per_s"] = {}
     stats = None
-    for planner, (encoder, head) in {"madp": ("attention", "diffusion"), "cnn": ("cnn", "deterministic")}.items():
-        cfg = MADDPGConfig.of(params["planner_training"], episodes=8 * (args.iterations + 2), n_envs=8,
-                              learning_starts=64, encoder=encoder, actor_head=head, seed=0)
-        tr = Trainer(env, np.arange(16), cfg)
-        tr.run_iteration()
-        t0, steps = time.perf_counter(), 0
-        for _ in range(args.iterations):
-            tr.run_iteration()
-            steps += 8 * (env.n_slots - 1)
-        out["training_slot_steps_per_s"][planner] = steps / (time.perf_counter() - t0)
+    for planner in PLANNERS:
+        out["training_slot_steps_per_s"][planner], tr = training_rate(params, env, planner, args.iterations)
         if planner == "madp":
             prof = cProfile.Profile()
             prof.runcall(tr.run_iteration)

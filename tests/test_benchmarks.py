@@ -97,3 +97,8 @@ def test_the_floor_counts_the_forwards_flops_by_hand_as_torch_counts_the_rest():
     with torch.inference_mode(), without_mha_fastpath(), FlopCounterMode(display=False) as fc:
         model(x, 0.0)  # the regular path, as the pipeline's reconstructions (the fused one is not counted)
     assert fc.get_total_flops() == 3 * (flops["embed"] + flops["blocks_linear"] + flops["head"])
+    masked = bench.forward_flops(model, 0.5)  # the encoder's 2 blocks on the 4 kept tokens, the decoder's on all 8
+    assert masked["blocks_attention"] == 2 * 4 * 4 * 4 * 8 + 4 * 8 * 8 * 8
+    with torch.inference_mode(), without_mha_fastpath(), FlopCounterMode(display=False) as fc:
+        model(x, 0.5, torch.Generator().manual_seed(0))
+    assert fc.get_total_flops() == 3 * (masked["embed"] + masked["blocks_linear"] + masked["head"])
