@@ -1,7 +1,7 @@
 """`make repro` on a fresh clone (issue 25 item 1: every table and figure within 30 min on 2 cores, reusing the
 shipped checkpoints and cached results).
 
-    .venv/bin/python benchmarks/fresh_repro.py [--keep DIR] [--scratch] [--studies]
+    .venv/bin/python benchmarks/fresh_repro.py [--keep DIR] [--scratch] [--studies] [--isa avx2]
 
 Clones the committed HEAD into a temporary folder (or DIR, kept afterwards), times `make env` there (a new
 .venv) and `make repro` (the default profile, the Makefile's threads and jobs), then runs `python -m laeutils.pipeline.verify`
@@ -21,6 +21,12 @@ compares what the scratch run computed with the committed results.
 checkpoints and cached results, each within 60 min) and adds its wall time and each study's (`studies_s`,
 `study_stages_s`, results/studies/timings/; each of its pool phases and what its jobs computed, `study_pool`),
 then runs `verify` again, the studies' results included (`studies_verify_exit`).
+
+--isa avx2 runs the clone with every numerical library held to AVX2 kernels on a CPU that has AVX-512
+(`ISA_LIMITS`: numpy's dispatch, ATen's, oneDNN's and MKL's; OpenBLAS picks its Haswell kernels on these AMD CPUs
+either way): the AVX2-only family's code paths, and so nearly its last-digit differences, without its machine. The
+timings are this CPU's, not an AVX2 machine's. Writes results/benchmarks/fresh_repro_avx2_emulated.json, with the
+limits it set (`isa_limits`).
 """
 from __future__ import annotations
 
@@ -63,6 +69,8 @@ def verify(clone: Path) -> tuple[int, str]:
     return res.returncode, (res.stdout.strip().splitlines() or [""])[-1]
 
 
+ISA_LIMITS = {"avx2": {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR", "ATEN_CPU_CAPABILITY": "avx2",
+                       "ONEDNN_MAX_CPU_ISA": "AVX2", "MKL_ENABLE_INSTRUCTIONS": "AVX2", "OPENBLAS_CORETYPE": "Haswell"}}
 VOLATILE = ("dvc.lock", "results/timings/", "results/studies/timings/")  # what a rerun may rewrite (issue 43 item 7)
 
 
@@ -78,7 +86,10 @@ def main(argv=None) -> None:
     ap.add_argument("--keep", type=Path, help="clone into this folder and keep it (default: a temporary one)")
     ap.add_argument("--scratch", action="store_true", help="make repro-scratch: retrain everything (hours)")
     ap.add_argument("--studies", action="store_true", help="then make studies in the same clone")
+    ap.add_argument("--isa", choices=sorted(ISA_LIMITS), help="hold numpy, torch, oneDNN and MKL to these kernels")
     a = ap.parse_args(argv)
+    if a.isa and a.scratch:
+        raise SystemExit("--isa with --scratch: emulate a CPU family for the shipped-results run only")
     target = "repro-scratch" if a.scratch else "repro"
     root = project_root()
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True,
@@ -90,10 +101,13 @@ def main(argv=None) -> None:
     subprocess.run(["git", "clone", "-q", "--no-hardlinks", str(root), str(clone)], check=True)
     drop = ("VIRTUAL_ENV", "PYTHONPATH", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "OMP_WAIT_POLICY")
     env = {k: v for k, v in os.environ.items() if k not in drop and not k.startswith("LAE_")}  # the Makefile's defaults
+    env.update(ISA_LIMITS.get(a.isa, {}))
     os.environ.clear()
     os.environ.update(env)
     out: dict = {"what": f"make env and make {target} on a fresh clone of the committed HEAD", "commit": commit,
                  "cpu_count": os.cpu_count(), "cpu": cpu_record()}
+    if a.isa:
+        out["isa_limits"] = ISA_LIMITS[a.isa]
     rc, out["env_s"] = timed(["make", "env"], clone)
     if rc:
         raise SystemExit(f"make env failed ({rc})")
@@ -118,7 +132,8 @@ def main(argv=None) -> None:
               + ", ".join(f"{name} {ph['computed']}" for name, ph in {**out["pool"], **out.get("study_pool", {})}.items()
                           if ph["computed"]), file=sys.stderr)
         rc = rc or 3
-    io.save_json(root / "results" / "benchmarks" / f"fresh_{target.replace('-', '_')}.json", out)
+    name = f"fresh_{target.replace('-', '_')}" + (f"_{a.isa}_emulated" if a.isa else "")
+    io.save_json(root / "results" / "benchmarks" / f"{name}.json", out)
     print(json.dumps({k: v for k, v in out.items() if k not in ("stages_s", "pool")}, indent=1))
     if not a.keep:
         shutil.rmtree(base, ignore_errors=True)
