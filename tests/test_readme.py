@@ -179,3 +179,16 @@ def test_every_number_in_the_readme_and_docs_is_backed_by_a_results_file():
             if number not in backed:
                 unbacked.setdefault(doc.relative_to(ROOT).as_posix(), []).append(number)
     assert not unbacked, f"numbers no results file backs: {unbacked}"
+
+
+def test_the_avx2_line_says_what_the_held_run_changed_outside_the_timings(tmp_path):
+    """benchmarks/fresh_repro.py --isa avx2: the README's line reports its own file's verdict, never a fixed one."""
+    bench = tmp_path / "benchmarks"
+    bench.mkdir()
+    run = {"env_s": 60.0, "repro_s": 540.0, "jobs_computed": 0, "verify_last_line": "3 metrics, 0 mismatched",
+           "cpu": {"model": "AMD EPYC", "simd": ["avx2", "avx512f"]}, "changed_outside_timings": []}
+    (bench / "fresh_repro_avx2_emulated.json").write_text(json.dumps(run))
+    line = summary.run_times(tmp_path)
+    assert "10.0 min" in line and "on a CPU with AVX-512)" in line and "nothing changed outside" in line
+    (bench / "fresh_repro_avx2_emulated.json").write_text(json.dumps({**run, "changed_outside_timings": ["a", "b"]}))
+    assert "2 files changed outside" in summary.run_times(tmp_path)

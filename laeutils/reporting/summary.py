@@ -331,7 +331,8 @@ def _simd(cpu: dict | None) -> str:
 
 def run_times(results: str | Path) -> str:
     """The README's lines on what the two commands cost, from the fresh-clone measurements in results/benchmarks/
-    (fresh_repro.json, test_suite.json; benchmarks/fresh_repro.py and test_suite.py write them)."""
+    (fresh_repro.json, fresh_repro_avx2_emulated.json, test_suite.json; benchmarks/fresh_repro.py and test_suite.py
+    write them)."""
     bench = Path(results) / "benchmarks"
     lines = []
     repro = bench / "fresh_repro.json"
@@ -343,6 +344,16 @@ def run_times(results: str | Path) -> str:
                      + (f"{computed} shipped results recomputed, " if computed is not None else "")
                      + f"and `python -m laeutils.pipeline.verify` then finds {r['verify_last_line']} "
                      "(`results/benchmarks/fresh_repro.json`).")
+    emulated = bench / "fresh_repro_avx2_emulated.json"
+    if emulated.is_file():
+        r = load_json(emulated)
+        outside = r.get("changed_outside_timings")
+        lines.append(f"- The same, held to AVX2 kernels (`--isa avx2`: the AVX2-only family's code paths, on a CPU with "
+                     f"{_simd(r.get('cpu')).split(', ')[-1]}): {(r['env_s'] + r['repro_s']) / 60:.1f} min, "
+                     f"{r.get('jobs_computed')} shipped results recomputed, `verify` {r['verify_last_line']}; "
+                     + ("nothing changed outside `dvc.lock` and the timings" if outside == [] else
+                        f"{len(outside or [])} files changed outside `dvc.lock` and the timings")
+                     + " (`results/benchmarks/fresh_repro_avx2_emulated.json`).")
     scratch = bench / "fresh_repro_scratch.json"
     if scratch.is_file():
         r = load_json(scratch)
