@@ -81,7 +81,8 @@ def forward_flops(model: RecMAE, r_patch: float = 0.0) -> dict:
     n, d, p = model.n_tokens, model.embed.out_channels, int(np.prod(model.patch))
     hidden = model.encoder[0].linear1.out_features
     blocks = [n - int(round(r_patch * n))] * len(model.encoder) + [n] * len(model.decoder)
-    return {"embed": 2 * n * model.embed.in_channels * p * d, "blocks_linear": sum(2 * t * d * (4 * d + 2 * hidden) for t in blocks),
+    return {"embed": 2 * n * model.embed.in_channels * p * d,
+            "blocks_linear": sum(2 * t * d * (4 * d + 2 * hidden) for t in blocks),
             "blocks_attention": sum(4 * t * t * d for t in blocks), "head": 2 * n * d * p}
 
 
@@ -95,8 +96,8 @@ CHEAPER = {  # what would reach issue 45's 200: variant -> (recmae keys changed,
 
 
 def cheaper_rewards(params: dict, maps: np.ndarray) -> list[dict]:
-    """The environment's and MADP training's rates with cheaper reward models of random weights (a forward costs the same whatever its
-    weights: none is trained, and none of their errors is a result), and each one's FLOPs per slot."""
+    """The environment's and MADP training's rates with cheaper reward models of random weights (a forward costs the
+    same whatever its weights: none is trained, and none of their errors is a result), and each one's FLOPs per slot."""
     rows = []
     for name, (change, r_patch) in CHEAPER.items():
         p = copy.deepcopy(params)
@@ -123,7 +124,8 @@ def per_call_s(fn, repeats: int) -> float:
 
 def env_errors(params, maps, rec, norm, steps_rng_seed: int = 0) -> tuple[np.ndarray, float]:
     """E_t [8, n_T] (dB²) of 8 test episodes under the same Random moves, and the slot-steps/s it ran at."""
-    env, planner, rng = CartographyVecEnv.from_params(params, maps, rec, norm), RandomMoves(), np.random.default_rng(steps_rng_seed)
+    env, planner = CartographyVecEnv.from_params(params, maps, rec, norm), RandomMoves()
+    rng = np.random.default_rng(steps_rng_seed)
     t0 = time.perf_counter()
     obs = env.reset(np.arange(8))
     planner.reset(env, rng)
