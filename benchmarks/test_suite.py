@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/test_suite.py [--fresh-clone] [-- extra pytest arguments]
 
-Runs what `make test` runs (ruff over laeutils, tests and benchmarks, then pytest with the project's
+Runs what `make test` runs (ruff over the folders of the Makefile's `ruff check` line, then pytest with the project's
 configuration) and reads pytest's JUnit XML for the time of every test (setup, call and teardown
 together; a session fixture's build is charged to the first test that asks for it). Writes
 results/benchmarks/test_suite.json: the wall time of the lint and of pytest (s), the outcome counts,
@@ -42,10 +42,19 @@ def per_test(junit: Path) -> list[dict]:
     return rows
 
 
+def lint_paths(makefile: Path) -> list[str]:
+    """The folders `make test` lints: the arguments of the Makefile's `ruff check` line (one source for both)."""
+    for line in makefile.read_text().splitlines():
+        words = line.split()
+        if len(words) > 2 and words[0].endswith("ruff") and words[1] == "check":
+            return words[2:]
+    raise SystemExit(f"{makefile.name} has no `ruff check` line: the suite would lint nothing")
+
+
 def suite(cwd: Path, bin_dir: Path, pytest_args: list[str]) -> tuple[int, float, int, float, list[dict], dict]:
     """Lint and pytest in `cwd` with the tools of `bin_dir` -> (lint exit, lint s, pytest exit, pytest s, rows,
     the background build's seconds)."""
-    lint_rc, lint_s = timed([str(bin_dir / "ruff"), "check", "laeutils", "tests", "benchmarks"], cwd)
+    lint_rc, lint_s = timed([str(bin_dir / "ruff"), "check", *lint_paths(cwd / "Makefile")], cwd)
     with tempfile.TemporaryDirectory() as tmp:
         junit, background = Path(tmp) / "junit.xml", Path(tmp) / "background.json"
         os.environ["LAE_SUITE_TIMINGS"] = str(background)
@@ -94,7 +103,7 @@ def main(argv=None) -> int:
     path = root / "results" / "benchmarks" / "test_suite.json"
     io.save_json(path, out)
     env = f"make env {clone['make_env_s'] / 60:.1f} min (fresh clone of {clone['commit']}), " if clone else ""
-    print(f"{env}lint {lint_s:.0f} s, pytest {pytest_s / 60:.1f} min (exit {rc}), {dict(outcomes)}; "
+    print(f"{env}lint {lint_s:.0f} s (exit {lint_rc}), pytest {pytest_s / 60:.1f} min (exit {rc}), {dict(outcomes)}; "
           f"wrote {path.relative_to(root)}")
     return rc or lint_rc
 

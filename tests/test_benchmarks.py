@@ -3,6 +3,8 @@ import importlib.util
 import json
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).parent.parent
 
 
@@ -102,3 +104,20 @@ def test_the_floor_counts_the_forwards_flops_by_hand_as_torch_counts_the_rest():
     with torch.inference_mode(), without_mha_fastpath(), FlopCounterMode(display=False) as fc:
         model(x, 0.5, torch.Generator().manual_seed(0))
     assert fc.get_total_flops() == 3 * (masked["embed"] + masked["blocks_linear"] + masked["head"])
+
+
+def test_the_suite_benchmark_lints_what_make_test_lints(tmp_path):
+    """benchmarks/test_suite.py reads its ruff folders from the Makefile, so the two cannot drift apart."""
+    import sys
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        spec = importlib.util.spec_from_file_location("test_suite_bench", ROOT / "benchmarks" / "test_suite.py")
+        bench = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(bench)
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
+    assert bench.lint_paths(ROOT / "Makefile") == ["laeutils", "tests", "benchmarks", "studies"]
+    (tmp_path / "Makefile").write_text("test:\n\tpytest\n")
+    with pytest.raises(SystemExit, match="no `ruff check` line"):
+        bench.lint_paths(tmp_path / "Makefile")

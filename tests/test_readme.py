@@ -192,3 +192,15 @@ def test_the_avx2_line_says_what_the_held_run_changed_outside_the_timings(tmp_pa
     assert "10.0 min" in line and "on a CPU with AVX-512)" in line and "nothing changed outside" in line
     (bench / "fresh_repro_avx2_emulated.json").write_text(json.dumps({**run, "changed_outside_timings": ["a", "b"]}))
     assert "2 files changed outside" in summary.run_times(tmp_path)
+
+
+def test_the_make_test_line_says_when_its_lint_failed(tmp_path):
+    """A timing of a suite whose ruff failed is no timing of a passing `make test`: the line says so."""
+    bench = tmp_path / "benchmarks"
+    bench.mkdir()
+    run = {"fresh_clone": {"make_env_s": 60.0}, "lint_s": 0.0, "pytest_s": 420.0, "outcomes": {"passed": 3},
+           "lint_exit": 0, "cpu": {"model": "AMD EPYC", "simd": ["avx2"]}}
+    (bench / "test_suite.json").write_text(json.dumps(run))
+    assert "8.0 min" in summary.run_times(tmp_path) and "ruff failed" not in summary.run_times(tmp_path)
+    (bench / "test_suite.json").write_text(json.dumps({**run, "lint_exit": 1}))
+    assert "3 passed, ruff failed (exit 1)" in summary.run_times(tmp_path)

@@ -366,6 +366,7 @@ def run_times(results: str | Path) -> str:
         lines.append(f"- `make test`: {(env_s + r['lint_s'] + r['pytest_s']) / 60:.1f} min on a fresh clone (`make env` "
                      f"{env_s / 60:.1f} + pytest {r['pytest_s'] / 60:.1f} min, "
                      + ", ".join(f"{n} {k}" for k, n in r["outcomes"].items())
+                     + (f", ruff failed (exit {r['lint_exit']})" if r.get("lint_exit") else "")
                      + f"; {_simd(r.get('cpu'))}; `results/benchmarks/test_suite.json`).")
     return "\n".join(lines) + "\n"
 
