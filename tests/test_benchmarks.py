@@ -1,6 +1,7 @@
 """The benchmarks record the machine with every timing (issue 42 item 5; issue 45: CPU flags with each timing)."""
 import importlib.util
 import json
+import sys
 from pathlib import Path
 
 import pytest
@@ -8,11 +9,20 @@ import pytest
 ROOT = Path(__file__).parent.parent
 
 
-def _harness():
-    spec = importlib.util.spec_from_file_location("harness", ROOT / "benchmarks" / "harness.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+def _benchmark(name: str):
+    """benchmarks/<name>.py as a module, loaded as `python benchmarks/<name>.py` runs it (benchmarks/ on sys.path)."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    try:
+        spec = importlib.util.spec_from_file_location(f"bench_{name}", ROOT / "benchmarks" / f"{name}.py")
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+    finally:
+        sys.path.remove(str(ROOT / "benchmarks"))
     return mod
+
+
+def _harness():
+    return _benchmark("harness")
 
 
 def test_a_benchmark_result_carries_the_cpu_flags_it_was_measured_with(tmp_path):
@@ -74,21 +84,13 @@ def test_the_floor_counts_the_forwards_flops_by_hand_as_torch_counts_the_rest():
     """benchmarks/planning_speed.py's floor: the hand count of RecMAE's forward (all tokens kept) equals torch's
     FlopCounterMode on everything but the attention, which the counter does not count on the CPU; the attention is
     4·N²·D per block (QKᵀ and AV, 2 FLOPs per multiply-add), worked out here for N = 8, D = 8, 3 blocks."""
-    import sys
-
     import torch
     from torch.utils.flop_counter import FlopCounterMode
 
     from laeutils.core.device import without_mha_fastpath
     from laeutils.reconstruction.recmae import RecMAE
 
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        spec = importlib.util.spec_from_file_location("planning_speed", ROOT / "benchmarks" / "planning_speed.py")
-        bench = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(bench)
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
+    bench = _benchmark("planning_speed")
     model = RecMAE(frames=4, size=(8, 8), patch=(2, 4, 4), dim=8, encoder_layers=2, decoder_layers=1, heads=2,
                    mlp_ratio=2.0).eval()
     flops = bench.forward_flops(model)
@@ -108,15 +110,7 @@ def test_the_floor_counts_the_forwards_flops_by_hand_as_torch_counts_the_rest():
 
 def test_the_suite_benchmark_lints_what_make_test_lints(tmp_path):
     """benchmarks/test_suite.py reads its ruff folders from the Makefile, so the two cannot drift apart."""
-    import sys
-
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    try:
-        spec = importlib.util.spec_from_file_location("test_suite_bench", ROOT / "benchmarks" / "test_suite.py")
-        bench = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(bench)
-    finally:
-        sys.path.remove(str(ROOT / "benchmarks"))
+    bench = _benchmark("test_suite")
     assert bench.lint_paths(ROOT / "Makefile") == ["laeutils", "tests", "benchmarks", "studies"]
     (tmp_path / "Makefile").write_text("test:\n\tpytest\n")
     with pytest.raises(SystemExit, match="no `ruff check` line"):
