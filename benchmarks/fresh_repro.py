@@ -6,7 +6,8 @@ shipped checkpoints and cached results).
 Clones the committed HEAD into a temporary folder (or DIR, kept afterwards), times `make env` there (a new
 .venv) and `make repro` (the default profile, the Makefile's threads and jobs), then runs `python -m laeutils.pipeline.verify`
 in the clone: the regenerated results against the committed ones, and lists what the run changed in the clone
-(`changed`; `changed_outside_timings`: all but dvc.lock and the timing folders, issue 43 item 7).
+(`changed`; `changed_outside_timings`: all but dvc.lock and the timing folders, issue 43 item 7), and whether
+the clone generated the dataset with the same bytes as this checkout's data/ (`dataset`).
 Writes results/benchmarks/fresh_repro.json: the
 commit, the wall times (s), each pool phase's wall time and what its jobs computed, every stage's wall time, and
 verify's exit status and last line, the CPU's model and SIMD flags, and how many pool results were computed
@@ -43,6 +44,7 @@ from harness import timed  # benchmarks/ is on sys.path when run as a script
 
 from laeutils.core import io
 from laeutils.core.device import cpu_record
+from laeutils.core.io import sha256_file
 from laeutils.core.paths import project_root
 
 
@@ -72,6 +74,16 @@ def verify(clone: Path) -> tuple[int, str]:
 ISA_LIMITS = {"avx2": {"NPY_DISABLE_CPU_FEATURES": "X86_V4 AVX512_ICL AVX512_SPR", "ATEN_CPU_CAPABILITY": "avx2",
                        "ONEDNN_MAX_CPU_ISA": "AVX2", "MKL_ENABLE_INSTRUCTIONS": "AVX2", "OPENBLAS_CORETYPE": "Haswell"}}
 VOLATILE = ("dvc.lock", "results/timings/", "results/studies/timings/")  # what a rerun may rewrite (issue 43 item 7)
+
+
+def dataset_bytes(clone: Path, checkout: Path) -> dict:
+    """The sha256 of each generated dataset array in the clone, and whether the checkout's data/dataset holds the
+    same bytes: on another CPU family (or under --isa) the maps differ in their last float32 digits, which shows
+    that the run exercised other kernels; the results must agree all the same."""
+    files = {p.name: sha256_file(p) for p in sorted((clone / "data" / "dataset").glob("*.npy"))}
+    mine = {p.name: sha256_file(p) for p in sorted((checkout / "data" / "dataset").glob("*.npy"))}
+    same = None if not mine else {name: mine.get(name) == digest for name, digest in files.items()}
+    return {"sha256": files, "same_as_checkout": same}
 
 
 def changed(clone: Path) -> list[str]:
@@ -125,6 +137,7 @@ def main(argv=None) -> None:
     out["pool"], out["stages_s"] = pool_phases(clone / "results" / "timings"), wall_times(clone / "results" / "timings")
     phases = [*out["pool"].values(), *out.get("study_pool", {}).values()]
     out["jobs_computed"] = sum(ph["computed"] for ph in phases)
+    out["dataset"] = dataset_bytes(clone, root)
     out["changed"] = changed(clone)
     out["changed_outside_timings"] = [f for f in out["changed"] if not f.startswith(VOLATILE)]
     if not a.scratch and out["jobs_computed"]:  # issue 41: a shipped result recomputed on this CPU is a failure

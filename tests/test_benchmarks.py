@@ -115,3 +115,18 @@ def test_the_suite_benchmark_lints_what_make_test_lints(tmp_path):
     (tmp_path / "Makefile").write_text("test:\n\tpytest\n")
     with pytest.raises(SystemExit, match="no `ruff check` line"):
         bench.lint_paths(tmp_path / "Makefile")
+
+
+def test_fresh_repro_says_whether_the_clone_generated_the_same_dataset_bytes(tmp_path):
+    """benchmarks/fresh_repro.py's `dataset`: another CPU family's maps differ in their last digits; the record
+    tells a run that exercised other kernels from one that did not, and says nothing when the checkout has no data."""
+    bench = _benchmark("fresh_repro")
+    clone, checkout = tmp_path / "clone", tmp_path / "checkout"
+    for root, maps in ((clone, b"maps of one CPU"), (checkout, b"maps of another")):
+        (root / "data" / "dataset").mkdir(parents=True)
+        (root / "data" / "dataset" / "test_maps.npy").write_bytes(maps)
+        (root / "data" / "dataset" / "test_ue_xy.npy").write_bytes(b"positions")
+    got = bench.dataset_bytes(clone, checkout)
+    assert got["same_as_checkout"] == {"test_maps.npy": False, "test_ue_xy.npy": True}
+    assert set(got["sha256"]) == {"test_maps.npy", "test_ue_xy.npy"}
+    assert bench.dataset_bytes(clone, tmp_path / "none")["same_as_checkout"] is None
