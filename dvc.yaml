@@ -1014,6 +1014,7 @@ stages:
       - laeutils/core/settings/world.py
       - laeutils/core/settled.py
       - laeutils/reporting/__init__.py
+      - laeutils/reporting/run_times.py
       - laeutils/reporting/summary.py
       - laeutils/reporting/text.py
       - laeutils/reporting/verdicts.py

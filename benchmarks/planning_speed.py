@@ -62,15 +62,19 @@ def fastpath(before: bool):
         recmae_fit.without_mha_fastpath = saved
 
 
+def fly(env, rng) -> int:
+    """Episodes 0-7 of `env` flown to their end under Random moves. -> the slot-steps taken."""
+    planner = RandomMoves()
+    obs = env.reset(np.arange(8))
+    planner.reset(env, rng)
+    while not env.done:
+        obs, _, _ = env.step(planner.act(env, obs, rng))
+    return 8 * (env.n_slots - 1)
+
+
 def env_rate(env, iterations: int, rng) -> float:
-    planner, steps = RandomMoves(), 0
     t0 = time.perf_counter()
-    for _ in range(iterations):
-        obs = env.reset(np.arange(8))
-        planner.reset(env, rng)
-        while not env.done:
-            obs, _, _ = env.step(planner.act(env, obs, rng))
-            steps += 8
+    steps = sum(fly(env, rng) for _ in range(iterations))
     return steps / (time.perf_counter() - t0)
 
 
@@ -124,14 +128,10 @@ def per_call_s(fn, repeats: int) -> float:
 
 def env_errors(params, maps, rec, norm, steps_rng_seed: int = 0) -> tuple[np.ndarray, float]:
     """E_t [8, n_T] (dB²) of 8 test episodes under the same Random moves, and the slot-steps/s it ran at."""
-    env, planner = CartographyVecEnv.from_params(params, maps, rec, norm), RandomMoves()
-    rng = np.random.default_rng(steps_rng_seed)
+    env = CartographyVecEnv.from_params(params, maps, rec, norm)
     t0 = time.perf_counter()
-    obs = env.reset(np.arange(8))
-    planner.reset(env, rng)
-    while not env.done:
-        obs, _, _ = env.step(planner.act(env, obs, rng))
-    return env.errors.copy(), 8 * (env.n_slots - 1) / (time.perf_counter() - t0)
+    steps = fly(env, np.random.default_rng(steps_rng_seed))
+    return env.errors.copy(), steps / (time.perf_counter() - t0)
 
 
 def floor(params: dict, root, repeats: int) -> tuple[dict, str]:

@@ -109,7 +109,7 @@ def fit(model: torch.nn.Module, loss_fn: LossFn, n_train: int, cfg: TrainConfig,
         raise ValueError(f"on_mismatch={on_mismatch!r} must be 'raise' or 'restart'")
     if n_train < 1:
         raise ValueError(f"n_train={n_train}: there are no training samples")
-    shipped.adopt(checkpoint, lambda s: settings_mismatch(s, cfg, meta))  # a fresh clone: the shipped checkpoint
+    shipped.adopt(checkpoint, lambda s: settings_mismatch(s, cfg, meta))  # the shipped checkpoint: copied, or found
     state = load_checkpoint(checkpoint) if checkpoint.exists() else None
     if state is not None and _setting_diffs(state, cfg, meta):
         if on_mismatch == "raise":

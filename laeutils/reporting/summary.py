@@ -24,6 +24,7 @@ from laeutils.core import params as P
 from laeutils.core.io import atomic_write_text, load_json, significant, write_settled
 from laeutils.core.paths import project_root, rel
 from laeutils.reporting import verdicts
+from laeutils.reporting.run_times import TIMES_END, TIMES_START, run_times
 from laeutils.reporting.text import minutes, num
 
 START, END = "<!-- summary:start -->", "<!-- summary:end -->"
@@ -314,61 +315,6 @@ def replace_block(readme: str, text: str, start: str = START, end: str = END) ->
     readme_block(readme, start, end)  # raises without markers
     head, rest = readme.split(start, 1)
     return head + start + "\n" + text + end + rest.split(end, 1)[1]
-
-
-TIMES_START, TIMES_END = "<!-- times:start -->", "<!-- times:end -->"
-
-
-def _simd(cpu: dict | None) -> str:
-    """A CPU record (device.cpu_record) in words: 'AMD EPYC, AVX-512 bf16', or 'CPU not recorded'."""
-    if not cpu:
-        return "CPU not recorded"
-    simd = cpu.get("simd", [])
-    best = ("AMX" if "amx_bf16" in simd else "AVX-512 bf16" if "avx512_bf16" in simd else "AVX-512" if "avx512f" in simd
-            else "AVX2" if "avx2" in simd else "no AVX2")
-    return f"{cpu.get('model', 'unknown')}, {best}"
-
-
-def run_times(results: str | Path) -> str:
-    """The README's lines on what the two commands cost, from the fresh-clone measurements in results/benchmarks/
-    (fresh_repro.json, fresh_repro_avx2_emulated.json, test_suite.json; benchmarks/fresh_repro.py and test_suite.py
-    write them)."""
-    bench = Path(results) / "benchmarks"
-    lines = []
-    repro = bench / "fresh_repro.json"
-    if repro.is_file():
-        r = load_json(repro)
-        computed = r.get("jobs_computed")
-        lines.append(f"- `make repro`: {(r['env_s'] + r['repro_s']) / 60:.1f} min on a fresh clone with 2 cores (`make env` "
-                     f"{r['env_s'] / 60:.1f} + `make repro` {r['repro_s'] / 60:.1f} min; {_simd(r.get('cpu'))}), "
-                     + (f"{computed} shipped results recomputed, " if computed is not None else "")
-                     + f"and `python -m laeutils.pipeline.verify` then finds {r['verify_last_line']} "
-                     "(`results/benchmarks/fresh_repro.json`).")
-    emulated = bench / "fresh_repro_avx2_emulated.json"
-    if emulated.is_file():
-        r = load_json(emulated)
-        outside = r.get("changed_outside_timings")
-        lines.append(f"- The same, held to AVX2 kernels (`--isa avx2`: the AVX2-only family's code paths, on a CPU with "
-                     f"{_simd(r.get('cpu')).split(', ')[-1]}): {(r['env_s'] + r['repro_s']) / 60:.1f} min, "
-                     f"{r.get('jobs_computed')} shipped results recomputed, `verify` {r['verify_last_line']}; "
-                     + ("nothing changed outside `dvc.lock` and the timings" if outside == [] else
-                        f"{len(outside or [])} files changed outside `dvc.lock` and the timings")
-                     + " (`results/benchmarks/fresh_repro_avx2_emulated.json`).")
-    scratch = bench / "fresh_repro_scratch.json"
-    if scratch.is_file():
-        r = load_json(scratch)
-        lines.append(f"- From scratch, nothing shipped (`make repro-scratch`): {(r['env_s'] + r['repro_s']) / 60:.1f} min "
-                     f"({_simd(r.get('cpu'))}; `results/benchmarks/fresh_repro_scratch.json`).")
-    suite = bench / "test_suite.json"
-    if suite.is_file():
-        r = load_json(suite)
-        env_s = r.get("fresh_clone", {}).get("make_env_s", 0.0)
-        lines.append(f"- `make test`: {(env_s + r['lint_s'] + r['pytest_s']) / 60:.1f} min on a fresh clone (`make env` "
-                     f"{env_s / 60:.1f} + pytest {r['pytest_s'] / 60:.1f} min, "
-                     + ", ".join(f"{n} {k}" for k, n in r["outcomes"].items())
-                     + (f", ruff failed (exit {r['lint_exit']})" if r.get("lint_exit") else "")
-                     + f"; {_simd(r.get('cpu'))}; `results/benchmarks/test_suite.json`).")
-    return "\n".join(lines) + "\n"
 
 
 def main(argv=None) -> None:
