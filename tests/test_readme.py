@@ -204,3 +204,17 @@ def test_the_make_test_line_says_when_its_lint_failed(tmp_path):
     assert "8.0 min" in summary.run_times(tmp_path) and "ruff failed" not in summary.run_times(tmp_path)
     (bench / "test_suite.json").write_text(json.dumps({**run, "lint_exit": 1}))
     assert "3 passed, ruff failed (exit 1)" in summary.run_times(tmp_path)
+
+
+def test_the_scratch_line_says_what_verify_found_and_whether_the_run_failed(tmp_path):
+    """benchmarks/fresh_repro.py --scratch retrains everything: its line carries verify's verdict and a failed run's
+    exit, never the time alone."""
+    bench = tmp_path / "benchmarks"
+    bench.mkdir()
+    run = {"env_s": 60.0, "repro_s": 8340.0, "repro_exit": 0, "verify_last_line": "5 metrics, 2 mismatched",
+           "cpu": {"model": "AMD EPYC", "simd": ["avx2"]}}
+    (bench / "fresh_repro_scratch.json").write_text(json.dumps(run))
+    line = summary.run_times(tmp_path)
+    assert "140.0 min (AMD EPYC, AVX2)" in line and "5 metrics, 2 mismatched" in line and "failed" not in line
+    (bench / "fresh_repro_scratch.json").write_text(json.dumps({**run, "repro_exit": 2}))
+    assert "AVX2, `make repro-scratch` failed (exit 2))" in summary.run_times(tmp_path)

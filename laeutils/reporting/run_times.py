@@ -40,8 +40,12 @@ def _emulated(r: dict, ref: str) -> str:
 
 
 def _scratch(r: dict, ref: str) -> str:
+    """Retrained, a run's results need not equal the shipped ones: the line says what `verify` found, and whether the
+    run finished (`repro_exit`)."""
+    failed = f", `make repro-scratch` failed (exit {r['repro_exit']})" if r.get("repro_exit") else ""
     return (f"- From scratch, nothing shipped (`make repro-scratch`): {(r['env_s'] + r['repro_s']) / 60:.1f} min "
-            f"({_simd(r.get('cpu'))}; {ref}).")
+            f"({_simd(r.get('cpu'))}{failed}); `verify`, its retrained results against the committed ones: "
+            f"{r['verify_last_line']} ({ref}).")
 
 
 def _suite(r: dict, ref: str) -> str:
