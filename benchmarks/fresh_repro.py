@@ -25,9 +25,10 @@ then runs `verify` again, the studies' results included (`studies_verify_exit`).
 
 --isa avx2 runs the clone with every numerical library held to AVX2 kernels on a CPU that has AVX-512
 (`ISA_LIMITS`: numpy's dispatch, ATen's, oneDNN's and MKL's; OpenBLAS picks its Haswell kernels on these AMD CPUs
-either way): the AVX2-only family's code paths, and so nearly its last-digit differences, without its machine. The
-timings are this CPU's, not an AVX2 machine's. Writes results/benchmarks/fresh_repro_avx2_emulated.json, with the
-limits it set (`isa_limits`).
+either way): the AVX2-only family's code paths without its machine. On this AMD host that is, bit for bit, what an
+AVX2-only AMD EPYC computes (`studies/cross_family_qemu`: a probe under qemu's EPYC-Rome); an Intel AVX2 CPU differs
+in MKL's vendor paths. The timings are this CPU's, not an AVX2 machine's. Writes
+results/benchmarks/fresh_repro_avx2_emulated.json, with the limits it set (`isa_limits`).
 """
 from __future__ import annotations
 
