@@ -8,7 +8,7 @@ Clones the committed HEAD into a temporary folder (or DIR, kept afterwards), tim
 in the clone: the regenerated results against the committed ones, and lists what the run changed in the clone
 (`changed`; `changed_outside_timings`: all but dvc.lock and the timing folders, issue 43 item 7), and whether
 the clone generated the dataset with the same bytes as this checkout's data/ (`dataset`).
-Writes results/benchmarks/fresh_repro.json: the
+Writes results/benchmarks/fresh_repro.json (and verify's whole table beside it, fresh_repro_verify.txt): the
 commit, the wall times (s), each pool phase's wall time and what its jobs computed, every stage's wall time, and
 verify's exit status and last line, the CPU's model and SIMD flags, and how many pool results were computed
 (`jobs_computed`): with the shipped set that must be 0, else the run fails (exit 3), naming the phases. Uncommitted
@@ -64,11 +64,13 @@ def pool_phases(timings: Path) -> dict:
     return out
 
 
-def verify(clone: Path) -> tuple[int, str]:
+def verify(clone: Path, report: Path | None = None) -> tuple[int, str]:
     """`python -m laeutils.pipeline.verify` in the clone, the rebuilt results against the committed ones: exit status,
-    last line."""
+    last line. Its whole table (every metric, committed and regenerated, tolerance, ok or FAIL) goes to `report`."""
     res = subprocess.run([str(clone / ".venv" / "bin" / "python"), "-m", "laeutils.pipeline.verify"], cwd=clone,
                          capture_output=True, text=True)
+    if report:
+        io.atomic_write_text(report, res.stdout)
     return res.returncode, (res.stdout.strip().splitlines() or [""])[-1]
 
 
@@ -126,7 +128,8 @@ def main(argv=None) -> None:
         raise SystemExit(f"make env failed ({rc})")
     rc, out["repro_s"] = timed(["make", target], clone)
     out["repro_exit"] = rc
-    out["verify_exit"], out["verify_last_line"] = verify(clone)
+    name = f"fresh_{target.replace('-', '_')}" + (f"_{a.isa}_emulated" if a.isa else "")
+    out["verify_exit"], out["verify_last_line"] = verify(clone, root / "results" / "benchmarks" / f"{name}_verify.txt")
     out["total_min"] = round((out["env_s"] + out["repro_s"]) / 60, 1)
     if a.studies:
         rc_studies, out["studies_s"] = timed(["make", "studies"], clone)
@@ -146,7 +149,6 @@ def main(argv=None) -> None:
               + ", ".join(f"{name} {ph['computed']}" for name, ph in {**out["pool"], **out.get("study_pool", {})}.items()
                           if ph["computed"]), file=sys.stderr)
         rc = rc or 3
-    name = f"fresh_{target.replace('-', '_')}" + (f"_{a.isa}_emulated" if a.isa else "")
     io.save_json(root / "results" / "benchmarks" / f"{name}.json", out)
     print(json.dumps({k: v for k, v in out.items() if k not in ("stages_s", "pool")}, indent=1))
     if not a.keep:

@@ -1,6 +1,7 @@
 """The benchmarks record the machine with every timing (issue 42 item 5; issue 45: CPU flags with each timing)."""
 import importlib.util
 import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -130,3 +131,16 @@ def test_fresh_repro_says_whether_the_clone_generated_the_same_dataset_bytes(tmp
     assert got["same_as_checkout"] == {"test_maps.npy": False, "test_ue_xy.npy": True}
     assert set(got["sha256"]) == {"test_maps.npy", "test_ue_xy.npy"}
     assert bench.dataset_bytes(clone, tmp_path / "none")["same_as_checkout"] is None
+
+
+def test_fresh_repro_keeps_verifys_whole_table_beside_its_record(tmp_path, monkeypatch):
+    """A from-scratch run's `verify` may find mismatches: which metrics, and by how much, are kept in a report
+    (the record holds only the last line), so the docs can say what moved."""
+    bench = _benchmark("fresh_repro")
+    table = "metric  committed  regenerated  tolerance  ok\nplanning.json:a  1  2  ±0.1  FAIL\n1 metrics, 1 mismatched\n"
+    monkeypatch.setattr(bench.subprocess, "run", lambda *a, **k: subprocess.CompletedProcess(a, 1, stdout=table))
+    report = tmp_path / "benchmarks" / "fresh_repro_scratch_verify.txt"
+    assert bench.verify(tmp_path, report) == (1, "1 metrics, 1 mismatched")
+    assert report.read_text() == table
+    assert bench.verify(tmp_path) == (1, "1 metrics, 1 mismatched")  # no report asked for: none written elsewhere
+    assert sorted(p.name for p in tmp_path.rglob("*.txt")) == ["fresh_repro_scratch_verify.txt"]
