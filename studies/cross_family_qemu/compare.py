@@ -84,7 +84,7 @@ def compare(a: Path, b: Path) -> dict:
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", type=Path, default=Path("studies/cross_family_qemu/results"))
+    ap.add_argument("--out", type=Path, default=project_root() / "studies" / "cross_family_qemu" / "results")
     a = ap.parse_args(argv)
     report = {"what": "probe.py run natively, held to AVX2 kernels by environment variables, and under qemu -cpu "
                       "Haswell; its results compared byte for byte", "cpu": cpu_record(), "qemu": qemu_version(), "runs": {}}

@@ -79,7 +79,8 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--refs", nargs="+", default=["01c8553", "HEAD"], help="commits whose laeutils trains")
     ap.add_argument("--isa", nargs="+", default=["native", "avx2"], help="kernel sets: native, avx2")
-    ap.add_argument("--out", type=Path, default=Path("studies/retrain_reproducibility/results/first_epoch.json"))
+    ap.add_argument("--out", type=Path,
+                    default=project_root() / "studies" / "retrain_reproducibility" / "results" / "first_epoch.json")
     a = ap.parse_args(argv)
     root = project_root()
     data = root / "data" / "dataset"
