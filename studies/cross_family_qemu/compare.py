@@ -42,16 +42,21 @@ ONE_THREAD = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THRE
 
 
 def isa_limits() -> dict:
-    sys.path.insert(0, str(project_root() / "benchmarks"))
-    from fresh_repro import ISA_LIMITS
-
-    return ISA_LIMITS["avx2"]
+    """benchmarks/fresh_repro.py's ISA_LIMITS, kernel set -> environment (benchmarks/ is no package: its folder is on
+    sys.path for the import only)."""
+    bench = str(project_root() / "benchmarks")
+    sys.path.insert(0, bench)
+    try:
+        from fresh_repro import ISA_LIMITS
+    finally:
+        sys.path.remove(bench)
+    return ISA_LIMITS
 
 
 def runs() -> dict:
     """name -> (command prefix, extra environment)."""
     qemu = shutil.which("qemu-x86_64")
-    return {"native": ([], {}), "isa_limits": ([], isa_limits()),
+    return {"native": ([], {}), "isa_limits": ([], isa_limits()["avx2"]),
             **{f"qemu_{cpu.replace('-', '_').lower()}": (([qemu, "-cpu", cpu] if qemu else None), {})
                for cpu in ("EPYC-Rome", "Haswell")}}
 

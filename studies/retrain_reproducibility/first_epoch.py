@@ -24,6 +24,7 @@ import torch
 from laeutils.core import io
 from laeutils.core.device import cpu_record
 from laeutils.core.paths import project_root
+from studies.cross_family_qemu.compare import isa_limits
 
 CHILD = """
 import json, os, sys, tempfile
@@ -50,12 +51,10 @@ def kernels(name: str) -> dict:
     """The environment of a kernel set: {} natively, else fresh_repro's ISA_LIMITS[name]."""
     if name == "native":
         return {}
-    sys.path.insert(0, str(project_root() / "benchmarks"))
-    from fresh_repro import ISA_LIMITS
-
-    if name not in ISA_LIMITS:
-        raise ValueError(f"--isa {name!r}: expected native or one of {sorted(ISA_LIMITS)}")
-    return ISA_LIMITS[name]
+    limits = isa_limits()
+    if name not in limits:
+        raise ValueError(f"--isa {name!r}: expected native or one of {sorted(limits)}")
+    return limits[name]
 
 
 def first_epoch_loss(ref: str, isa: str, data: Path) -> float:
